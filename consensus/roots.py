@@ -1,0 +1,79 @@
+"""First crossing of a quadratic trigger condition, in closed form.
+
+Every triggering condition of the paper, written along the exact trajectory
+``x(t_k + s) = x(t_k) + s L x(t_k)``, becomes ``p(s) = A s^2 + B s + C <= 0``
+(the absolute value of Corollary 1 splits into two such quadratics). The next
+event is the first ``s > 0`` at which ``p`` crosses from ``<= 0`` to ``> 0``.
+
+Robustness rules:
+
+* a tangency (double root with ``p <= 0`` on both sides) is not a crossing;
+* a root at ``s = 0`` is not a crossing when ``p`` is non-positive just after it
+  ("the condition holds with equality at s = 0");
+* roots use the cancellation-free form ``2C / (-B - sqrt(B^2 - 4AC))``.
+
+The function is vectorised: ``A``, ``B``, ``C`` broadcast against each other.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["first_crossing", "first_entry"]
+
+
+def first_crossing(A, B, C):
+    """Smallest ``s > 0`` where ``A s^2 + B s + C`` becomes positive; ``inf`` if never.
+
+    Returns 0 where the polynomial is already positive at (or just after) 0.
+
+    Examples
+    --------
+    >>> float(first_crossing(1.0, 0.0, -4.0))      # s^2 - 4: crosses at 2
+    2.0
+    >>> float(first_crossing(-1.0, 2.0, -1.0))     # -(s-1)^2: tangency, never
+    inf
+    >>> float(first_crossing(-1.0, 3.0, -2.0))     # -(s-1)(s-2): first root 1
+    1.0
+    >>> float(first_crossing(1.0, -1.0, 0.0))      # s(s-1): equality at 0, crosses at 1
+    1.0
+    """
+    A, B, C = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (A, B, C)))
+    out = np.full(A.shape, np.inf)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        disc = B * B - 4.0 * A * C
+        sq = np.sqrt(np.maximum(disc, 0.0))
+        neg = C < 0
+        # C < 0: a crossing exists iff A > 0, or A == 0 and B > 0, or A < 0, B > 0, disc > 0.
+        has = neg & ((A > 0) | ((A == 0) & (B > 0)) | ((A < 0) & (B > 0) & (disc > 0)))
+        stable = np.where(B >= 0, 2.0 * C / (-B - sq), (-B + sq) / (2.0 * A))
+        out = np.where(has, stable, out)
+        # C == 0: p = s (A s + B).
+        zero = C == 0
+        r0 = np.where((B < 0) & (A > 0), -B / A, np.inf)
+        r0 = np.where((B > 0) | ((B == 0) & (A > 0)), 0.0, r0)
+        out = np.where(zero, r0, out)
+        # C > 0 (or NaN): violated at s = 0.
+        out = np.where(~neg & ~zero, 0.0, out)
+    out = np.where(np.isfinite(out) & (out < 0), 0.0, out)
+    return out if out.ndim else out[()]
+
+
+def first_entry(A, B, C):
+    """Smallest ``s >= 0`` where ``A s^2 + B s + C <= 0``; ``inf`` if never.
+
+    Used for ``T1``: the first time ``||x(t) - nu 1||^2 - tol^2`` reaches 0.
+
+    >>> float(first_entry(1.0, -4.0, 3.0))   # (s-1)(s-3): enters at 1
+    1.0
+    >>> float(first_entry(1.0, 0.0, 1.0))
+    inf
+    """
+    A, B, C = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (A, B, C)))
+    out = first_crossing(-A, -B, -C)
+    # first_crossing of -p gives the first s where p < 0; p == 0 at a tangency counts here.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tangent = (A > 0) & (B < 0) & (B * B - 4 * A * C == 0)
+        out = np.where(tangent & ~np.isfinite(out), -B / (2 * A), out)
+    out = np.where(C <= 0, 0.0, out)
+    return out if out.ndim else out[()]

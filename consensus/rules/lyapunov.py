@@ -1,0 +1,106 @@
+"""The Lyapunov-derivative rule: Corollaries 1, 2 (event-triggered) and 3, 6 (self-triggered).
+
+Per SCC ``k`` (eq. tauk0.01; ``K = 1`` gives eq. event0.01):
+
+    |(x^k(t) - nu 1)^T Xi^k L^{k,k} (x^k(t_l) - x^k(t))| <= -gamma Q^k_3(t),
+    Q^k_3(t) = (x^k(t) - nu 1)^T Q^k (x^k(t) - nu 1).
+
+The printed self-triggered forms (event0.111) and (event0.211) are garbled
+(paper-notes items 3-4). Derived here from the condition itself: with
+``x(t_l + s) = x + s u``, ``e = x - nu 1`` and ``G = Xi^k L^{k,k}``, the left
+side is ``s |e^T G u + s u^T G u|`` and the right side is
+``-gamma (e^T Q e + 2 s u^T Q e + s^2 u^T Q u)``, so the absolute value splits
+into two quadratic conditions
+
+    (+/- u^T Q u + gamma u^T Q u) s^2 + (+/- e^T G u + 2 gamma u^T Q e) s + gamma e^T Q e <= 0
+
+(signs read with ``-`` then ``+`` for the two branches), and the next event is
+the first crossing of either.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ..roots import first_crossing
+from .base import GraphClass, Rule, block_forms
+from .monitor import monitored_interval
+
+__all__ = ["LyapunovRule", "Corollary1", "Corollary2", "Corollary3", "Corollary6"]
+
+
+@dataclass(frozen=True)
+class LyapunovRule(Rule):
+    """Lyapunov-derivative rule (Corollaries 1/2/3/6)."""
+
+    family: ClassVar[str] = "lyapunov"
+    monitoring: ClassVar[bool] = False
+    condition_tex: ClassVar[str] = (
+        r"\bigl|(x^k(t)-\nu\mathbf 1)^\top \Xi^k L^{k,k}(x^k(t_l)-x^k(t))\bigr|"
+        r"\le -\gamma\,(x^k(t)-\nu\mathbf 1)^\top Q^k (x^k(t)-\nu\mathbf 1)"
+    )
+
+    def next_interval(self, x, u, state):
+        g = self.gamma
+        if self.monitoring:
+            s = np.min(monitored_interval(self._violation, x, u, state), axis=0)
+            settled = state.settled(x - state.nu)
+        else:
+            _, uQu, uQe, eQe, eGu, settled, _, _ = block_forms(state, x, u)
+            s_minus = first_crossing((g - 1.0) * uQu, -eGu + 2 * g * uQe, g * eQe)
+            s_plus = first_crossing((g + 1.0) * uQu, eGu + 2 * g * uQe, g * eQe)
+            s = np.minimum(s_minus, s_plus)
+        s = np.where(settled, np.inf, s)
+        return float(np.min(s))
+
+    def _violation(self, xt, xk, state):
+        """eq. (tauk0.01), both signs of the absolute value: ``+/-lhs + gamma Q^k_3(t)``."""
+        e = xt - state.nu
+        lhs = state.block_sum(e * state.xi_local * (state.L_block @ (xk - xt)))
+        q3 = state.block_sum(e * state.xi_local * (state.L_block @ e))
+        return np.vstack([lhs + self.gamma * q3, -lhs + self.gamma * q3])
+
+
+@dataclass(frozen=True)
+class Corollary1(LyapunovRule):
+    id: ClassVar[str] = "cor1"
+    name: ClassVar[str] = "Lyapunov-derivative, event-triggered"
+    theorem: ClassVar[str] = "Corollary 1"
+    equation: ClassVar[str] = "(event0.01)"
+    mode: ClassVar[str] = "event-triggered"
+    requires: ClassVar[str] = GraphClass.STRONGLY_CONNECTED
+    monitoring: ClassVar[bool] = True
+    suggest: ClassVar[dict] = {"reducible": "cor2"}
+
+
+@dataclass(frozen=True)
+class Corollary2(LyapunovRule):
+    id: ClassVar[str] = "cor2"
+    name: ClassVar[str] = "Lyapunov-derivative, event-triggered, reducible"
+    theorem: ClassVar[str] = "Corollary 2"
+    equation: ClassVar[str] = "(event0.01r), (tauk0.01)"
+    mode: ClassVar[str] = "event-triggered"
+    monitoring: ClassVar[bool] = True
+
+
+@dataclass(frozen=True)
+class Corollary3(LyapunovRule):
+    id: ClassVar[str] = "cor3"
+    name: ClassVar[str] = "Lyapunov-derivative, self-triggered"
+    theorem: ClassVar[str] = "Corollary 3"
+    equation: ClassVar[str] = "(event0.111), derived from (event0.01)"
+    mode: ClassVar[str] = "self-triggered"
+    requires: ClassVar[str] = GraphClass.STRONGLY_CONNECTED
+    suggest: ClassVar[dict] = {"reducible": "cor6"}
+
+
+@dataclass(frozen=True)
+class Corollary6(LyapunovRule):
+    id: ClassVar[str] = "cor6"
+    name: ClassVar[str] = "Lyapunov-derivative, self-triggered, reducible"
+    theorem: ClassVar[str] = "Corollary 6"
+    equation: ClassVar[str] = "(event0.211), derived from (tauk0.01)"
+    mode: ClassVar[str] = "self-triggered"

@@ -1,0 +1,321 @@
+"""The one exact event loop.
+
+Between two triggering instants the control is held, so
+``x(t_k + s) = x(t_k) + s L x(t_k)`` exactly (eq. xs). The loop asks the rule
+for the exact interval to the next instant (a closed-form root), jumps
+there, and repeats. There is no time grid anywhere.
+
+It stops at ``t_end``, at consensus within ``tol`` (``T1``, found exactly as
+the first root of ``||x(t) - nu 1||^2 = tol^2`` on the current segment, plus
+an optional ``margin`` of time after it), or at ``max_events``; the result's
+``status`` says which. It never stalls:
+
+* an SCC whose disagreement ``max |x^k - nu|`` is below a round-off floor
+  (``1e4 eps`` times the state's scale) imposes no trigger -- without this,
+  round-off near agreement drives the intervals of the exact rules towards 0
+  (a numerical Zeno effect, seen on reducible graphs);
+* a run whose intervals stay below ``zeno_floor`` for ``zeno_patience``
+  events in a row stops with status ``"zeno"``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.linalg import expm
+from scipy.optimize import brentq
+from scipy.sparse.linalg import expm_multiply
+
+from .errors import ParameterError
+from .graph import Graph
+from .result import SimulationResult
+from .roots import first_entry
+from .rules import Rule, make_rule
+
+__all__ = ["simulate", "check_x0", "random_x0"]
+
+
+def random_x0(n_agents: int, seed=None, low: float = -5.0, high: float = 5.0) -> np.ndarray:
+    """``x(0) ~ U[low, high]^m`` (the paper's protocol: U[-5, 5])."""
+    return np.random.default_rng(seed).uniform(low, high, size=n_agents)
+
+
+def check_x0(x0, n_agents: int) -> np.ndarray:
+    """Validate an initial state: a finite vector with one value per agent."""
+    try:
+        x = np.asarray(x0, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"x0: values must be numbers, got {x0!r}") from None
+    if x.ndim != 1:
+        raise ParameterError(f"x0: must be a vector, got shape {x.shape}")
+    if len(x) != n_agents:
+        raise ParameterError(f"x0: has {len(x)} values but the graph has {n_agents} agents")
+    bad = np.flatnonzero(~np.isfinite(x))
+    if len(bad):
+        raise ParameterError(f"x0: value {int(bad[0]) + 1} is not finite ({x[bad[0]]})")
+    return x.copy()
+
+
+def _positive(name, v, allow_inf=False):
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name}: must be a positive number, got {v!r}") from None
+    if not (f > 0) or (not allow_inf and not np.isfinite(f)):
+        raise ParameterError(f"{name}: must be a positive finite number, got {v!r}")
+    return f
+
+
+def simulate(
+    graph: Graph,
+    rule: Rule | str,
+    x0=None,
+    *,
+    seed=None,
+    t_end: float = 50.0,
+    tol: float = 1e-4,
+    margin: float = 0.0,
+    max_events: int = 100_000,
+    record_agents=None,
+    record_every: int = 1,
+    zeno_floor: float | None = None,
+    zeno_patience: int = 25,
+    max_wall_time: float | None = None,
+    continuous_samples: int = 400,
+    **rule_params,
+) -> SimulationResult:
+    """Simulate system (mg2) under a triggering rule, exactly.
+
+    Parameters
+    ----------
+    graph : Graph
+    rule : Rule or str
+        A rule object, or a rule id (then ``rule_params`` such as ``gamma``
+        and ``a`` build it).
+    x0 : array_like, optional
+        Initial state; drawn from ``U[-5, 5]^m`` with ``seed`` when omitted.
+    t_end : float
+        Hard end of the run.
+    tol : float
+        Consensus tolerance of ``T1`` (paper: 1e-4).
+    margin : float
+        Keep running this long after ``T1`` (for plots).
+    max_events : int
+        Cap on the number of triggering instants.
+    record_agents : sequence of int, optional
+        Record only these agents' states (default: all).
+    record_every : int
+        Record every n-th event state (default 1, which keeps the trajectory exact).
+    zeno_floor, zeno_patience
+        Zeno detection: intervals below ``zeno_floor`` (default
+        ``1e-12 / max_i(-L_ii)``) for ``zeno_patience`` events in a row.
+    max_wall_time : float, optional
+        Wall-clock budget in seconds (status ``"budget"`` when exceeded).
+
+    Returns
+    -------
+    SimulationResult
+
+    Examples
+    --------
+    >>> from consensus.presets import example1, EXAMPLE1_X0
+    >>> res = simulate(example1(), "thm9", EXAMPLE1_X0, gamma=0.9)
+    >>> res.status, round(res.consensus_value, 4)    # Section 5: 1.6304
+    ('converged', 1.6304)
+    >>> bool(np.allclose(np.diff(res.event_times), 0.1))  # T0 = 0.1
+    True
+    """
+    if not isinstance(graph, Graph):
+        raise ParameterError(f"graph: expected a consensus Graph, got {type(graph).__name__}")
+    if isinstance(rule, str):
+        rule = make_rule(rule, **rule_params)
+    elif rule_params:
+        raise ParameterError(f"{next(iter(rule_params))}: give parameters to the rule object, not to simulate()")
+    m = graph.n_agents
+    x0 = random_x0(m, seed) if x0 is None else check_x0(x0, m)
+    t_end = _positive("t_end", t_end)
+    tol = _positive("tol", tol)
+    if margin < 0 or not np.isfinite(margin):
+        raise ParameterError(f"margin: must be >= 0, got {margin!r}")
+    if int(max_events) < 1:
+        raise ParameterError(f"max_events: must be >= 1, got {max_events!r}")
+    if int(record_every) < 1:
+        raise ParameterError(f"record_every: must be >= 1, got {record_every!r}")
+    agents = np.arange(m) if record_agents is None else np.asarray(record_agents, dtype=int)
+    if agents.ndim != 1 or np.any((agents < 0) | (agents >= m)):
+        raise ParameterError(f"record_agents: indices must lie in 0..{m - 1}")
+    state = rule.prepare(graph, x0)
+    extras = {"a": _a_values(rule, state)}
+    start = time.perf_counter()
+    if rule.mode == "continuous":
+        return _simulate_continuous(graph, rule, x0, state, t_end, tol, margin, agents,
+                                    continuous_samples, start, extras)
+
+    lap = graph.laplacian
+    nu = state.nu
+    has_nu = np.isfinite(nu)
+    d = graph.diagnostics
+    if zeno_floor is None:
+        zeno_floor = 1e-12 / max(d.max_in_degree, 1e-300)
+    every = int(record_every)
+
+    x = x0.copy()
+    t = 0.0
+    events = [0.0]
+    rec_t, rec_x = [0.0], [x0[agents].copy()]
+    T1 = np.nan
+    stop_at = t_end
+    tiny_run = 0
+    status = None
+    tol2 = tol * tol
+    if has_nu:
+        e0 = x0 - nu
+        if float(e0 @ e0) <= tol2:
+            T1 = 0.0
+            stop_at = min(stop_at, margin)
+    while True:
+        u = lap @ x
+        if stop_at <= t:  # consensus already met at this instant
+            t_fin, x_fin = t, x
+            status = "converged" if np.isfinite(T1) else "t_end"
+            break
+        tau = rule.next_interval(x, u, state)
+        if not tau >= 0:  # NaN
+            tau = 0.0
+        if has_nu and not np.isfinite(T1):
+            e = x - nu
+            s1 = float(first_entry(float(u @ u), 2.0 * float(e @ u), float(e @ e) - tol2))
+            if s1 <= min(tau, stop_at - t):
+                T1 = t + s1
+                stop_at = min(stop_at, T1 + margin)
+        if t + tau >= stop_at:
+            t_fin = stop_at
+            x_fin = x + (stop_at - t) * u
+            if np.isfinite(T1):
+                status = "converged"
+            elif np.isinf(tau) and has_nu:
+                status = "settled"
+            else:
+                status = "t_end"
+            break
+        x = x + tau * u
+        t = t + tau
+        events.append(t)
+        if len(events) % every == 0:
+            rec_t.append(t)
+            rec_x.append(x[agents].copy())
+        tiny_run = tiny_run + 1 if tau <= zeno_floor else 0
+        if tiny_run >= zeno_patience:
+            status, t_fin, x_fin = "zeno", t, x
+            break
+        if len(events) >= max_events:
+            status, t_fin, x_fin = "max_events", t, x
+            break
+        if max_wall_time is not None and (len(events) & 63) == 0 and \
+                time.perf_counter() - start > max_wall_time:
+            status, t_fin, x_fin = "budget", t, x
+            break
+    if rec_t[-1] != t_fin or len(rec_t) == 1:
+        rec_t.append(t_fin)
+        rec_x.append(x_fin[agents].copy())
+    message = _message(status, d, T1, tol, t_fin, len(events))
+    return SimulationResult(
+        graph=graph, rule=rule, x0=x0, consensus_value=nu,
+        event_times=np.asarray(events), times=np.asarray(rec_t), states=np.asarray(rec_x),
+        recorded_agents=agents, t_final=float(t_fin), x_final=np.asarray(x_fin),
+        status=status, message=message, T1=float(T1), tol=tol,
+        exact_record=(every == 1), wall_time=time.perf_counter() - start, extras=extras,
+    )
+
+
+def _a_values(rule, state):
+    if not rule.uses_a:
+        return None
+    from .rules.error_norm import resolve_a
+
+    return resolve_a(rule.a, state.diagnostics)
+
+
+def _message(status, d, T1, tol, t_fin, n_events):
+    if status == "converged":
+        msg = f"consensus within tol={tol:g} at T1={T1:.6g} after {n_events} triggering instants"
+    elif status == "t_end":
+        msg = f"reached t_end={t_fin:g} before consensus within tol={tol:g}"
+    elif status == "settled":
+        msg = (f"every SCC's disagreement fell below the round-off floor at t={t_fin:.6g} "
+               f"before tol={tol:g} was met (tol is below the state's numerical precision)")
+    elif status == "zeno":
+        msg = f"inter-event times collapsed towards 0 near t={t_fin:.6g} (Zeno behaviour)"
+    elif status == "max_events":
+        msg = f"stopped after max_events={n_events} triggering instants at t={t_fin:.6g}"
+    else:
+        msg = f"stopped by the wall-time budget at t={t_fin:.6g}"
+    if d.no_consensus_reason:
+        msg += "; consensus is not guaranteed: " + d.no_consensus_reason
+    return msg
+
+
+def _simulate_continuous(graph, rule, x0, state, t_end, tol, margin, agents, n_samples,
+                         start, extras):
+    """Continuous control (mg4): ``x(t) = expm(L t) x0`` (scipy's expm_multiply).
+
+    ``T1`` is bracketed on uniform samples of ``[0, t_end]`` and refined with
+    Brent's method on the exact ``||expm(L t) x0 - nu 1|| - tol``.
+    """
+    lap = graph.laplacian
+    nu = state.nu
+    T1 = np.nan
+    t_hi = t_end
+    if np.isfinite(nu):
+        def gap(t):
+            return float(np.linalg.norm(_expm_apply(lap, t, x0) - nu)) - tol
+
+        if gap(0.0) <= 0:
+            T1 = 0.0
+        else:
+            grid = np.linspace(0.0, t_end, 4001)
+            xs = _expm_samples(lap, x0, t_end, len(grid))
+            below = np.flatnonzero(np.linalg.norm(xs - nu, axis=1) <= tol)
+            if len(below):
+                j = int(below[0])
+                T1 = brentq(gap, grid[j - 1], grid[j], xtol=1e-14, rtol=4 * np.finfo(float).eps)
+        if np.isfinite(T1):
+            t_hi = min(t_end, T1 + margin) if margin > 0 else T1
+            t_hi = max(t_hi, 1e-12)
+    times = np.linspace(0.0, t_hi, n_samples)
+    xs = _expm_samples(lap, x0, t_hi, n_samples)
+    status = "converged" if np.isfinite(T1) else "t_end"
+    d = graph.diagnostics
+    return SimulationResult(
+        graph=graph, rule=rule, x0=x0, consensus_value=nu,
+        event_times=np.array([0.0]), times=times, states=xs[:, agents],
+        recorded_agents=agents, t_final=float(t_hi), x_final=xs[-1],
+        status=status, message=_message(status, d, T1, tol, t_hi, 0).replace(" after 0 triggering instants", ""),
+        T1=float(T1), tol=tol, exact_record=True, wall_time=time.perf_counter() - start,
+        extras=extras,
+    )
+
+
+def _expm_apply(lap, t, x0):
+    """``expm(L t) x0``: dense ``scipy.linalg.expm`` for small graphs, else expm_multiply."""
+    if sp.issparse(lap):
+        return expm_multiply(lap * t, x0)
+    return expm(lap * t) @ x0
+
+
+def _expm_samples(lap, x0, t_stop, num):
+    """``x(t_j) = expm(L t_j) x0`` on ``num`` uniform instants of ``[0, t_stop]``.
+
+    Dense graphs propagate with the exact one-sample propagator
+    ``E = expm(L dt)``; sparse graphs use ``expm_multiply``'s interval mode.
+    """
+    if sp.issparse(lap):
+        return expm_multiply(lap, x0, start=0.0, stop=t_stop, num=num, endpoint=True)
+    prop = expm(lap * (t_stop / (num - 1))).T
+    out = np.empty((num, len(x0)))
+    out[0] = x0
+    for j in range(1, num):
+        out[j] = out[j - 1] @ prop
+    return out
