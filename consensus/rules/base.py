@@ -37,6 +37,13 @@ class GraphClass:
     ANY = "any"
 
 
+_NEEDS = {
+    GraphClass.STRONGLY_CONNECTED: "a strongly connected graph",
+    GraphClass.SPANNING_TREE: "a graph with a spanning tree",
+    GraphClass.SYMMETRIC: "a symmetric (undirected), connected graph",
+}
+
+
 def check_gamma(gamma, name: str = "gamma") -> float:
     try:
         g = float(gamma)
@@ -153,7 +160,7 @@ class Rule(ABC):
         else:
             hint = self.suggest.get("asymmetric", "thm6 or thm9")
         raise RuleNotApplicableError(
-            f"rule {self.id} ({self.theorem}) needs a graph {self.requires}, but {why}; "
+            f"rule {self.id} ({self.theorem}) needs {_NEEDS[self.requires]}, but {why}; "
             f"use {hint} instead"
         )
 

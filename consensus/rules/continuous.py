@@ -21,7 +21,7 @@ class ContinuousControl(Rule):
     id: ClassVar[str] = "continuous"
     name: ClassVar[str] = "continuous control"
     family: ClassVar[str] = "continuous"
-    theorem: ClassVar[str] = "eq. (mg4)"
+    theorem: ClassVar[str] = "continuous control, eq. (mg4)"
     equation: ClassVar[str] = "(mg4)"
     mode: ClassVar[str] = "continuous"
     requires: ClassVar[str] = GraphClass.ANY

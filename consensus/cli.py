@@ -1,0 +1,238 @@
+"""Command-line interface: ``etc-consensus info | simulate | reproduce | serve``.
+
+Bad input gets one line on stderr naming what is wrong, and exit code 2;
+there is never a traceback. Run ``etc-consensus COMMAND --help`` for details.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from .errors import ConsensusError, ParameterError
+
+__all__ = ["main", "parse_graph_spec", "parse_vector"]
+
+_GENERATORS = {
+    "ring": "directed_ring", "star": "star", "tree": "random_spanning_tree_digraph",
+    "scc": "random_strongly_connected", "sym": "random_symmetric", "path": "path_graph",
+    "complete": "complete_graph",
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def parse_graph_spec(spec: str):
+    """``example1``, ``example2``, a generator ``NAME:N[:SEED]`` or a file path."""
+    from . import presets
+    from .io import read_graph
+
+    if spec in presets.PRESETS:
+        return presets.preset(spec)
+    head, _, rest = spec.partition(":")
+    if head in _GENERATORS and rest:
+        parts = rest.split(":")
+        try:
+            args = [int(p) for p in parts]
+        except ValueError:
+            raise ParameterError(f"--graph: generator arguments must be integers, got {rest!r}") from None
+        fn = getattr(presets, _GENERATORS[head])
+        if len(args) == 1:
+            return fn(args[0])
+        if len(args) == 2 and head in ("tree", "scc", "sym"):
+            return fn(args[0], seed=args[1])
+        raise ParameterError(f"--graph: {head} takes N or N:SEED")
+    return read_graph(spec)
+
+
+def parse_vector(text: str, name: str = "--x0") -> np.ndarray:
+    """Comma-separated numbers (negative ones included)."""
+    parts = [p.strip() for p in str(text).split(",") if p.strip()]
+    if not parts:
+        raise ParameterError(f"{name}: give comma-separated numbers, e.g. {name}=-1.5,2,0.3")
+    try:
+        return np.array([float(p) for p in parts])
+    except ValueError:
+        bad = next(p for p in parts if not _is_float(p))
+        raise ParameterError(f"{name}: {bad!r} is not a number") from None
+
+
+def _is_float(s):
+    try:
+        float(s)
+        return True
+    except ValueError:
+        return False
+
+
+def _parse_a(text):
+    if text is None or str(text).lower() == "auto":
+        return None
+    vals = parse_vector(text, "--a")
+    return float(vals[0]) if len(vals) == 1 else tuple(vals.tolist())
+
+
+def _gamma(text):
+    try:
+        return float(text)
+    except ValueError:
+        raise ParameterError(f"--gamma: {text!r} is not a number") from None
+
+
+def _build_parser():
+    p = _Parser(prog="etc-consensus",
+                description="Exact event-triggered consensus (Yi, Lu & Chen).")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def graph_args(q):
+        q.add_argument("--graph", required=True,
+                       help="example1, example2, NAME:N[:SEED] (ring, star, tree, scc, sym, path, "
+                            "complete) or a file (CSV matrix, edge list, GraphML, GML, JSON)")
+        q.add_argument("--kind", choices=["adjacency", "laplacian"],
+                       help="how to read a CSV matrix (default: detect)")
+        q.add_argument("--gamma", default="0.9", help="gamma in (0, 1) (default 0.9)")
+        q.add_argument("--a", default=None, help="a (or a^1,a^2,... per SCC), default 'auto'")
+        q.add_argument("--json", action="store_true", help="print one JSON object")
+
+    q = sub.add_parser("info", help="graph diagnostics")
+    graph_args(q)
+
+    q = sub.add_parser("simulate", help="simulate one rule exactly")
+    graph_args(q)
+    q.add_argument("--rule", required=True, help="rule id: thm1, thm5, cor3, thm6, thm9, ...")
+    q.add_argument("--x0", default=None, help="initial state, e.g. --x0=-1.5,2,0.3,4")
+    q.add_argument("--seed", type=int, default=None, help="draw x0 ~ U[-5,5]^m with this seed")
+    q.add_argument("--t-end", default="50", help="end time (default 50)")
+    q.add_argument("--tol", default="1e-4", help="consensus tolerance of T1 (default 1e-4)")
+    q.add_argument("--max-events", type=int, default=100_000)
+    q.add_argument("--csv", default=None, metavar="FILE", help="write event times and states")
+
+    q = sub.add_parser("reproduce", help="reproduce Table N of Section 5")
+    q.add_argument("--table", required=True, help="1, 2, 3, 4 or 5")
+    q.add_argument("--runs", type=int, default=50)
+    q.add_argument("--seed", type=int, default=0)
+    q.add_argument("--format", choices=["text", "csv", "json", "latex"], default="text")
+
+    q = sub.add_parser("serve", help="start the dashboard")
+    q.add_argument("--host", default="127.0.0.1")
+    q.add_argument("--port", type=int, default=8050)
+    q.add_argument("--debug", action="store_true")
+    return p
+
+
+def _fix_negative_values(argv):
+    """Let ``--x0 -1,2`` work like ``--x0=-1,2`` (argparse reads -1,2 as an option)."""
+    out, i = [], 0
+    while i < len(argv):
+        tok = argv[i]
+        if tok in ("--x0", "--a", "--gamma") and i + 1 < len(argv) and argv[i + 1].startswith("-") \
+                and _is_float(argv[i + 1].split(",")[0]):
+            out.append(f"{tok}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
+
+
+def _cmd_info(args):
+    g = parse_graph_spec(args.graph) if not args.kind else _read_kind(args)
+    gamma = _gamma(args.gamma)
+    from .rules.base import check_gamma
+    from .rules.error_norm import resolve_a
+
+    check_gamma(gamma, "--gamma")
+    a = _parse_a(args.a)
+    d = g.diagnostics
+    if d.has_spanning_tree and a is not None:
+        resolve_a(a, d)
+    summary = d.summary(gamma, a if not isinstance(a, tuple) else None)
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    from .report import format_info
+
+    print(format_info(g, summary))
+    return 0
+
+
+def _read_kind(args):
+    from .io import read_graph
+
+    return read_graph(args.graph, kind=args.kind)
+
+
+def _cmd_simulate(args):
+    from .rules import make_rule
+    from .simulate import simulate
+
+    g = parse_graph_spec(args.graph) if not args.kind else _read_kind(args)
+    rule = make_rule(args.rule, gamma=_gamma(args.gamma), a=_parse_a(args.a))
+    x0 = parse_vector(args.x0) if args.x0 is not None else None
+    try:
+        t_end, tol = float(args.t_end), float(args.tol)
+    except ValueError:
+        raise ParameterError("--t-end/--tol: must be numbers") from None
+    seed = args.seed if args.seed is not None else (0 if x0 is None else None)
+    res = simulate(g, rule, x0, seed=seed, t_end=t_end, tol=tol, max_events=args.max_events)
+    if args.csv:
+        try:
+            res.to_dataframe().to_csv(args.csv, index=False)
+        except OSError as exc:
+            raise ParameterError(f"--csv: cannot write {args.csv} ({exc.strerror})") from None
+    if args.json:
+        print(json.dumps(res.to_dict()))
+        return 0
+    from .report import format_result
+
+    print(format_result(res))
+    return 0
+
+
+def _cmd_reproduce(args):
+    from .experiments import reproduce_table
+    from .paper import table_spec
+    from .report import format_table
+
+    spec = table_spec(args.table)
+    if args.runs < 1:
+        raise ParameterError(f"--runs: must be >= 1, got {args.runs}")
+    df = reproduce_table(int(args.table), runs=args.runs, seed=args.seed)
+    print(format_table(df, spec, args.format, runs=args.runs, seed=args.seed))
+    return 0
+
+
+def _cmd_serve(args):
+    from app.server import run
+
+    run(host=args.host, port=args.port, debug=args.debug)
+    return 0
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = _build_parser()
+    args = parser.parse_args(_fix_negative_values(argv))
+    handler = {"info": _cmd_info, "simulate": _cmd_simulate,
+               "reproduce": _cmd_reproduce, "serve": _cmd_serve}[args.command]
+    try:
+        return handler(args)
+    except ConsensusError as exc:
+        print(f"etc-consensus: error: {exc}", file=sys.stderr)
+        return 2
+    except (OSError, MemoryError) as exc:
+        print(f"etc-consensus: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("etc-consensus: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,387 @@
+"""Reading and writing graph files, safely.
+
+Formats (``format=`` or detected from the file name and content):
+
+========== ============================================================
+``csv``    matrix, plain numbers, no header, one row per agent, in the
+           paper's convention; adjacency vs Laplacian is detected (zero
+           diagonal vs zero row sums) unless ``kind=`` says which
+``edgelist`` CSV with a ``source,target[,weight]`` header; source -> target
+           means the target listens to the source
+``graphml`` GraphML, parsed only after a hardened parser (defusedxml) has
+           refused DTDs and entities (billion laughs, external entities)
+``gml``    GML
+``json``   networkx node-link JSON, or ``{"adjacency": [[...]]}`` /
+           ``{"laplacian": [[...]]}``
+========== ============================================================
+
+Nothing read is executed or unpickled. Every failure is a
+:class:`~consensus.errors.GraphFormatError` (or another
+:class:`~consensus.errors.GraphError`) whose message names the source and
+the problem.
+"""
+
+from __future__ import annotations
+
+import csv
+import io as _io
+import json
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+
+from .errors import GraphError, GraphFormatError, LimitExceededError
+from .graph import MAX_AGENTS, Graph
+
+__all__ = ["read_graph", "load_graph", "dumps_graph", "write_graph", "FORMATS",
+           "MAX_FILE_BYTES", "MAX_JSON_DEPTH", "detect_format"]
+
+FORMATS = ("csv", "edgelist", "graphml", "gml", "json")
+#: Largest graph file read (bytes).
+MAX_FILE_BYTES = 5 * 1024 * 1024
+#: Deepest JSON nesting accepted.
+MAX_JSON_DEPTH = 20
+_EXT = {".csv": "csv", ".txt": "csv", ".graphml": "graphml", ".xml": "graphml",
+        ".gml": "gml", ".json": "json"}
+
+
+def read_graph(path, format: str | None = None, kind: str | None = None,
+               max_bytes: int = MAX_FILE_BYTES) -> Graph:
+    """Read a graph file (see the module doc for the formats).
+
+    Raises
+    ------
+    GraphFormatError
+        Missing, unreadable, too large, malformed or unsafe file.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise GraphFormatError(f"{path}: no such file")
+    if not p.is_file():
+        raise GraphFormatError(f"{path}: not a regular file")
+    size = p.stat().st_size
+    if size > max_bytes:
+        raise LimitExceededError(f"{path}: file is {size} bytes, beyond the cap of {max_bytes}")
+    try:
+        data = p.read_bytes()
+    except OSError as exc:
+        raise GraphFormatError(f"{path}: cannot read ({exc.strerror})") from None
+    g = load_graph(data, filename=p.name, format=format, kind=kind, max_bytes=max_bytes)
+    return g if g.name else g.with_(name=p.stem)
+
+
+def detect_format(filename: str | None, text: str) -> str:
+    """Guess the format from the extension, else from the content."""
+    if filename:
+        ext = Path(filename).suffix.lower()
+        if ext in _EXT:
+            fmt = _EXT[ext]
+            if fmt == "csv" and _looks_like_edgelist(text):
+                return "edgelist"
+            return fmt
+    head = text.lstrip()[:200].lower()
+    if head.startswith("<"):
+        return "graphml"
+    if head.startswith("{") or head.startswith("["):
+        return "json"
+    if head.startswith("graph") or "graph [" in head:
+        return "gml"
+    return "edgelist" if _looks_like_edgelist(text) else "csv"
+
+
+def _looks_like_edgelist(text: str) -> bool:
+    first = text.lstrip().splitlines()[0].lower() if text.strip() else ""
+    return "source" in first and "target" in first
+
+
+def load_graph(data: bytes | str, filename: str | None = None, format: str | None = None,
+               kind: str | None = None, max_bytes: int = MAX_FILE_BYTES) -> Graph:
+    """Parse a graph from bytes or text (an upload, say).
+
+    >>> load_graph(b"0,1\\n1,0\\n").laplacian
+    array([[-1.,  1.],
+           [ 1., -1.]])
+    """
+    where = filename or "input"
+    if isinstance(data, str):
+        data = data.encode("utf-8")
+    if len(data) > max_bytes:
+        raise LimitExceededError(f"{where}: {len(data)} bytes is beyond the cap of {max_bytes}")
+    if not data.strip():
+        raise GraphFormatError(f"{where}: file is empty")
+    if b"\x00" in data:
+        raise GraphFormatError(f"{where}: binary data, not a text graph file")
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise GraphFormatError(f"{where}: not UTF-8 text (byte {exc.start})") from None
+    fmt = (format or detect_format(filename, text)).lower()
+    if fmt not in FORMATS:
+        raise GraphFormatError(f"{where}: unknown format {fmt!r}; choose one of {', '.join(FORMATS)}")
+    if kind is not None and kind not in ("adjacency", "laplacian"):
+        raise GraphFormatError(f"kind: must be 'adjacency' or 'laplacian', got {kind!r}")
+    try:
+        if fmt == "csv":
+            return _read_matrix_csv(text, where, kind)
+        if fmt == "edgelist":
+            return _read_edgelist(text, where)
+        if fmt == "graphml":
+            return _read_graphml(text, where)
+        if fmt == "gml":
+            return _read_gml(text, where)
+        return _read_json(text, where, kind)
+    except GraphError as exc:
+        msg = str(exc)
+        if not msg.startswith(where):
+            msg = f"{where}: {msg}"
+        raise type(exc)(msg) from None
+    except RecursionError:
+        raise GraphFormatError(f"{where}: nesting is too deep") from None
+
+
+# ---------------------------------------------------------------- CSV
+def _cells(text):
+    rows = []
+    for r in csv.reader(_io.StringIO(text)):
+        r = [c.strip() for c in r]
+        if not r or all(c == "" for c in r):
+            continue
+        if r[0].startswith("#"):
+            continue
+        rows.append(r)
+    return rows
+
+
+def _number(cell, row, col, where):
+    try:
+        return float(cell)
+    except ValueError:
+        raise GraphFormatError(f"{where}: row {row + 1}, column {col + 1}: {cell!r} is not a number") from None
+
+
+def _read_matrix_csv(text, where, kind):
+    rows = _cells(text)
+    if not rows:
+        raise GraphFormatError(f"{where}: no rows")
+    n = len(rows)
+    if n > MAX_AGENTS:
+        raise LimitExceededError(f"{where}: {n} agents is beyond the cap of {MAX_AGENTS}")
+    width = len(rows[0])
+    for i, r in enumerate(rows):
+        if len(r) != width:
+            raise GraphFormatError(
+                f"{where}: row {i + 1} has {len(r)} values but row 1 has {width} "
+                "(ragged or truncated matrix)")
+    if width != n:
+        raise GraphFormatError(f"{where}: matrix must be square, got {n} rows x {width} columns")
+    mat = np.array([[_number(c, i, j, where) for j, c in enumerate(r)] for i, r in enumerate(rows)])
+    return _from_matrix(mat, where, kind)
+
+
+def _from_matrix(mat, where, kind):
+    mat = np.asarray(mat, dtype=float)
+    if kind is None:
+        kind = _detect_kind(mat, where)
+    if kind == "adjacency":
+        return Graph.from_adjacency(mat)
+    return Graph.from_laplacian(mat)
+
+
+def _detect_kind(mat, where):
+    if mat.ndim != 2 or mat.shape[0] != mat.shape[1]:
+        return "adjacency"  # let the Graph constructor name the shape problem
+    diag = np.diag(mat)
+    if np.all(diag == 0):
+        return "adjacency"
+    rowsum = mat.sum(axis=1)
+    if np.all(diag <= 0) and np.all(np.abs(rowsum) <= 1e-9 * (np.abs(mat).sum(axis=1) + 1)):
+        return "laplacian"
+    i = int(np.flatnonzero(diag != 0)[0])
+    raise GraphError(
+        f"{where}: neither an adjacency matrix (diagonal entry {i + 1} is {diag[i]:g}, a self-loop) "
+        "nor a Laplacian (rows do not all sum to zero); pass kind='adjacency' or 'laplacian'")
+
+
+def _read_edgelist(text, where):
+    rows = _cells(text)
+    if not rows:
+        raise GraphFormatError(f"{where}: no rows")
+    header = [c.lower() for c in rows[0]]
+    if "source" in header and "target" in header:
+        si, ti = header.index("source"), header.index("target")
+        wi = header.index("weight") if "weight" in header else None
+        body = rows[1:]
+    else:
+        si, ti, wi = 0, 1, 2 if len(rows[0]) >= 3 else None
+        body = rows
+    labels, edges = [], []
+    seen = {}
+    for k, r in enumerate(body):
+        need = max(si, ti, wi if wi is not None else 0) + 1
+        if len(r) < need:
+            raise GraphFormatError(f"{where}: line {k + 2}: expected {need} fields, got {len(r)}")
+        s, t = r[si], r[ti]
+        w = _number(r[wi], k + 1, wi, where) if wi is not None else 1.0
+        for v in (s, t):
+            if v not in seen:
+                seen[v] = len(labels)
+                labels.append(v)
+        edges.append((s, t, w))
+    if not labels:
+        raise GraphFormatError(f"{where}: the edge list has no edges (0 agents)")
+    if len(labels) > MAX_AGENTS:
+        raise LimitExceededError(f"{where}: {len(labels)} agents is beyond the cap of {MAX_AGENTS}")
+    if all(_is_int(v) for v in labels):
+        order = sorted(labels, key=lambda v: int(v))
+        labels = order
+    return Graph.from_edges(edges, labels=labels)
+
+
+def _is_int(v):
+    try:
+        int(v)
+        return True
+    except ValueError:
+        return False
+
+
+# ---------------------------------------------------------------- XML / GML / JSON
+def _read_graphml(text, where):
+    import defusedxml.ElementTree as safe_et
+    from defusedxml import DefusedXmlException
+
+    try:
+        safe_et.fromstring(text.encode("utf-8"), forbid_dtd=True, forbid_entities=True,
+                           forbid_external=True)
+    except DefusedXmlException as exc:
+        raise GraphFormatError(f"{where}: unsafe XML refused ({type(exc).__name__}: "
+                               "DTDs and entities are not allowed)") from None
+    except Exception as exc:  # ParseError
+        raise GraphFormatError(f"{where}: malformed XML ({exc})") from None
+    try:
+        g = nx.parse_graphml(text)
+    except Exception as exc:
+        raise GraphFormatError(f"{where}: not valid GraphML ({exc})") from None
+    return _from_nx(g, where)
+
+
+def _read_gml(text, where):
+    try:
+        g = nx.parse_gml(text.splitlines(), label="label")
+    except Exception:
+        try:
+            g = nx.parse_gml(text.splitlines(), label="id")
+        except Exception as exc:
+            raise GraphFormatError(f"{where}: not valid GML ({exc})") from None
+    return _from_nx(g, where)
+
+
+def _from_nx(g, where):
+    if g.is_multigraph():
+        pairs = [(u, v) for u, v, _ in g.edges(keys=True)]
+        dup = next((p for p in pairs if pairs.count(p) > 1), None)
+        raise GraphFormatError(f"{where}: duplicate edge {dup[0]!r} -> {dup[1]!r}")
+    if g.number_of_nodes() > MAX_AGENTS:
+        raise LimitExceededError(f"{where}: {g.number_of_nodes()} agents is beyond the cap of {MAX_AGENTS}")
+    for u, v, d in g.edges(data=True):
+        w = d.get("weight", 1.0)
+        try:
+            float(w)
+        except (TypeError, ValueError):
+            raise GraphFormatError(f"{where}: edge {u!r} -> {v!r}: weight {w!r} is not a number") from None
+    return Graph.from_networkx(g)
+
+
+def _depth(obj):
+    depth, stack = 0, [(obj, 1)]
+    while stack:
+        o, d = stack.pop()
+        depth = max(depth, d)
+        if depth > MAX_JSON_DEPTH:
+            return depth
+        if isinstance(o, dict):
+            stack.extend((v, d + 1) for v in o.values())
+        elif isinstance(o, list):
+            stack.extend((v, d + 1) for v in o)
+    return depth
+
+
+def _read_json(text, where, kind):
+    try:
+        data = json.loads(text)
+    except RecursionError:
+        raise GraphFormatError(f"{where}: JSON nesting is too deep") from None
+    except json.JSONDecodeError as exc:
+        raise GraphFormatError(f"{where}: invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}") from None
+    if _depth(data) > MAX_JSON_DEPTH:
+        raise GraphFormatError(f"{where}: JSON nesting deeper than {MAX_JSON_DEPTH} levels")
+    if not isinstance(data, dict):
+        raise GraphFormatError(f"{where}: expected a JSON object (node-link graph), got {type(data).__name__}")
+    for key in ("adjacency", "laplacian"):
+        if key in data:
+            mat = data[key]
+            if not isinstance(mat, list) or not all(isinstance(r, list) for r in mat):
+                raise GraphFormatError(f"{where}: {key!r} must be a list of rows")
+            width = {len(r) for r in mat}
+            if len(width) > 1:
+                raise GraphFormatError(f"{where}: {key!r} rows have different lengths (ragged matrix)")
+            try:
+                arr = np.array(mat, dtype=float)
+            except (TypeError, ValueError):
+                raise GraphFormatError(f"{where}: {key!r} has cells that are not numbers") from None
+            labels = data.get("labels") or ()
+            g = _from_matrix(arr, where, kind or key)
+            return g.with_(labels=labels) if labels else g
+    if "nodes" not in data:
+        raise GraphFormatError(f"{where}: JSON has neither 'nodes' (node-link) nor 'adjacency'/'laplacian'")
+    edges_key = "links" if "links" in data else "edges"
+    try:
+        g = nx.node_link_graph(data, directed=bool(data.get("directed", True)),
+                               multigraph=bool(data.get("multigraph", False)), edges=edges_key)
+    except Exception as exc:
+        raise GraphFormatError(f"{where}: not a node-link graph ({type(exc).__name__}: {exc})") from None
+    return _from_nx(g, where)
+
+
+# ---------------------------------------------------------------- writing
+def dumps_graph(graph: Graph, format: str = "csv") -> str:
+    """Serialise a graph as text in one of :data:`FORMATS` (round-trips with :func:`load_graph`)."""
+    fmt = format.lower()
+    if fmt == "csv":
+        adj = graph.adjacency
+        adj = adj.toarray() if hasattr(adj, "toarray") else adj
+        return "\n".join(",".join(repr(float(v)) for v in row) for row in adj) + "\n"
+    if fmt == "edgelist":
+        lines = ["source,target,weight"]
+        lines += [f"{graph.labels[s]},{graph.labels[t]},{w!r}" for s, t, w in graph.edges()]
+        return "\n".join(lines) + "\n"
+    g = _labelled_nx(graph)
+    if fmt == "graphml":
+        return "\n".join(nx.generate_graphml(g))
+    if fmt == "gml":
+        return "\n".join(nx.generate_gml(g)) + "\n"
+    if fmt == "json":
+        data = nx.node_link_data(g, edges="links")
+        return json.dumps(data, indent=1)
+    raise GraphFormatError(f"format: unknown format {format!r}; choose one of {', '.join(FORMATS)}")
+
+
+def _labelled_nx(graph):
+    g = nx.DiGraph()
+    for lab in graph.labels:
+        attrs = {}
+        if lab in graph.positions:
+            attrs = {"x": float(graph.positions[lab][0]), "y": float(graph.positions[lab][1])}
+        g.add_node(lab, **attrs)
+    for s, t, w in graph.edges():
+        g.add_edge(graph.labels[s], graph.labels[t], weight=float(w))
+    return g
+
+
+def write_graph(graph: Graph, path, format: str | None = None) -> Path:
+    """Write ``graph`` to ``path`` (format from the extension unless given)."""
+    p = Path(path)
+    fmt = format or _EXT.get(p.suffix.lower(), "csv")
+    p.write_text(dumps_graph(graph, fmt), encoding="utf-8")
+    return p

@@ -1,0 +1,135 @@
+"""Plain-text, CSV, JSON and LaTeX (booktabs) renderings of diagnostics, runs and tables.
+
+Shared by the CLI and the dashboard's export panel; no computing happens here.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pandas as pd
+
+__all__ = ["format_info", "format_result", "format_table", "latex_booktabs", "table_json"]
+
+
+def _f(v, digits=4):
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "/"
+    if isinstance(v, float):
+        return f"{v:.{digits}f}" if abs(v) >= 10 ** -digits or v == 0 else f"{v:.3g}"
+    return str(v)
+
+
+def format_info(graph, s: dict) -> str:
+    lines = [f"graph       {graph.name or '(unnamed)'}: {s['n_agents']} agents, {s['n_edges']} links",
+             f"class       {s['graph_class']}"]
+    labels = graph.labels
+    sccs = " < ".join("{" + ",".join(labels[i] for i in c) + "}" for c in s["sccs"])
+    lines.append(f"SCCs (PF)   {sccs}   (root last)")
+    if s["no_consensus_reason"]:
+        lines.append(f"WARNING     {s['no_consensus_reason']}")
+    else:
+        lines.append("xi          " + ", ".join(f"{v:.4f}" for v in s["xi"]))
+        lines.append(f"lambda2     {s['lambda2']:.6g}    lambda_m {s['lambda_m']:.6g}")
+        lines.append(f"beta_m      {s['beta_m']:.6g}    mu_m {s['mu_m']:.6g}")
+        lines.append(f"a default   {s['a_default']:.6g}    admissible 0 < a < {s['a_range'][1]:.6g}")
+        if len(s["a_k"]) > 1:
+            lines.append("a^k         " + ", ".join(f"{v:.4f}" for v in s["a_k"]))
+        lines.append(f"tau0        {_f(s['tau0'])}   (Theorem 2, gamma={s['gamma']:g}, a={s['a']:.4g})")
+    lines.append(f"T0          {s['T0']:.6g}   (Theorem 9, gamma={s['gamma']:g})")
+    lines.append(f"symmetric   {s['symmetric']}")
+    return "\n".join(lines)
+
+
+def format_result(res) -> str:
+    m = res.metrics
+    lines = [f"rule        {res.rule.id} ({res.rule.theorem}, {res.rule.mode}), gamma={res.rule.gamma:g}",
+             f"status      {res.status}: {res.message}",
+             f"consensus   {_f(res.consensus_value, 6)}",
+             f"T1          {_f(m.T1, 6)}",
+             f"events      {m.n_events} up to T1 ({res.n_events_total} in the run)",
+             f"interval    min {_f(m.min_interval, 6)}  mean {_f(m.mean_interval, 6)}  max {_f(m.max_interval, 6)}"]
+    return "\n".join(lines)
+
+
+_HEAD = {"gamma": "gamma", "rule": "rule", "tau0": "tau0", "min_interval": "min interval",
+         "n_events": "events", "T1": "T1"}
+_TEX = {"gamma": r"$\gamma$", "rule": "rule", "tau0": r"$\tau_0$", "min_interval": "min interval",
+        "n_events": "events", "T1": r"$T_1$"}
+
+
+def _keys(df):
+    first = "gamma" if "gamma" in df.columns else "rule"
+    return first, [k for k in ("tau0", "min_interval", "n_events", "T1") if k in df.columns]
+
+
+def format_table(df: pd.DataFrame, spec: dict, fmt: str = "text", runs: int = 50, seed=0) -> str:
+    """Render a reproduced table (``ours``, ``paper``, ``diff`` per column)."""
+    if fmt == "csv":
+        return df.to_csv(index=False).rstrip("\n")
+    if fmt == "json":
+        return table_json(df)
+    if fmt == "latex":
+        return latex_booktabs(df, spec["caption"] + f"; ours: mean of {runs} runs, seed {seed}")
+    first, keys = _keys(df)
+    head = [_HEAD[first]] + [f"{_HEAD[k]} (ours | paper | diff)" for k in keys]
+    rows = []
+    for _, r in df.iterrows():
+        cells = [_f(r[first], 1) if first == "gamma" else str(r[first])]
+        for k in keys:
+            cells.append(f"{_f(r[k])} | {_f(r['paper_' + k])} | {_signed(r['diff_' + k])}")
+        rows.append(cells)
+    widths = [max(len(h), *(len(c[i]) for c in rows)) for i, h in enumerate(head)]
+    out = [spec["caption"] + f"  [ours: mean of {runs} runs, seed {seed}]",
+           "  ".join(h.ljust(w) for h, w in zip(head, widths)),
+           "  ".join("-" * w for w in widths)]
+    out += ["  ".join(c.ljust(w) for c, w in zip(cells, widths)) for cells in rows]
+    return "\n".join(out)
+
+
+def _signed(v):
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "/"
+    return f"{v:+.4f}"
+
+
+def table_json(df: pd.DataFrame) -> str:
+    """One JSON object per row; ``None`` for the paper's "/" cells."""
+    recs = []
+    for rec in df.to_dict(orient="records"):
+        recs.append({k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                     for k, v in rec.items()})
+    return json.dumps(recs)
+
+
+def latex_booktabs(df: pd.DataFrame, caption: str = "") -> str:
+    """A booktabs ``tabular`` with ours and the paper's value side by side."""
+    first, keys = _keys(df)
+    cols = "l" + "rr" * len(keys)
+    head1 = " & ".join([""] + [rf"\multicolumn{{2}}{{c}}{{{_TEX[k]}}}" for k in keys])
+    rule = "".join(rf"\cmidrule(lr){{{2 + 2 * i}-{3 + 2 * i}}}" for i in range(len(keys)))
+    head2 = " & ".join([_TEX[first]] + ["ours", "paper"] * len(keys))
+    body = []
+    for _, r in df.iterrows():
+        cells = [_f(r[first], 1) if first == "gamma" else _tex_rule(r[first])]
+        for k in keys:
+            d = 2 if k == "n_events" else 4
+            cells += [_f(r[k], d), _f(r["paper_" + k], d)]
+        body.append(" & ".join(cells) + r" \\")
+    lines = [r"\begin{table}[htbp]", r"\centering", rf"\begin{{tabular}}{{{cols}}}", r"\toprule",
+             head1 + r" \\", rule, head2 + r" \\", r"\midrule", *body, r"\bottomrule",
+             r"\end{tabular}"]
+    if caption:
+        lines.append(rf"\caption{{{caption}}}")
+    lines.append(r"\end{table}")
+    return "\n".join(lines).replace("/ ", "-- ").replace("& / ", "& -- ")
+
+
+def _tex_rule(rule_id):
+    from .rules import RULES
+
+    cls = RULES.get(rule_id)
+    if cls is None:
+        return str(rule_id)
+    return "continuous control" if cls.mode == "continuous" else cls.theorem
