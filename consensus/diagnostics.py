@@ -161,8 +161,11 @@ class Diagnostics:
         """SCCs in PF order (eq. PF): each listens only to later ones; roots last."""
         cond = self._condensation
         members = {c: sorted(cond.nodes[c]["members"]) for c in cond.nodes}
-        topo = list(nx.lexicographical_topological_sort(cond, key=lambda c: members[c][0]))
-        return tuple(np.array(members[c], dtype=int) for c in reversed(topo))
+        # Followers before the SCCs they listen to: a topological order of the
+        # reversed condensation, lowest agent index first among the free ones.
+        order = nx.lexicographical_topological_sort(cond.reverse(copy=False),
+                                                    key=lambda c: members[c][0])
+        return tuple(np.array(members[c], dtype=int) for c in order)
 
     @cached_property
     def permutation(self) -> np.ndarray:

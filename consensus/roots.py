@@ -17,9 +17,12 @@ The function is vectorised: ``A``, ``B``, ``C`` broadcast against each other.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-__all__ = ["first_crossing", "first_entry"]
+__all__ = ["first_crossing", "first_entry", "first_crossing_scalar", "first_entry_scalar",
+           "min_first_crossing"]
 
 
 def first_crossing(A, B, C):
@@ -77,3 +80,53 @@ def first_entry(A, B, C):
         out = np.where(tangent & ~np.isfinite(out), -B / (2 * A), out)
     out = np.where(C <= 0, 0.0, out)
     return out if out.ndim else out[()]
+
+
+def first_crossing_scalar(A: float, B: float, C: float) -> float:
+    """:func:`first_crossing` for one quadratic, in plain floats (the per-event hot path)."""
+    if C < 0:
+        if A > 0 or (A == 0 and B > 0) or (A < 0 and B > 0):
+            disc = B * B - 4.0 * A * C
+            if A < 0 and disc <= 0:
+                return math.inf  # tangency or no real root: never crosses
+            sq = math.sqrt(max(disc, 0.0))
+            r = 2.0 * C / (-B - sq) if B >= 0 else (-B + sq) / (2.0 * A)
+            return max(r, 0.0)
+        return math.inf
+    if C == 0:
+        if B > 0 or (B == 0 and A > 0):
+            return 0.0
+        if B < 0 and A > 0:
+            return -B / A
+        return math.inf
+    return 0.0  # violated at s = 0 (or NaN)
+
+
+def first_entry_scalar(A: float, B: float, C: float) -> float:
+    """:func:`first_entry` for one quadratic, in plain floats."""
+    if C <= 0:
+        return 0.0
+    r = first_crossing_scalar(-A, -B, -C)
+    if math.isinf(r) and A > 0 and B < 0 and B * B - 4 * A * C == 0:
+        return -B / (2 * A)
+    return r
+
+
+def min_first_crossing(A, B, C, skip=None) -> float:
+    """``min_k`` of the first crossings of per-SCC quadratics, ignoring ``skip[k]``.
+
+    Loops in plain floats for a handful of SCCs and vectorises beyond.
+    """
+    A, B, C = np.asarray(A, dtype=float), np.asarray(B, dtype=float), np.asarray(C, dtype=float)
+    if A.size <= 16:
+        best = math.inf
+        a, b, c = A.ravel().tolist(), B.ravel().tolist(), C.ravel().tolist()
+        sk = [False] * len(a) if skip is None else np.broadcast_to(skip, A.shape).ravel().tolist()
+        for k in range(len(a)):
+            if not sk[k]:
+                best = min(best, first_crossing_scalar(a[k], b[k], c[k]))
+        return best
+    s = first_crossing(A, B, C)
+    if skip is not None:
+        s = np.where(skip, np.inf, s)
+    return float(np.min(s)) if s.size else math.inf

@@ -31,7 +31,7 @@ from scipy.sparse.linalg import expm_multiply
 from .errors import ParameterError
 from .graph import Graph
 from .result import SimulationResult
-from .roots import first_entry
+from .roots import first_entry_scalar
 from .rules import Rule, make_rule
 
 __all__ = ["simulate", "check_x0", "random_x0"]
@@ -186,7 +186,7 @@ def simulate(
             tau = 0.0
         if has_nu and not np.isfinite(T1):
             e = x - nu
-            s1 = float(first_entry(float(u @ u), 2.0 * float(e @ u), float(e @ e) - tol2))
+            s1 = first_entry_scalar(float(u @ u), 2.0 * float(e @ u), float(e @ e) - tol2)
             if s1 <= min(tau, stop_at - t):
                 T1 = t + s1
                 stop_at = min(stop_at, T1 + margin)

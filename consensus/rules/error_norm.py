@@ -24,7 +24,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..errors import ParameterError
-from ..roots import first_crossing
+from ..roots import min_first_crossing
 from .base import GraphClass, Rule, base_state, block_forms
 from .monitor import monitored_interval
 
@@ -102,14 +102,13 @@ class ErrorNormRule(Rule):
 
     def next_interval(self, x, u, state):
         if self.monitoring:
-            s = monitored_interval(_violation, x, u, state)[0]
+            coeffs = monitored_interval(_violation, x, u, state)
             settled = state.settled(x - state.nu)
         else:
             uu, uQu, uQe, eQe, _, settled, _, _ = block_forms(state, x, u)
             psi = state.params
-            s = first_crossing(uu + psi * uQu, 2.0 * psi * uQe, psi * eQe)
-        s = np.where(settled, np.inf, s)
-        return float(np.min(s))
+            coeffs = (uu + psi * uQu, 2.0 * psi * uQe, psi * eQe)
+        return min_first_crossing(*coeffs, skip=settled)
 
 
 def _violation(xt, xk, state):

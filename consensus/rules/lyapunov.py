@@ -25,7 +25,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..roots import first_crossing
+from ..roots import min_first_crossing
 from .base import GraphClass, Rule, block_forms
 from .monitor import monitored_interval
 
@@ -46,15 +46,15 @@ class LyapunovRule(Rule):
     def next_interval(self, x, u, state):
         g = self.gamma
         if self.monitoring:
-            s = np.min(monitored_interval(self._violation, x, u, state), axis=0)
+            coeffs = monitored_interval(self._violation, x, u, state)
             settled = state.settled(x - state.nu)
         else:
             _, uQu, uQe, eQe, eGu, settled, _, _ = block_forms(state, x, u)
-            s_minus = first_crossing((g - 1.0) * uQu, -eGu + 2 * g * uQe, g * eQe)
-            s_plus = first_crossing((g + 1.0) * uQu, eGu + 2 * g * uQe, g * eQe)
-            s = np.minimum(s_minus, s_plus)
-        s = np.where(settled, np.inf, s)
-        return float(np.min(s))
+            # rows: the two signs of the absolute value
+            coeffs = (np.vstack([(g - 1.0) * uQu, (g + 1.0) * uQu]),
+                      np.vstack([-eGu + 2 * g * uQe, eGu + 2 * g * uQe]),
+                      np.vstack([g * eQe, g * eQe]))
+        return min_first_crossing(*coeffs, skip=np.broadcast_to(settled, coeffs[0].shape))
 
     def _violation(self, xt, xk, state):
         """eq. (tauk0.01), both signs of the absolute value: ``+/-lhs + gamma Q^k_3(t)``."""

@@ -14,9 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..roots import first_crossing
-
 __all__ = ["quadratic_through", "monitored_interval"]
+
 
 
 def quadratic_through(p0, p1, p2, h):
@@ -27,7 +26,7 @@ def quadratic_through(p0, p1, p2, h):
 
 
 def monitored_interval(violation, x, u, state, h=None):
-    """First ``s > 0`` at which some ``violation(x(t_k + s), state)`` turns positive.
+    """Quadratic coefficients ``(A, B, C)`` of the monitored condition residuals.
 
     ``violation(x_t, x_k, state)`` returns an array of condition residuals per
     SCC (``lhs - rhs``: ``<= 0`` while the condition holds), possibly stacked
@@ -36,5 +35,4 @@ def monitored_interval(violation, x, u, state, h=None):
     if h is None:
         h = 1.0 / max(state.diagnostics.max_in_degree, 1e-300)
     p = [np.atleast_2d(violation(x + s * u, x, state)) for s in (0.0, h, 2.0 * h)]
-    A, B, C = quadratic_through(*p, h)
-    return first_crossing(A, B, C)
+    return quadratic_through(*p, h)

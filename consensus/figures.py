@@ -1,0 +1,434 @@
+"""Plotly figure builders shared by the dashboard and (later) static export.
+
+Every builder is a pure function ``(result(s), ...) -> plotly.graph_objects.Figure``
+with no Dash import and no global state, drawn in one clean, print-friendly
+theme (:data:`TEMPLATE`): white background, thin axes, the colour-blind-safe
+Okabe--Ito palette.
+
+Trajectories are drawn through the recorded event states only: between two
+triggering instants the state is exactly linear (eq. xs), so a polyline
+through them *is* the trajectory; nothing is resampled.
+
+>>> from consensus import example1, simulate, EXAMPLE1_X0
+>>> res = simulate(example1(), "thm6", EXAMPLE1_X0, gamma=0.9)
+>>> fig = trajectories_figure(res)
+>>> [t.name for t in fig.data if t.name.startswith("agent")]
+['agent 1', 'agent 2', 'agent 3', 'agent 4']
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import plotly.graph_objects as go
+from plotly.subplots import make_subplots
+
+__all__ = [
+    "TEMPLATE", "PALETTE", "SCC_PALETTE", "agent_colour", "scc_colour",
+    "trajectories_figure", "lyapunov_figure", "intervals_figure",
+    "compare_figure", "compare_table", "sweep_figure", "statistics_table",
+    "empty_figure", "lyapunov_grid",
+]
+
+#: Okabe--Ito, colour-blind safe; agents cycle through it.
+PALETTE = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9",
+           "#F0E442", "#000000")
+#: Soft fills for strongly connected components (PF order; root SCC uses the last slot).
+SCC_PALETTE = ("#8ecae6", "#ffb703", "#90be6d", "#f4a3c0", "#bdb2ff", "#ffd6a5",
+               "#caffbf", "#a0c4ff")
+ROOT_COLOUR = "#e63946"
+
+_FONT = "Inter, 'Segoe UI', Helvetica, Arial, sans-serif"
+
+TEMPLATE = go.layout.Template(
+    layout=dict(
+        font=dict(family=_FONT, size=13, color="#1f2933"),
+        paper_bgcolor="white",
+        plot_bgcolor="white",
+        colorway=list(PALETTE),
+        margin=dict(l=60, r=20, t=46, b=48),
+        title=dict(x=0.01, xanchor="left", font=dict(size=15)),
+        hovermode="closest",
+        legend=dict(orientation="h", yanchor="bottom", y=1.0, xanchor="right", x=1.0,
+                    bgcolor="rgba(255,255,255,0.6)", font=dict(size=11)),
+        xaxis=dict(showline=True, linecolor="#52606d", ticks="outside", tickcolor="#52606d",
+                   gridcolor="#eef1f4", zeroline=False, mirror=False),
+        yaxis=dict(showline=True, linecolor="#52606d", ticks="outside", tickcolor="#52606d",
+                   gridcolor="#eef1f4", zeroline=False),
+    )
+)
+
+
+def agent_colour(i: int) -> str:
+    """Colour of agent ``i`` (0-based) in every figure."""
+    return PALETTE[i % len(PALETTE)]
+
+
+def scc_colour(k: int) -> str:
+    """Fill colour of the SCC with PF index ``k``."""
+    return SCC_PALETTE[k % len(SCC_PALETTE)]
+
+
+def _base(title: str | None = None, **layout) -> go.Figure:
+    fig = go.Figure()
+    fig.update_layout(template=TEMPLATE, title_text=title, **layout)
+    return fig
+
+
+def empty_figure(message: str = "", title: str | None = None) -> go.Figure:
+    """A blank figure carrying a centred message (used when there is nothing to plot)."""
+    fig = _base(title)
+    fig.update_xaxes(visible=False)
+    fig.update_yaxes(visible=False)
+    if message:
+        fig.add_annotation(text=message, x=0.5, y=0.5, xref="paper", yref="paper",
+                           showarrow=False, font=dict(size=14, color="#7b8794"))
+    return fig
+
+
+def _rule_title(res) -> str:
+    r = res.rule
+    g = "" if r.mode == "continuous" else f", γ = {r.gamma:g}"
+    return f"{r.theorem}{g}"
+
+
+def _event_mask(res) -> np.ndarray:
+    """Which recorded samples are triggering instants (all but a trailing final state)."""
+    if res.is_continuous:
+        return np.zeros(len(res.times), dtype=bool)
+    mask = np.ones(len(res.times), dtype=bool)
+    if len(res.times) and len(res.event_times) and res.times[-1] > res.event_times[-1]:
+        mask[-1] = False
+    return mask
+
+
+# ---------------------------------------------------------------- (a) trajectories
+def trajectories_figure(res, *, title: str | None = None, markers: bool = True,
+                        show_consensus: bool = True, t_range=None) -> go.Figure:
+    """State trajectories ``x_i(t)`` with trigger markers (the paper's Figures 2-3).
+
+    Parameters
+    ----------
+    res : SimulationResult
+    title : str, optional
+        Defaults to "States x_i(t)".
+    markers : bool
+        Mark each agent's state at every triggering instant, and add a rug of
+        the triggering instants along the bottom of the plot.
+    show_consensus : bool
+        Dotted line at the predicted agreement value ``nu = xi^T x(0)``.
+    t_range : (float, float), optional
+        Shared time-axis range (defaults to ``[0, t_final]``).
+    """
+    fig = _base(title or "States x<sub>i</sub>(t)")
+    labels = [res.graph.labels[i] for i in res.recorded_agents]
+    t = np.asarray(res.times)
+    mask = _event_mask(res)
+    for j, lab in enumerate(labels):
+        col = agent_colour(int(res.recorded_agents[j]))
+        fig.add_trace(go.Scatter(
+            x=t, y=res.states[:, j], mode="lines", name=f"agent {lab}",
+            line=dict(color=col, width=2), legendgroup=lab,
+            hovertemplate=f"t = %{{x:.4f}}<br>agent {lab}<br>x = %{{y:.4f}}<extra></extra>",
+        ))
+        if markers and mask.any():
+            fig.add_trace(go.Scatter(
+                x=t[mask], y=res.states[mask, j], mode="markers", name=f"events {lab}",
+                marker=dict(color=col, size=5, symbol="circle-open", line=dict(width=1.2)),
+                legendgroup=lab, showlegend=False,
+                hovertemplate=f"event t = %{{x:.4f}}<br>agent {lab}<br>x = %{{y:.4f}}<extra></extra>",
+            ))
+    if markers and not res.is_continuous and len(res.event_times):
+        ev = np.asarray(res.event_times)
+        fig.add_trace(go.Scatter(
+            x=ev, y=np.zeros(len(ev)), mode="markers", name="triggering instants",
+            marker=dict(symbol="line-ns-open", size=9, color="#52606d", line=dict(width=1)),
+            yaxis="y2", hovertemplate="t<sub>k</sub> = %{x:.4f}<extra></extra>",
+        ))
+        fig.update_layout(yaxis2=dict(overlaying="y", range=[0, 1], visible=False, fixedrange=True))
+    if show_consensus and np.isfinite(res.consensus_value):
+        fig.add_hline(y=res.consensus_value, line=dict(color="#7b8794", dash="dot", width=1),
+                      annotation_text=f"ν = {res.consensus_value:.4f}",
+                      annotation_position="top right", annotation_font_size=11)
+    fig.update_xaxes(title_text="t", range=list(t_range) if t_range else [0, float(res.t_final)])
+    fig.update_yaxes(title_text="x<sub>i</sub>(t)")
+    return fig
+
+
+# ---------------------------------------------------------------- (b) Lyapunov
+def lyapunov_grid(res, n: int = 600) -> np.ndarray:
+    """Times at which ``V(t)`` is evaluated: every event plus a uniform grid.
+
+    ``V`` is quadratic between events, so the grid only smooths the curve;
+    every event value is included exactly.
+    """
+    if res.is_continuous:
+        return np.asarray(res.times)
+    grid = np.linspace(0.0, float(res.t_final), n)
+    return np.union1d(np.asarray(res.times), grid)
+
+
+def lyapunov_figure(res, rate: float | None = None, *, title: str | None = None,
+                    t_range=None) -> go.Figure:
+    """``V(t)`` per SCC on a log scale, with the guaranteed bound where one exists.
+
+    Parameters
+    ----------
+    res : SimulationResult
+    rate : float, optional
+        Decay rate of the bound ``V(t) <= V(0) exp(-rate t)`` on the root SCC
+        (:func:`consensus.bounds.lyapunov_rate`); drawn dashed when given.
+    """
+    fig = _base(title or "Lyapunov function V(t)")
+    d = res.graph.diagnostics
+    if not d.has_spanning_tree:
+        return empty_figure("V(t) is undefined: the graph has no spanning tree",
+                            title or "Lyapunov function V(t)")
+    t = lyapunov_grid(res)
+    V = res.lyapunov(t)
+    K = V.shape[1]
+    root = d.root_sccs[-1]
+    floor = None
+    for k in range(K):
+        v = V[:, k]
+        pos = v > 0
+        if not pos.any():
+            continue
+        lo = float(v[pos].min())
+        floor = lo if floor is None else min(floor, lo)
+        agents = ", ".join(res.graph.labels[i] for i in d.sccs[k])
+        if K == 1:
+            name = "V(t)"
+        else:
+            name = f"V<sub>{k + 1}</sub> (SCC {{{agents}}}{', root' if k == root else ''})"
+        fig.add_trace(go.Scatter(
+            x=t[pos], y=v[pos], mode="lines", name=name,
+            line=dict(width=2.2, color=PALETTE[k % len(PALETTE)]),
+            hovertemplate="t = %{x:.4f}<br>V = %{y:.3e}<extra>" + (f"SCC {k + 1}" if K > 1 else "") + "</extra>",
+        ))
+    if rate is not None and np.isfinite(rate) and rate > 0:
+        v0 = float(V[0, root])
+        if v0 > 0:
+            tb = np.linspace(0.0, float(res.t_final), 200)
+            vb = v0 * np.exp(-rate * tb)
+            if floor is not None:
+                keep = vb >= floor * 1e-2
+                tb, vb = tb[keep], vb[keep]
+            fig.add_trace(go.Scatter(
+                x=tb, y=vb, mode="lines", name=f"bound V(0)e<sup>-{rate:.3g}t</sup>",
+                line=dict(color="#52606d", dash="dash", width=1.5),
+                hovertemplate="t = %{x:.4f}<br>bound = %{y:.3e}<extra></extra>",
+            ))
+    fig.update_yaxes(type="log", title_text="V(t)", exponentformat="power")
+    fig.update_xaxes(title_text="t", range=list(t_range) if t_range else [0, float(res.t_final)])
+    return fig
+
+
+# ---------------------------------------------------------------- (c) intervals
+def intervals_figure(res, tau0: float | None = None, *, title: str | None = None,
+                     t_range=None) -> go.Figure:
+    """Inter-event intervals ``t_{k+1} - t_k`` against ``t_k``, plus their histogram.
+
+    Parameters
+    ----------
+    res : SimulationResult
+    tau0 : float, optional
+        Zeno lower bound of Theorem 2 (eq. tau0), drawn as a horizontal line.
+    """
+    title = title or "Inter-event intervals"
+    if res.is_continuous:
+        return empty_figure("continuous control: no triggering instants", title)
+    ev = np.asarray(res.event_times)
+    if len(ev) < 2:
+        return empty_figure("fewer than two triggering instants", title)
+    gaps = np.diff(ev)
+    fig = make_subplots(rows=1, cols=2, column_widths=[0.72, 0.28], shared_yaxes=True,
+                        horizontal_spacing=0.02)
+    fig.update_layout(template=TEMPLATE, title_text=title, bargap=0.05)
+    fig.add_trace(go.Scatter(
+        x=ev[:-1], y=gaps, mode="lines+markers", name="t<sub>k+1</sub> − t<sub>k</sub>",
+        line=dict(color=PALETTE[0], width=1, shape="hv"),
+        marker=dict(size=5, color=PALETTE[0]),
+        hovertemplate="t<sub>k</sub> = %{x:.4f}<br>interval = %{y:.4f}<extra></extra>",
+    ), row=1, col=1)
+    fig.add_trace(go.Histogram(
+        y=gaps, name="histogram", marker=dict(color=PALETTE[5], line=dict(color="white", width=0.5)),
+        nbinsy=min(30, max(5, len(gaps) // 3)), showlegend=False,
+        hovertemplate="interval ∈ %{y}<br>count = %{x}<extra></extra>",
+    ), row=1, col=2)
+    if tau0 is not None and np.isfinite(tau0) and tau0 > 0:
+        for col in (1, 2):
+            fig.add_hline(y=tau0, line=dict(color=ROOT_COLOUR, dash="dash", width=1.5),
+                          row=1, col=col)
+        fig.add_annotation(text=f"τ<sub>0</sub> = {tau0:.4f}", x=0.0, y=tau0, xref="x",
+                           yref="y", xanchor="left", yanchor="bottom", showarrow=False,
+                           font=dict(color=ROOT_COLOUR, size=11))
+    fig.update_xaxes(title_text="t", row=1, col=1,
+                     range=list(t_range) if t_range else [0, float(res.t_final)])
+    fig.update_xaxes(title_text="count", row=1, col=2, showgrid=False)
+    fig.update_yaxes(title_text="interval", row=1, col=1, rangemode="tozero")
+    return fig
+
+
+# ---------------------------------------------------------------- (d) statistics
+def _fmt(v, digits=4):
+    if v is None:
+        return "/"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    v = float(v)
+    if not np.isfinite(v):
+        return "/"
+    return f"{v:.{digits}f}"
+
+
+def statistics_table(res) -> pd.DataFrame:
+    """The statistics of one run as a two-column table (quantity, value)."""
+    m = res.metrics
+    cont = res.is_continuous
+    rows = [
+        ("status", res.status),
+        ("events (t ≤ T1)", "/" if cont else str(m.n_events)),
+        ("min interval", _fmt(m.min_interval)),
+        ("mean interval", _fmt(m.mean_interval)),
+        ("max interval", _fmt(m.max_interval)),
+        ("T1", _fmt(m.T1)),
+        ("consensus value ν", _fmt(m.consensus_value)),
+    ]
+    return pd.DataFrame(rows, columns=["quantity", "value"])
+
+
+# ---------------------------------------------------------------- compare
+def compare_table(results) -> pd.DataFrame:
+    """One row per rule in the layout of the paper's Tables 4-5.
+
+    Columns: rule, theorem, min interval, events, T1 ("/" where undefined,
+    as in the paper: no interval for continuous control or the periodic rule's
+    fixed period is shown as is).
+    """
+    rows = []
+    for res in results:
+        m = res.metrics
+        cont = res.is_continuous
+        rows.append({
+            "rule": res.rule.id,
+            "theorem": res.rule.theorem,
+            "min interval": "/" if cont else _fmt(m.min_interval),
+            "events": "/" if cont else str(m.n_events),
+            "T1": _fmt(m.T1),
+            "status": res.status,
+        })
+    return pd.DataFrame(rows, columns=["rule", "theorem", "min interval", "events", "T1", "status"])
+
+
+def compare_figure(results, *, mode: str = "grid", title: str | None = None) -> go.Figure:
+    """Several rules on the same graph and x(0).
+
+    ``mode="grid"``: small multiples of the state trajectories (one panel per
+    rule, shared axes, trigger rugs). ``mode="overlay"``: the disagreement
+    ``||x(t) - nu 1||`` of every rule on one log-scale panel, triggering
+    instants as ticks.
+    """
+    results = list(results)
+    if not results:
+        return empty_figure("choose at least one rule", title)
+    if mode == "overlay":
+        fig = _base(title or "Disagreement ‖x(t) − ν1‖ per rule")
+        for k, res in enumerate(results):
+            col = PALETTE[k % len(PALETTE)]
+            if res.is_continuous:
+                t = np.asarray(res.times)
+            else:
+                t = np.union1d(res.times, np.linspace(0, res.t_final, 400))
+            dis = res.disagreement(t)
+            pos = dis > 0
+            fig.add_trace(go.Scatter(
+                x=t[pos], y=dis[pos], mode="lines", name=f"{res.rule.id} ({res.rule.theorem})",
+                line=dict(color=col, width=2), legendgroup=res.rule.id,
+                hovertemplate=f"{res.rule.id}<br>t = %{{x:.4f}}<br>‖x−ν1‖ = %{{y:.3e}}<extra></extra>",
+            ))
+            if not res.is_continuous:
+                ev = res.event_times
+                fig.add_trace(go.Scatter(
+                    x=ev, y=res.disagreement(ev), mode="markers", showlegend=False,
+                    legendgroup=res.rule.id, marker=dict(color=col, size=4),
+                    hovertemplate=f"{res.rule.id} event<br>t = %{{x:.4f}}<extra></extra>",
+                ))
+        fig.update_yaxes(type="log", title_text="‖x(t) − ν1‖", exponentformat="power")
+        fig.update_xaxes(title_text="t")
+        return fig
+    n = len(results)
+    cols = min(3, n)
+    rows = int(np.ceil(n / cols))
+    titles = [f"{r.rule.id}: {_rule_title(r)}" for r in results]
+    fig = make_subplots(rows=rows, cols=cols, shared_xaxes=True, shared_yaxes=True,
+                        subplot_titles=titles, vertical_spacing=0.14 if rows > 1 else 0.1,
+                        horizontal_spacing=0.04)
+    fig.update_layout(template=TEMPLATE, title_text=title or "State trajectories per rule",
+                      height=max(320, 280 * rows))
+    t_max = max(float(r.t_final) for r in results)
+    for k, res in enumerate(results):
+        r, c = divmod(k, cols)
+        mask = _event_mask(res)
+        for j, ag in enumerate(res.recorded_agents):
+            lab = res.graph.labels[int(ag)]
+            col = agent_colour(int(ag))
+            fig.add_trace(go.Scatter(
+                x=res.times, y=res.states[:, j], mode="lines", name=f"agent {lab}",
+                line=dict(color=col, width=1.8), legendgroup=lab, showlegend=(k == 0),
+                hovertemplate=f"{res.rule.id}<br>t = %{{x:.4f}}<br>agent {lab}<br>x = %{{y:.4f}}<extra></extra>",
+            ), row=r + 1, col=c + 1)
+            if mask.any():
+                fig.add_trace(go.Scatter(
+                    x=res.times[mask], y=res.states[mask, j], mode="markers", showlegend=False,
+                    legendgroup=lab, marker=dict(color=col, size=4, symbol="circle-open"),
+                    hoverinfo="skip",
+                ), row=r + 1, col=c + 1)
+        fig.update_xaxes(range=[0, t_max], row=r + 1, col=c + 1)
+    for c in range(cols):
+        fig.update_xaxes(title_text="t", row=rows, col=c + 1)
+    for r in range(rows):
+        fig.update_yaxes(title_text="x<sub>i</sub>", row=r + 1, col=1)
+    fig.update_annotations(font_size=12)
+    return fig
+
+
+# ---------------------------------------------------------------- sweep
+def sweep_figure(df: pd.DataFrame, *, title: str | None = None, paper: pd.DataFrame | None = None) -> go.Figure:
+    """Events, minimum interval vs ``tau0``, and ``T1`` against ``gamma`` (Tables 1-3).
+
+    Parameters
+    ----------
+    df : DataFrame
+        Columns ``gamma, tau0, min_interval, n_events, T1`` (as returned by
+        :func:`consensus.experiments.gamma_sweep`).
+    paper : DataFrame, optional
+        Published values with the same columns, drawn as open markers.
+    """
+    fig = make_subplots(rows=1, cols=3, subplot_titles=(
+        "number of events", "minimum interval vs τ<sub>0</sub>", "T1"), horizontal_spacing=0.08)
+    fig.update_layout(template=TEMPLATE, title_text=title or "γ sweep")
+    if df is None or len(df) == 0:
+        return fig
+    df = df.sort_values("gamma")
+    g = df["gamma"]
+    line = dict(width=2)
+    fig.add_trace(go.Scatter(x=g, y=df["n_events"], mode="lines+markers", name="events",
+                             line=dict(color=PALETTE[0], **line)), row=1, col=1)
+    fig.add_trace(go.Scatter(x=g, y=df["min_interval"], mode="lines+markers", name="min interval",
+                             line=dict(color=PALETTE[1], **line)), row=1, col=2)
+    if "tau0" in df and df["tau0"].notna().any():
+        fig.add_trace(go.Scatter(x=g, y=df["tau0"], mode="lines+markers", name="τ<sub>0</sub> (Thm 2)",
+                                 line=dict(color=ROOT_COLOUR, dash="dash", width=1.5)), row=1, col=2)
+    fig.add_trace(go.Scatter(x=g, y=df["T1"], mode="lines+markers", name="T1",
+                             line=dict(color=PALETTE[2], **line)), row=1, col=3)
+    if paper is not None and len(paper):
+        for col, key in ((1, "n_events"), (2, "min_interval"), (3, "T1")):
+            fig.add_trace(go.Scatter(x=paper["gamma"], y=paper[key], mode="markers",
+                                     name="paper" if col == 1 else None, showlegend=(col == 1),
+                                     marker=dict(symbol="diamond-open", size=8, color="#52606d")),
+                          row=1, col=col)
+    for c in (1, 2, 3):
+        fig.update_xaxes(title_text="γ", row=1, col=c)
+    fig.update_annotations(font_size=12)
+    return fig
