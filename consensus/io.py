@@ -181,6 +181,10 @@ def _read_matrix_csv(text, where, kind):
 
 def _from_matrix(mat, where, kind):
     mat = np.asarray(mat, dtype=float)
+    bad = np.argwhere(~np.isfinite(mat))
+    if len(bad):
+        i, j = (int(v) for v in bad[0])
+        raise GraphError(f"{where}: row {i + 1}, column {j + 1}: {mat[i, j]} is not finite")
     if kind is None:
         kind = _detect_kind(mat, where)
     if kind == "adjacency":

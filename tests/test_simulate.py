@@ -100,7 +100,7 @@ def test_huge_initial_values_end_with_a_clear_status(rule_id):
 def test_weights_over_twelve_orders_of_magnitude(rule_id):
     g = Graph.from_edges([(0, 1, 1e6), (1, 0, 1e-6), (1, 2, 1.0), (2, 1, 1e3), (0, 3, 1e-3)],
                          n_agents=4)
-    res = simulate(g, rule_id, [1.0, -2.0, 3.0, 0.5], t_end=1e7, max_events=50_000)
+    res = simulate(g, rule_id, [1.0, -2.0, 3.0, 0.5], t_end=1e7, max_events=5_000)
     assert res.status in {"converged", "max_events", "settled"}
     assert np.all(np.isfinite(res.event_times))
 

@@ -1,0 +1,123 @@
+"""The CLI contract (issue 2): JSON keys, negative x0, exit code 2 with one line."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from consensus.cli import main
+from consensus.presets import EXAMPLE1_X0
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_info_json_keys(capsys):
+    code, out, _ = run(capsys, "info", "--graph", "example2", "--json")
+    d = json.loads(out)
+    assert code == 0
+    for key in ("strongly_connected", "has_spanning_tree", "sccs", "xi", "lambda2", "beta_m",
+                "a_default", "T0", "tau0"):
+        assert key in d
+    assert d["sccs"] == [[0, 1, 2, 3], [4, 5, 6]] and d["has_spanning_tree"]
+
+
+def test_info_gamma_changes_T0_and_tau0(capsys):
+    _, out1, _ = run(capsys, "info", "--graph", "example1", "--json", "--gamma", "0.1")
+    _, out9, _ = run(capsys, "info", "--graph", "example1", "--json", "--gamma", "0.9")
+    d1, d9 = json.loads(out1), json.loads(out9)
+    assert round(d1["tau0"], 4) == 0.0044 and round(d9["tau0"], 4) == 0.0111  # Table 1
+    assert d9["T0"] == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize("form", ["equals", "separate"])
+def test_simulate_json_with_negative_x0(capsys, form):
+    x0 = ",".join(str(v) for v in EXAMPLE1_X0)
+    args = [f"--x0={x0}"] if form == "equals" else ["--x0", x0]
+    code, out, _ = run(capsys, "simulate", "--graph", "example1", "--rule", "thm5", *args, "--json")
+    d = json.loads(out)
+    assert code == 0 and d["x0"] == list(EXAMPLE1_X0)
+    for key in ("rule", "gamma", "a", "consensus_value", "event_times", "n_events",
+                "min_interval", "T1", "status", "x0"):
+        assert key in d
+    assert d["event_times"][0] == 0 and round(d["consensus_value"], 4) == 1.6304
+
+
+def test_simulate_seed_draws_x0(capsys):
+    _, out, _ = run(capsys, "simulate", "--graph", "example1", "--rule", "thm6", "--seed", "3", "--json")
+    x0 = json.loads(out)["x0"]
+    assert np.allclose(x0, np.random.default_rng(3).uniform(-5, 5, 4))
+
+
+def test_simulate_csv(tmp_path, capsys):
+    path = tmp_path / "run.csv"
+    code, _, _ = run(capsys, "simulate", "--graph", "example2", "--rule", "thm7", "--csv", str(path))
+    import pandas as pd
+
+    df = pd.read_csv(path)
+    assert code == 0 and list(df.columns[:3]) == ["t", "kind", "x_1"] and df["t"].iloc[0] == 0
+
+
+def test_reproduce_json_keys(capsys):
+    code, out, _ = run(capsys, "reproduce", "--table", "1", "--runs", "2", "--format", "json")
+    rows = json.loads(out)
+    assert code == 0 and len(rows) == 9
+    for key in ("gamma", "tau0", "min_interval", "n_events", "T1", "paper_tau0",
+                "paper_min_interval", "paper_n_events", "paper_T1"):
+        assert key in rows[0]
+    code, out, _ = run(capsys, "reproduce", "--table", "5", "--runs", "2", "--format", "json")
+    rows = json.loads(out)
+    assert [r["rule"] for r in rows] == ["thm7", "cor6", "thm8", "thm9", "continuous"]
+
+
+def test_reproduce_latex_is_booktabs(capsys):
+    code, out, _ = run(capsys, "reproduce", "--table", "4", "--runs", "2", "--format", "latex")
+    assert code == 0 and r"\toprule" in out and r"\midrule" in out and r"\bottomrule" in out
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["simulate", "--graph", "nofile.csv", "--rule", "thm5"], "no such file"),
+    (["simulate", "--graph", "example1", "--rule", "thm99"], "unknown rule"),
+    (["simulate", "--graph", "example1", "--rule", "thm5", "--gamma", "1.5"], "gamma"),
+    (["simulate", "--graph", "example1", "--rule", "thm5", "--gamma", "abc"], "gamma"),
+    (["simulate", "--graph", "example1", "--rule", "thm5", "--a", "0.5"], "out of range"),
+    (["simulate", "--graph", "example1", "--rule", "thm5", "--x0=1,2"], "has 2 values"),
+    (["simulate", "--graph", "example1", "--rule", "thm5", "--x0=1,b,2,3"], "not a number"),
+    (["simulate", "--graph", "example1", "--rule", "cor5"], "symmetric"),
+    (["simulate", "--graph", "example2", "--rule", "thm5"], "use thm7"),
+    (["simulate", "--graph", "example1", "--rule", "thm5", "--tol", "-1"], "tol"),
+    (["reproduce", "--table", "7"], "table"),
+    (["info", "--graph", "ring:x"], "integers"),
+    (["info"], "required"),
+    (["frobnicate"], "invalid choice"),
+])
+def test_bad_input_exits_2_with_one_line(capsys, argv, fragment):
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's own errors
+        code = exc.code
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2
+    assert len(lines) == 1 and fragment in lines[0] and "Traceback" not in err
+
+
+@pytest.mark.parametrize("content, fragment", [
+    (b"0,1\n1,nan\n", "not finite"),
+    (b"0,1,2\n1,0\n", "ragged"),
+    (b"0,-1\n1,0\n", "negative"),
+    (b"", "empty"),
+])
+def test_bad_files_through_the_real_console_script(tmp_path, content, fragment):
+    path = tmp_path / "g.csv"
+    path.write_bytes(content)
+    proc = subprocess.run([sys.executable, "-m", "consensus.cli", "info", "--graph", str(path)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert fragment in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
