@@ -118,6 +118,7 @@ def _build_parser():
     q.add_argument("--runs", type=int, default=50)
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--format", choices=["text", "csv", "json", "latex"], default="text")
+    q.add_argument("--tol", default="1e-4", help="T1 tolerance (paper: 1e-4; Table 1 agrees with 1e-3)")
 
     q = sub.add_parser("serve", help="start the dashboard")
     q.add_argument("--host", default="127.0.0.1")
@@ -203,8 +204,14 @@ def _cmd_reproduce(args):
     spec = table_spec(args.table)
     if args.runs < 1:
         raise ParameterError(f"--runs: must be >= 1, got {args.runs}")
-    df = reproduce_table(int(args.table), runs=args.runs, seed=args.seed)
-    print(format_table(df, spec, args.format, runs=args.runs, seed=args.seed))
+    try:
+        tol = float(args.tol)
+    except ValueError:
+        raise ParameterError(f"--tol: {args.tol!r} is not a number") from None
+    if not tol > 0:
+        raise ParameterError(f"--tol: must be positive, got {args.tol}")
+    df = reproduce_table(int(args.table), runs=args.runs, seed=args.seed, tol=tol)
+    print(format_table(df, spec, args.format, runs=args.runs, seed=args.seed, tol=tol))
     return 0
 
 

@@ -93,22 +93,26 @@ def gamma_sweep(graph: Graph, rule: str, gammas=GAMMAS, runs: int = 50, seed=0,
     out = []
     for g in gammas:
         mc = monte_carlo(graph, rule, gamma=g, executor=executor, x0s=x0s, **params)
-        row = {"gamma": float(g), "tau0": d.tau0(g, params.get("a")) if make_rule(rule, gamma=g).uses_a
-               else d.tau0(g)}
+        row = {"gamma": float(g), "tau0": d.tau0(g, params.get("a"))}
         row.update({k: mc.mean[k] for k in ("min_interval", "n_events", "T1")})
         row["min_interval_min"] = float(mc.runs["min_interval"].min())
         out.append(row)
     return pd.DataFrame(out)
 
 
-def reproduce_table(n: int, runs: int = 50, seed=0, executor=None) -> pd.DataFrame:
-    """Table ``n`` (1..5) of Section 5: our means beside the paper's values and the differences."""
+def reproduce_table(n: int, runs: int = 50, seed=0, executor=None, tol: float = 1e-4) -> pd.DataFrame:
+    """Table ``n`` (1..5) of Section 5: our means beside the paper's values and the differences.
+
+    ``tol`` is the T1 tolerance (the paper states 1e-4; see docs/REPRODUCTION.md
+    for why Table 1 agrees with 1e-3 instead).
+    """
     spec = table_spec(n)
     graph = preset(spec["graph"])
     rows = []
     if spec["kind"] == "gamma":
         gammas = [r["gamma"] for r in spec["rows"]]
-        ours = gamma_sweep(graph, spec["rule"], gammas, runs=runs, seed=seed, executor=executor)
+        ours = gamma_sweep(graph, spec["rule"], gammas, runs=runs, seed=seed, executor=executor,
+                           tol=tol)
         for paper_row, (_, our) in zip(spec["rows"], ours.iterrows()):
             row = {"gamma": paper_row["gamma"]}
             for key in ("tau0", "min_interval", "n_events", "T1"):
@@ -120,15 +124,13 @@ def reproduce_table(n: int, runs: int = 50, seed=0, executor=None) -> pd.DataFra
         x0s = initial_states(graph.n_agents, runs, seed)
         for paper_row in spec["rows"]:
             mc = monte_carlo(graph, paper_row["rule"], gamma=spec["gamma"], x0s=x0s,
-                             executor=executor)
+                             executor=executor, tol=tol)
             mean = mc.mean
             row = {"rule": paper_row["rule"]}
             for key in ("min_interval", "n_events", "T1"):
                 val = mean[key]
                 if paper_row["rule"] == "continuous" and key != "T1":
                     val = None
-                elif paper_row["rule"] == "thm9" and key == "min_interval":
-                    val = mean[key]
                 pv = paper_row[key]
                 row[key] = val
                 row[f"paper_{key}"] = pv

@@ -64,34 +64,37 @@ def _keys(df):
     return first, [k for k in ("tau0", "min_interval", "n_events", "T1") if k in df.columns]
 
 
-def format_table(df: pd.DataFrame, spec: dict, fmt: str = "text", runs: int = 50, seed=0) -> str:
+def format_table(df: pd.DataFrame, spec: dict, fmt: str = "text", runs: int = 50, seed=0,
+                 tol: float = 1e-4) -> str:
     """Render a reproduced table (``ours``, ``paper``, ``diff`` per column)."""
     if fmt == "csv":
         return df.to_csv(index=False).rstrip("\n")
     if fmt == "json":
         return table_json(df)
     if fmt == "latex":
-        return latex_booktabs(df, spec["caption"] + f"; ours: mean of {runs} runs, seed {seed}")
+        return latex_booktabs(df, spec["caption"] + f"; ours: mean of {runs} runs, seed {seed}, "
+                                  f"T1 tolerance {tol:g}")
     first, keys = _keys(df)
     head = [_HEAD[first]] + [f"{_HEAD[k]} (ours | paper | diff)" for k in keys]
     rows = []
     for _, r in df.iterrows():
         cells = [_f(r[first], 1) if first == "gamma" else str(r[first])]
         for k in keys:
-            cells.append(f"{_f(r[k])} | {_f(r['paper_' + k])} | {_signed(r['diff_' + k])}")
+            d = 2 if k == "n_events" else 4
+            cells.append(f"{_f(r[k], d)} | {_f(r['paper_' + k], d)} | {_signed(r['diff_' + k], d)}")
         rows.append(cells)
     widths = [max(len(h), *(len(c[i]) for c in rows)) for i, h in enumerate(head)]
-    out = [spec["caption"] + f"  [ours: mean of {runs} runs, seed {seed}]",
+    out = [spec["caption"] + f"  [ours: mean of {runs} runs, seed {seed}, T1 tolerance {tol:g}]",
            "  ".join(h.ljust(w) for h, w in zip(head, widths)),
            "  ".join("-" * w for w in widths)]
     out += ["  ".join(c.ljust(w) for c, w in zip(cells, widths)) for cells in rows]
     return "\n".join(out)
 
 
-def _signed(v):
+def _signed(v, digits=4):
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "/"
-    return f"{v:+.4f}"
+    return f"{v:+.{digits}f}"
 
 
 def table_json(df: pd.DataFrame) -> str:
