@@ -17,7 +17,6 @@ asymmetric and reducible topologies".
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import cached_property
 
 import networkx as nx
@@ -35,9 +34,11 @@ def _sub(mat, rows, cols):
     return np.asarray(mat)[np.ix_(rows, cols)]
 
 
-@dataclass(frozen=True, eq=False)
 class SCCBlock:
     """One strongly connected component, with the matrices of Section 3.2.
+
+    The spectral quantities are computed on first use (sparse eigen-solvers
+    on large SCCs), so rules that need none of them never pay for them.
 
     Attributes
     ----------
@@ -49,23 +50,44 @@ class SCCBlock:
         True when no link enters it from outside (``D^k = 0``).
     L_kk : matrix
         The diagonal block ``L^{k,k}``.
-    xi : ndarray
-        ``xi^k``: normalised left null vector of ``L~^{k,k}`` (zero row sums).
-    rho2 : float
-        ``rho_2(-Q^k)``: smallest positive eigenvalue of ``-Q^k``, where
-        ``Q^k = (Xi^k L^{k,k} + (Xi^k L^{k,k})^T) / 2``. For the root SCC this
-        is ``lambda_2``.
-    rho_hat : float
-        ``rho(Q^^k) = ||Xi^k L^{k,k}||^2``. For the root SCC this is ``beta_m``.
     """
 
-    index: int
-    agents: np.ndarray
-    is_root: bool
-    L_kk: object
-    xi: np.ndarray
-    rho2: float
-    rho_hat: float
+    def __init__(self, index, agents, is_root, L_kk):
+        self.index = index
+        self.agents = agents
+        self.is_root = is_root
+        self.L_kk = L_kk
+
+    @cached_property
+    def xi(self) -> np.ndarray:
+        """``xi^k``: normalised left null vector of ``L~^{k,k}`` (``L^{k,k}`` with zero row sums)."""
+        lkk = self.L_kk
+        rowsum = np.asarray(lkk.sum(axis=1)).ravel()  # = D^k (<= 0)
+        ltil = (lkk - sp.diags(rowsum)).tocsr() if sp.issparse(lkk) else lkk - np.diag(rowsum)
+        return left_null_vector(ltil)
+
+    @cached_property
+    def _G(self):
+        """``Xi^k L^{k,k}``."""
+        lkk = self.L_kk
+        return (sp.diags(self.xi) @ lkk).tocsr() if sp.issparse(lkk) else self.xi[:, None] * lkk
+
+    @cached_property
+    def rho2(self) -> float:
+        """``rho_2(-Q^k)``: smallest positive eigenvalue of ``-Q^k``, where
+        ``Q^k = (Xi^k L^{k,k} + (Xi^k L^{k,k})^T) / 2``. For the root SCC this is ``lambda_2``."""
+        g = self._G
+        qmat = 0.5 * (g + g.T)
+        if self.size == 1:
+            return float(-(qmat.toarray() if sp.issparse(qmat) else qmat)[0, 0])
+        if self.is_root:
+            return float(sym_eigvals(-qmat, "SA", k=2)[1])
+        return float(sym_eigvals(-qmat, "SA", k=1)[0])
+
+    @cached_property
+    def rho_hat(self) -> float:
+        """``rho(Q^^k) = ||Xi^k L^{k,k}||^2``. For the root SCC this is ``beta_m``."""
+        return spectral_norm(self._G) ** 2
 
     @property
     def size(self) -> int:
@@ -84,13 +106,13 @@ class SCCBlock:
     @property
     def trivial(self) -> bool:
         """A single agent with no input: it never disagrees with itself."""
-        return self.rho_hat == 0.0
+        if self.size != 1:
+            return False
+        lkk = self.L_kk
+        return float(lkk[0, 0]) == 0.0
 
-    def quad(self, v: np.ndarray, w: np.ndarray | None = None) -> float:
-        """Bilinear form ``v^T Q^k w`` (``w = v`` by default), via ``Xi^k L^{k,k}``."""
-        if w is None:
-            return float(v @ (self.xi * (self.L_kk @ v)))
-        return 0.5 * float(v @ (self.xi * (self.L_kk @ w)) + w @ (self.xi * (self.L_kk @ v)))
+    def __repr__(self) -> str:
+        return f"<SCCBlock {self.index}: {self.size} agents{' (root)' if self.is_root else ''}>"
 
 
 def tau0_bound(gamma, a, *, lambda2, lambda_m, beta_m, norm_L):
@@ -234,27 +256,8 @@ class Diagnostics:
         """One :class:`SCCBlock` per SCC, in PF order (Section 3.2)."""
         lap = self.graph.laplacian
         roots = set(self.root_sccs)
-        out = []
-        for k, idx in enumerate(self.sccs):
-            lkk = _sub(lap, idx, idx)
-            rowsum = np.asarray(lkk.sum(axis=1)).ravel()  # = D^k (<= 0)
-            if sp.issparse(lkk):
-                ltil = (lkk - sp.diags(rowsum)).tocsr()
-            else:
-                ltil = lkk - np.diag(rowsum)
-            xi = left_null_vector(ltil)
-            gmat = (sp.diags(xi) @ lkk) if sp.issparse(lkk) else xi[:, None] * lkk
-            qmat = 0.5 * (gmat + gmat.T)
-            rho_hat = spectral_norm(gmat) ** 2
-            is_root = k in roots
-            if len(idx) == 1:
-                rho2 = float(-np.asarray(qmat.toarray() if sp.issparse(qmat) else qmat)[0, 0])
-            elif is_root:
-                rho2 = float(sym_eigvals(-qmat, "SA", k=2)[1])
-            else:
-                rho2 = float(sym_eigvals(-qmat, "SA", k=1)[0])
-            out.append(SCCBlock(k, idx, is_root, lkk, xi, rho2, float(rho_hat)))
-        return tuple(out)
+        return tuple(SCCBlock(k, idx, k in roots, _sub(lap, idx, idx))
+                     for k, idx in enumerate(self.sccs))
 
     @property
     def root_block(self) -> SCCBlock:

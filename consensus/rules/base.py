@@ -205,7 +205,7 @@ def base_state(graph, d, x0, params=None, scalar=float("nan")) -> RuleState:
     xi_local = np.empty(m)
     for blk in d.blocks:
         block_of[blk.agents] = blk.index
-        xi_local[blk.agents] = blk.xi
+        xi_local[blk.agents] = blk.xi if blk.size > 1 else 1.0
     lap = graph.laplacian
     if sp.issparse(lap):
         coo = lap.tocoo()
