@@ -1,0 +1,154 @@
+"""Editing the network: presets, nodes, edges, weights, deletion, layout, matrix."""
+
+from __future__ import annotations
+
+from dash import Input, Output, State, ctx, no_update
+
+from consensus import ConsensusError
+
+from .. import editing, ids
+from ..compute import preset_graph, relayout
+from ..drawing import elements, stylesheet
+from ..editing import matrix_rows
+from ..messages import error, info, ok
+from ..state import from_screen, graph_from_store, graph_to_store
+
+__all__ = ["register", "apply_edit", "drawn_positions"]
+
+
+def drawn_positions(elems) -> dict:
+    """Positions the user dragged nodes to (from cytoscape's ``elements``)."""
+    out = {}
+    for el in elems or []:
+        data, pos = el.get("data", {}), el.get("position")
+        if "source" not in data and pos and "x" in pos and "y" in pos:
+            out[str(data.get("id"))] = from_screen(pos)
+    return out
+
+
+def apply_edit(trigger, graph, *, preset=None, n=None, seed=None, src=None, tgt=None, weight=None,
+               selected_nodes=None, selected_edges=None, tapped=None, draw=False, pending=None,
+               rows=None, layout=None):
+    """The edit behind ``trigger`` (a component id) on ``graph``.
+
+    Returns ``(new graph or None, message, new pending source)``; raises
+    ``ConsensusError`` for an edit the package refuses.
+    """
+    if trigger == ids.PRESET_LOAD:
+        g = preset_graph(preset, n, seed)
+        return g, f"loaded {g.name or preset}: {g.n_agents} agents, {g.n_edges} links", None
+    if trigger == ids.ADD_NODE:
+        g, lab = editing.add_node(graph)
+        return g, f"added agent {lab}", pending
+    if trigger == ids.ADD_EDGE:
+        if src is None or tgt is None:
+            raise ConsensusError("edge: choose both ends ('from' and 'to') first")
+        return editing.add_edge(graph, src, tgt, weight), f"link {src} → {tgt} (weight {weight:g})", pending
+    if trigger == ids.SET_WEIGHT:
+        pairs = [(e["source"], e["target"]) for e in selected_edges or []]
+        return editing.set_weight(graph, pairs, weight), f"weight set to {weight:g} on {len(pairs)} link(s)", pending
+    if trigger == ids.DELETE:
+        nodes = [d["id"] for d in selected_nodes or []]
+        pairs = [(e["source"], e["target"]) for e in selected_edges or []]
+        return editing.delete(graph, nodes, pairs), f"deleted {len(nodes)} agent(s), {len(pairs)} link(s)", None
+    if trigger == ids.CYTO:
+        if not draw or not tapped:
+            return None, None, pending
+        lab = str(tapped.get("id"))
+        if pending is None or pending not in graph.labels:
+            return None, f"source {lab}: now click the target agent", lab
+        if pending == lab:
+            return None, "edge drawing cancelled", None
+        w = weight if weight else 1.0
+        return editing.add_edge(graph, pending, lab, w), f"link {pending} → {lab} (weight {w:g})", None
+    if trigger == ids.MATRIX:
+        return editing.from_matrix_rows(graph, rows), "matrix applied", pending
+    if trigger == ids.LAYOUT:
+        return relayout(graph, layout), (f"layout: {layout}" if layout != "keep" else None), pending
+    return None, None, pending
+
+
+def register(app) -> None:
+    @app.callback(
+        Output(ids.GRAPH_STORE, "data"),
+        Output(ids.EDITOR_MSG, "children"),
+        Output(ids.PRESET_MSG, "children"),
+        Output(ids.MATRIX_MSG, "children"),
+        Output(ids.PENDING_SOURCE, "data"),
+        Input(ids.PRESET_LOAD, "n_clicks"),
+        Input(ids.ADD_NODE, "n_clicks"),
+        Input(ids.ADD_EDGE, "n_clicks"),
+        Input(ids.SET_WEIGHT, "n_clicks"),
+        Input(ids.DELETE, "n_clicks"),
+        Input(ids.CYTO, "tapNodeData"),
+        Input(ids.MATRIX, "data_timestamp"),
+        Input(ids.LAYOUT, "value"),
+        State(ids.GRAPH_STORE, "data"),
+        State(ids.CYTO, "elements"),
+        State(ids.PRESET, "value"), State(ids.PRESET_N, "value"), State(ids.PRESET_SEED, "value"),
+        State(ids.EDGE_SRC, "value"), State(ids.EDGE_TGT, "value"), State(ids.EDGE_WEIGHT, "value"),
+        State(ids.CYTO, "selectedNodeData"), State(ids.CYTO, "selectedEdgeData"),
+        State(ids.DRAW_EDGE, "value"), State(ids.PENDING_SOURCE, "data"),
+        State(ids.MATRIX, "data"),
+        prevent_initial_call=True,
+    )
+    def edit_graph(_p, _n, _e, _w, _d, tapped, _ts, layout, store, elems, preset, n, seed,
+                   src, tgt, weight, sel_nodes, sel_edges, draw, pending, rows):
+        trigger = ctx.triggered_id
+        target = ids.MATRIX if trigger == ids.MATRIX else (
+            ids.PRESET if trigger == ids.PRESET_LOAD else ids.EDITOR_MSG)
+        msgs = {ids.EDITOR_MSG: no_update, ids.PRESET: no_update, ids.MATRIX: no_update}
+        try:
+            graph = editing.with_positions(graph_from_store(store), drawn_positions(elems))
+            if trigger in (ids.SET_WEIGHT, ids.ADD_EDGE) or (trigger == ids.CYTO and draw):
+                weight = editing.parse_weight(weight if weight not in (None, "") else 1.0)
+            new, text, pending = apply_edit(
+                trigger, graph, preset=preset, n=n, seed=seed, src=src, tgt=tgt, weight=weight,
+                selected_nodes=sel_nodes, selected_edges=sel_edges, tapped=tapped,
+                draw=bool(draw), pending=pending, rows=rows, layout=layout)
+        except ConsensusError as exc:
+            msgs[target] = error(exc)
+            return no_update, msgs[ids.EDITOR_MSG], msgs[ids.PRESET], msgs[ids.MATRIX], no_update
+        if text:
+            msgs[target] = ok(text) if new is not None else info(text)
+        data = graph_to_store(new) if new is not None else no_update
+        return data, msgs[ids.EDITOR_MSG], msgs[ids.PRESET], msgs[ids.MATRIX], pending
+
+    @app.callback(
+        Output(ids.CYTO, "elements"),
+        Output(ids.EDGE_SRC, "options"),
+        Output(ids.EDGE_TGT, "options"),
+        Output(ids.MATRIX, "data"),
+        Output(ids.MATRIX, "columns"),
+        Input(ids.GRAPH_STORE, "data"),
+        prevent_initial_call=True,
+    )
+    def show_graph(store):
+        graph = graph_from_store(store)
+        opts = [{"label": v, "value": v} for v in graph.labels]
+        cols = [{"name": "", "id": "agent", "editable": False}] + [
+            {"name": v, "id": v, "type": "numeric"} for v in graph.labels]
+        return elements(graph), opts, opts, matrix_rows(graph), cols
+
+    @app.callback(
+        Output(ids.CYTO, "stylesheet"),
+        Input(ids.PLAY_SLIDER, "value"),
+        Input(ids.PLAY_COLOUR, "value"),
+        Input(ids.SIM_STORE, "data"),
+        Input(ids.PENDING_SOURCE, "data"),
+        prevent_initial_call=True,
+    )
+    def style_graph(frac, colour, sim, pending):
+        from ..compute_playback import state_at_fraction
+
+        sheet = stylesheet()
+        if colour and sim and frac:
+            x, _ = state_at_fraction(sim, frac)
+            sheet = stylesheet(x, sim["labels"], sim["lo"], sim["hi"])
+        if pending:
+            import json
+
+            sheet.append({"selector": f"node[id = {json.dumps(pending)}]",
+                          "style": {"border-width": 6, "border-color": "#0072B2",
+                                    "border-style": "double"}})
+        return sheet

@@ -1,0 +1,158 @@
+"""Controls -> diagnostics, rule list, formula, x(0) and the four Simulate panels."""
+
+from __future__ import annotations
+
+from dash import Input, Output, State, ctx, no_update
+
+from consensus import RULES, ConsensusError
+
+from .. import ids
+from ..components.diagnostics import render_diagnostics
+from ..compute import make_x0, parse_a, parse_gamma, playback_payload, run_simulation, simulation_outputs
+from ..messages import error, info
+from ..rule_options import applicability, best_rule, checklist_options, rule_options
+from ..state import graph_from_store
+
+__all__ = ["register", "formula_markdown", "route_error"]
+
+
+def formula_markdown(rule_id: str) -> str:
+    """Markdown (MathJax) for a rule's triggering condition and its equation number."""
+    cls = RULES.get(rule_id)
+    if cls is None:
+        return ""
+    tex = cls.condition_tex or r"\text{(no condition)}"
+    return (f"**{cls.theorem}** — {cls.name}  \n"
+            f"equation {cls.equation} · {cls.mode} · proven for: {cls.requires}\n\n"
+            f"$$ {tex} $$")
+
+
+def route_error(exc) -> str:
+    """Which message slot an error belongs beside: 'a', 'run' (t_end/tol) or 'sim'."""
+    text = str(exc)
+    if text.startswith("a:") or text.startswith("a^") or " a " in text[:12]:
+        return "a"
+    if text.startswith(("t_end", "tol")):
+        return "run"
+    return "sim"
+
+
+def register(app) -> None:
+    @app.callback(
+        Output(ids.GAMMA_SLIDER, "value"),
+        Output(ids.GAMMA_INPUT, "value"),
+        Output(ids.GAMMA_MSG, "children"),
+        Input(ids.GAMMA_SLIDER, "value"),
+        Input(ids.GAMMA_INPUT, "value"),
+        prevent_initial_call=True,
+    )
+    def sync_gamma(slider, typed):
+        if ctx.triggered_id == ids.GAMMA_INPUT:
+            try:
+                g = parse_gamma(typed)
+            except ConsensusError as exc:
+                return no_update, no_update, error(exc)
+            return g, no_update, ""
+        return no_update, slider, ""
+
+    @app.callback(
+        Output(ids.RULE, "options"),
+        Output(ids.RULE, "value"),
+        Output(ids.RULE_MSG, "children"),
+        Output(ids.COMPARE_RULES, "options"),
+        Output(ids.SWEEP_RULE, "options"),
+        Input(ids.GRAPH_STORE, "data"),
+        State(ids.RULE, "value"),
+        State(ids.GAMMA_SLIDER, "value"),
+        prevent_initial_call=True,
+    )
+    def rules_for_graph(store, current, gamma):
+        d = graph_from_store(store).diagnostics
+        why = applicability(d, gamma or 0.9)
+        new = best_rule(current, why)
+        msg = info(f"{current} does not apply here ({why.get(current)}): switched to {new}") \
+            if new != current else ""
+        opts = rule_options(why)
+        return opts, new, msg, checklist_options(why), opts
+
+    @app.callback(Output(ids.FORMULA, "children"), Input(ids.RULE, "value"))
+    def formula(rule_id):
+        return formula_markdown(rule_id)
+
+    @app.callback(
+        Output(ids.X0_STORE, "data"),
+        Output(ids.X0_TEXT, "value"),
+        Output(ids.X0_MSG, "children"),
+        Input(ids.GRAPH_STORE, "data"),
+        Input(ids.X0_MODE, "value"),
+        Input(ids.X0_SEED, "value"),
+        Input(ids.X0_TEXT, "value"),
+        prevent_initial_call=True,
+    )
+    def initial_state(store, mode, seed, text):
+        graph = graph_from_store(store)
+        try:
+            x0, note = make_x0(graph, mode, seed, text)
+        except ConsensusError as exc:
+            if ctx.triggered_id == ids.X0_TEXT or mode != "edit":
+                return no_update, no_update, error(exc)
+            x0, _ = make_x0(graph, "random", seed, None)
+            note = f"{exc}: random x(0) used"
+        shown = ", ".join(f"{v:g}" for v in x0)
+        return x0, (no_update if mode == "edit" and ctx.triggered_id == ids.X0_TEXT else shown), \
+            (info(note) if note else "")
+
+    @app.callback(
+        Output(ids.DIAGNOSTICS, "children"),
+        Input(ids.GRAPH_STORE, "data"),
+        Input(ids.GAMMA_SLIDER, "value"),
+        Input(ids.A_INPUT, "value"),
+        Input(ids.X0_STORE, "data"),
+    )
+    def diagnostics(store, gamma, a, x0):
+        graph = graph_from_store(store)
+        d = graph.diagnostics
+        try:
+            a_val = parse_a(a)
+            a_val = a_val[-1] if isinstance(a_val, tuple) else a_val
+        except ConsensusError:
+            a_val = None
+        try:
+            s = d.summary(gamma or 0.9, a_val)
+        except (ConsensusError, ValueError):
+            s = d.summary(gamma or 0.9)
+        nu = None
+        if x0 is not None and len(x0) == graph.n_agents:
+            nu = d.consensus_value(x0)
+        return render_diagnostics(s, graph.labels, nu)
+
+    @app.callback(
+        Output(ids.FIG_TRAJ, "figure"),
+        Output(ids.FIG_LYAP, "figure"),
+        Output(ids.FIG_INT, "figure"),
+        Output(ids.STATS, "data"),
+        Output(ids.SIM_STORE, "data"),
+        Output(ids.SIM_MSG, "children"),
+        Output(ids.A_MSG, "children"),
+        Output(ids.RUN_MSG, "children"),
+        Input(ids.GRAPH_STORE, "data"),
+        Input(ids.X0_STORE, "data"),
+        Input(ids.RULE, "value"),
+        Input(ids.GAMMA_SLIDER, "value"),
+        Input(ids.A_INPUT, "value"),
+        Input(ids.T_END, "value"),
+        Input(ids.TOL, "value"),
+        prevent_initial_call=True,
+    )
+    def simulate_panels(store, x0, rule_id, gamma, a, t_end, tol):
+        try:
+            graph = graph_from_store(store)
+            res = run_simulation(graph, rule_id, gamma, a, x0, t_end, tol)
+            out = simulation_outputs(res)
+        except ConsensusError as exc:
+            slot = route_error(exc)
+            msgs = {"sim": no_update, "a": "", "run": ""}
+            msgs[slot] = error(exc)
+            return (no_update,) * 5 + (msgs["sim"], msgs["a"], msgs["run"])
+        note = "" if res.status == "converged" else info(f"{res.status}: {res.message}")
+        return out["traj"], out["lyap"], out["int"], out["stats"], playback_payload(res), note, "", ""

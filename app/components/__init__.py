@@ -1,0 +1,1 @@
+"""Layout pieces of the dashboard, one concern per module (no callbacks here)."""

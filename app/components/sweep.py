@@ -1,0 +1,45 @@
+"""The Sweep tab: a gamma sweep with Monte Carlo runs (Tables 1-3)."""
+
+from __future__ import annotations
+
+from dash import dash_table, dcc, html
+
+from .. import ids
+from .common import field, msg_slot
+
+__all__ = ["sweep_panel"]
+
+
+def sweep_panel(rule_opts, rule="thm5"):
+    return html.Div([
+        html.Div([
+            field("rule", dcc.Dropdown(id=ids.SWEEP_RULE, options=rule_opts, value=rule,
+                                       clearable=False, searchable=False, maxHeight=360),
+                  className="sweep-rule"),
+            field("γ from", dcc.Input(id=ids.SWEEP_GMIN, type="number", value=0.1, step="any",
+                                      className="num")),
+            field("to", dcc.Input(id=ids.SWEEP_GMAX, type="number", value=0.9, step="any",
+                                  className="num")),
+            field("steps", dcc.Input(id=ids.SWEEP_STEPS, type="number", value=9, min=1, max=99,
+                                     step=1, className="num")),
+            field("runs", dcc.Input(id=ids.SWEEP_RUNS, type="number", value=10, min=1, max=500,
+                                    step=1, className="num"), title="Monte Carlo runs per γ, x(0) ~ U[-5, 5]"),
+            field("seed", dcc.Input(id=ids.SWEEP_SEED, type="number", value=0, min=0, step=1,
+                                    className="num")),
+        ], className="row fields"),
+        html.Div([
+            html.Button("Start sweep", id=ids.SWEEP_START, className="btn btn-primary"),
+            html.Button("Cancel", id=ids.SWEEP_CANCEL, className="btn btn-danger", disabled=True),
+            html.Progress(id=ids.SWEEP_PROGRESS, value="0", max="1", className="progress"),
+            html.Span("", id=ids.SWEEP_LABEL, className="play-label"),
+            msg_slot(ids.SWEEP_MSG),
+        ], className="row tight"),
+        dcc.Interval(id=ids.SWEEP_INTERVAL, interval=250, disabled=True),
+        dcc.Graph(id=ids.FIG_SWEEP, figure={}, config={"displaylogo": False}, className="plot",
+                  style={"height": "380px"}),
+        dash_table.DataTable(id=ids.SWEEP_TABLE, data=[], columns=[
+            {"name": c, "id": c} for c in ("gamma", "tau0", "min_interval", "n_events", "T1")],
+            style_cell={"fontFamily": "inherit", "fontSize": 14, "padding": "5px 10px",
+                        "textAlign": "right"},
+            style_header={"fontWeight": 600, "backgroundColor": "#f5f7fa"}),
+    ], className="tab-body")

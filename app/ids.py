@@ -1,0 +1,39 @@
+"""Component ids, in one place so layout, callbacks and tests agree."""
+
+GRAPH_STORE = "graph-store"
+X0_STORE = "x0-store"
+SIM_STORE = "sim-store"
+PENDING_SOURCE = "edge-source-store"
+SWEEP_STORE = "sweep-store"
+
+CYTO = "cyto"
+PRESET, PRESET_N, PRESET_SEED, PRESET_LOAD, PRESET_MSG = (
+    "preset", "preset-n", "preset-seed", "preset-load", "preset-msg")
+ADD_NODE, DRAW_EDGE, EDGE_SRC, EDGE_TGT, EDGE_WEIGHT, ADD_EDGE = (
+    "add-node", "draw-edge", "edge-src", "edge-tgt", "edge-weight", "add-edge")
+SET_WEIGHT, DELETE, LAYOUT, EDITOR_MSG = "set-weight", "delete-selected", "layout-select", "editor-msg"
+UPLOAD, UPLOAD_MSG, DOWNLOAD_FMT, DOWNLOAD_BTN, DOWNLOAD = (
+    "upload", "upload-msg", "download-format", "download-btn", "download")
+MATRIX, MATRIX_MSG = "matrix", "matrix-msg"
+
+RULE, RULE_MSG, FORMULA = "rule", "rule-msg", "rule-formula"
+GAMMA_SLIDER, GAMMA_INPUT, GAMMA_MSG = "gamma-slider", "gamma-input", "gamma-msg"
+A_INPUT, A_MSG = "a-input", "a-msg"
+X0_MODE, X0_SEED, X0_TEXT, X0_MSG = "x0-mode", "x0-seed", "x0-text", "x0-msg"
+T_END, TOL, RUN_MSG, SIM_MSG = "t-end", "tol", "run-msg", "sim-msg"
+DIAGNOSTICS = "diagnostics"
+
+TABS = "tabs"
+FIG_TRAJ, FIG_LYAP, FIG_INT, STATS = "fig-traj", "fig-lyap", "fig-int", "stats"
+
+PLAY_BTN, PLAY_SLIDER, PLAY_INTERVAL, PLAY_COLOUR, PLAY_LABEL = (
+    "play-btn", "play-slider", "play-interval", "play-colour", "play-label")
+
+COMPARE_RULES, COMPARE_MODE, COMPARE_RUN, FIG_COMPARE, COMPARE_TABLE, COMPARE_MSG = (
+    "compare-rules", "compare-mode", "compare-run", "fig-compare", "compare-table", "compare-msg")
+
+SWEEP_RULE, SWEEP_GMIN, SWEEP_GMAX, SWEEP_STEPS, SWEEP_RUNS, SWEEP_SEED = (
+    "sweep-rule", "sweep-gmin", "sweep-gmax", "sweep-steps", "sweep-runs", "sweep-seed")
+SWEEP_START, SWEEP_CANCEL, SWEEP_INTERVAL, SWEEP_PROGRESS, SWEEP_LABEL = (
+    "sweep-start", "sweep-cancel", "sweep-interval", "sweep-progress", "sweep-label")
+FIG_SWEEP, SWEEP_TABLE, SWEEP_MSG = "fig-sweep", "sweep-table", "sweep-msg"

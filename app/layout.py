@@ -1,0 +1,66 @@
+"""The page: header, network card on the left, controls and tabs on the right.
+
+The initial content (Example 1, Theorem 5, gamma = 0.9, the paper's x(0))
+is computed server-side, so the first simulation is drawn on load.
+"""
+
+from __future__ import annotations
+
+from dash import dcc, html
+
+from consensus.presets import example1
+
+from . import ids
+from .components.compare import DEFAULT_COMPARE, compare_panel
+from .components.controls import controls_card, formula_card
+from .components.diagnostics import diagnostics_card
+from .components.graph_editor import graph_card
+from .components.plots import plots_panel
+from .components.sweep import sweep_panel
+from .compute import make_x0, playback_payload, run_simulation, simulation_outputs
+from .rule_options import applicability, checklist_options, rule_options
+from .state import ensure_positions, graph_to_store
+
+__all__ = ["build_layout"]
+
+
+def build_layout():
+    """A fresh layout (called per page load; holds no shared state)."""
+    graph = ensure_positions(example1())
+    why = applicability(graph.diagnostics, 0.9)
+    x0, _ = make_x0(graph, "paper", 0, "")
+    res = run_simulation(graph, "thm5", 0.9, "auto", x0, 20, 1e-4)
+    out = simulation_outputs(res)
+    figs = {k: out[k].to_plotly_json() for k in ("traj", "lyap", "int")}
+    header = html.Header([
+        html.Div([
+            html.H1("Event-triggered consensus"),
+            html.Div("Yi, Lu & Chen — asymmetric and reducible topologies · exact event-driven simulation",
+                     className="subtitle"),
+        ]),
+        html.Div("etc-consensus", className="brand"),
+    ], className="header")
+    right = html.Div([
+        html.Div([controls_card(rule_options(why)),
+                  html.Div([formula_card(), diagnostics_card()], className="stack")],
+                 className="top-row"),
+        dcc.Tabs(id=ids.TABS, value="simulate", className="tabs", children=[
+            dcc.Tab(label="Simulate", value="simulate", children=plots_panel(figs, out["stats"]),
+                    className="tab", selected_className="tab-selected"),
+            dcc.Tab(label="Compare rules", value="compare", className="tab",
+                    selected_className="tab-selected",
+                    children=compare_panel(checklist_options(why), DEFAULT_COMPARE)),
+            dcc.Tab(label="γ sweep", value="sweep", className="tab", selected_className="tab-selected",
+                    children=sweep_panel(rule_options(why))),
+        ]),
+    ], className="right")
+    stores = [
+        dcc.Store(id=ids.GRAPH_STORE, data=graph_to_store(graph)),
+        dcc.Store(id=ids.X0_STORE, data=x0),
+        dcc.Store(id=ids.SIM_STORE, data=playback_payload(res)),
+        dcc.Store(id=ids.PENDING_SOURCE, data=None),
+        dcc.Store(id=ids.SWEEP_STORE, data=None),
+    ]
+    return html.Div([*stores, header,
+                     html.Main([html.Div(graph_card(graph), className="left"), right],
+                               className="main")], className="page")

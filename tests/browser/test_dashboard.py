@@ -1,0 +1,109 @@
+"""The dashboard in headless Chromium: the issue's acceptance checks."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+from selenium.webdriver.common.by import By
+from selenium.webdriver.common.keys import Keys
+
+from app import create_app
+from app import ids
+
+pytestmark = pytest.mark.browser
+
+
+def _text(dash_duo, selector):
+    return dash_duo.find_element(selector).text
+
+
+def _stats(dash_duo):
+    return _text(dash_duo, f"#{ids.STATS}")
+
+
+def _wait_change(fn, old, timeout=10):
+    end = time.time() + timeout
+    while time.time() < end:
+        new = fn()
+        if new != old:
+            return new
+        time.sleep(0.1)
+    raise AssertionError(f"did not change from {old!r}")
+
+
+def _start(dash_duo):
+    dash_duo.start_server(create_app())
+    dash_duo.wait_for_element(f"#{ids.FIG_TRAJ} .main-svg", timeout=15)
+    dash_duo.wait_for_text_to_equal("#diag-k", "K = 1", timeout=15)
+
+
+def _set_input(dash_duo, selector, value):
+    el = dash_duo.find_element(selector)
+    el.send_keys(Keys.CONTROL, "a")
+    el.send_keys(Keys.DELETE)
+    el.send_keys(str(value), Keys.ENTER)
+
+
+def test_loads_four_plots_and_gamma_changes_stats(dash_duo, shot):
+    _start(dash_duo)
+    for fig in (ids.FIG_TRAJ, ids.FIG_LYAP, ids.FIG_INT):
+        dash_duo.wait_for_element(f"#{fig} .main-svg")
+    assert "converged" in _stats(dash_duo)
+    assert "1.6304" in _stats(dash_duo)          # Section 5: x-bar(0) = 1.6304
+    dash_duo.wait_for_element("mjx-container", timeout=15)   # MathJax, served locally
+    shot("01-initial")
+    before = _stats(dash_duo)
+    _set_input(dash_duo, f"#{ids.GAMMA_INPUT}", 0.3)
+    after = _wait_change(lambda: _stats(dash_duo), before)
+    assert after != before
+    assert dash_duo.get_logs() == [] or all(e["level"] != "SEVERE" for e in dash_duo.get_logs())
+
+
+def test_add_node_and_edge_changes_diagnostics(dash_duo, shot):
+    _start(dash_duo)
+    assert "strongly connected" in _text(dash_duo, "#diag-badges")
+    dash_duo.find_element(f"#{ids.ADD_NODE}").click()
+    # the new isolated agent 5: no spanning tree any more
+    dash_duo.wait_for_contains_text("#diag-badges", "no spanning tree", timeout=10)
+    assert "not guaranteed" in _text(dash_duo, "#diag-warning")
+    dash_duo.select_dcc_dropdown(f"#{ids.EDGE_SRC}", value="1")
+    dash_duo.select_dcc_dropdown(f"#{ids.EDGE_TGT}", value="5")
+    dash_duo.find_element(f"#{ids.ADD_EDGE}").click()
+    dash_duo.wait_for_text_to_equal("#diag-k", "K = 2", timeout=10)
+    badges = _text(dash_duo, "#diag-badges")
+    assert "no spanning tree" not in badges and "spanning tree" in badges
+    shot("02-edited")
+
+
+def test_upload_graph_file(dash_duo, tmp_path, shot):
+    _start(dash_duo)
+    path = tmp_path / "ring.csv"
+    path.write_text("0,0,1\n1,0,0\n0,1,0\n")
+    upload = dash_duo.driver.find_element(By.CSS_SELECTOR, f"#{ids.UPLOAD} input[type=file]")
+    upload.send_keys(str(path))
+    dash_duo.wait_for_contains_text(f"#{ids.UPLOAD_MSG}", "3 agents", timeout=10)
+    dash_duo.wait_for_contains_text("#diag-0", "3 / 3", timeout=10)
+    # a bad file: message beside the control, last good graph kept
+    bad = tmp_path / "bad.csv"
+    bad.write_text("0,1\n1\n")
+    upload = dash_duo.driver.find_element(By.CSS_SELECTOR, f"#{ids.UPLOAD} input[type=file]")
+    upload.send_keys(str(bad))
+    dash_duo.wait_for_element(f"#{ids.UPLOAD_MSG} .msg-error", timeout=10)
+    assert "3 / 3" in _text(dash_duo, "#diag-0")
+    shot("03-upload")
+
+
+def test_example2_is_reducible_and_compare_runs(dash_duo, shot):
+    _start(dash_duo)
+    dash_duo.select_dcc_dropdown(f"#{ids.PRESET}", index=1)  # Example 2
+    dash_duo.find_element(f"#{ids.PRESET_LOAD}").click()
+    dash_duo.wait_for_text_to_equal("#diag-k", "K = 2", timeout=10)
+    dash_duo.wait_for_contains_text(f"#{ids.STATS}", "2.0409", timeout=10)  # Section 5: nu = 2.0409
+    shot("04-example2")
+    dash_duo.find_element(f"#{ids.TABS} .tab:nth-child(2)").click()
+    dash_duo.wait_for_element(f"#{ids.FIG_COMPARE} .main-svg", timeout=10)
+    dash_duo.wait_for_contains_text(f"#{ids.COMPARE_TABLE}", "thm9", timeout=10)
+    table = _text(dash_duo, f"#{ids.COMPARE_TABLE}")
+    assert "continuous" in table
+    shot("05-compare")
