@@ -1,0 +1,223 @@
+"""Shareable scenarios: graph, rule, gamma, a, x0 and seed, as JSON or a URL query.
+
+A :class:`Scenario` is small, immutable and validated on construction. It
+encodes to a JSON file (:meth:`Scenario.to_json`) and to a URL query string
+(:meth:`Scenario.to_query`); decoding either and calling :meth:`Scenario.run`
+reproduces the same run exactly (floats are written with ``repr``, which
+round-trips). Decoding never executes anything: JSON only, with size and
+depth caps.
+
+>>> s = Scenario(graph="example1", rule="thm5", gamma=0.9, seed=3)
+>>> Scenario.from_query(s.to_query()) == s
+True
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import zlib
+from dataclasses import asdict, dataclass
+from urllib.parse import parse_qs, urlencode
+
+import numpy as np
+
+from .errors import ParameterError
+from .rules import make_rule
+from .rules.base import check_gamma
+
+__all__ = ["Scenario", "MAX_SCENARIO_BYTES"]
+
+MAX_SCENARIO_BYTES = 2 * 1024 * 1024
+_KEYS = ("graph", "rule", "gamma", "a", "x0", "seed", "t_end", "tol")
+
+
+def _graph_payload(graph) -> dict:
+    """A compact, JSON-ready description of a graph (edges in 0-based indices)."""
+    return {"n": graph.n_agents, "labels": list(graph.labels),
+            "edges": [[s, t, w] for s, t, w in graph.edges()], "name": graph.name}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything needed to reproduce one run.
+
+    ``graph`` is a preset or generator spec (``"example1"``, ``"ring:6"``) or a
+    dict ``{"n", "labels", "edges": [[source, target, weight], ...]}``.
+    """
+
+    graph: object = "example1"
+    rule: str = "thm5"
+    gamma: float = 0.9
+    a: object = None
+    x0: tuple | None = None
+    seed: int | None = None
+    t_end: float = 50.0
+    tol: float = 1e-4
+
+    def __post_init__(self):
+        object.__setattr__(self, "gamma", check_gamma(self.gamma))
+        make_rule(self.rule, gamma=self.gamma, a=self.a)  # validates id and a
+        if isinstance(self.graph, dict):
+            for key in ("n", "edges"):
+                if key not in self.graph:
+                    raise ParameterError(f"scenario graph: missing {key!r}")
+        elif not isinstance(self.graph, str):
+            raise ParameterError("scenario graph: must be a preset name or an edge-list object")
+        if self.x0 is not None:
+            try:
+                x0 = tuple(float(v) for v in self.x0)
+            except (TypeError, ValueError):
+                raise ParameterError("scenario x0: values must be numbers") from None
+            if not all(np.isfinite(x0)):
+                raise ParameterError("scenario x0: values must be finite")
+            object.__setattr__(self, "x0", x0)
+        if self.seed is not None:
+            try:
+                object.__setattr__(self, "seed", int(self.seed))
+            except (TypeError, ValueError):
+                raise ParameterError(f"scenario seed: must be an integer, got {self.seed!r}") from None
+        if isinstance(self.a, list):
+            object.__setattr__(self, "a", tuple(float(v) for v in self.a))
+        object.__setattr__(self, "t_end", float(self.t_end))
+        object.__setattr__(self, "tol", float(self.tol))
+
+    # ------------------------------------------------------------ building
+    @classmethod
+    def from_graph(cls, graph, **kwargs) -> "Scenario":
+        """A scenario for a :class:`~consensus.graph.Graph` object (stored as its edge list)."""
+        return cls(graph=_graph_payload(graph), **kwargs)
+
+    def build_graph(self):
+        """The :class:`~consensus.graph.Graph` this scenario names."""
+        from .graph import Graph
+
+        if isinstance(self.graph, str):
+            from .cli import parse_graph_spec
+
+            return parse_graph_spec(self.graph)
+        g = self.graph
+        labels = g.get("labels") or [str(i + 1) for i in range(int(g["n"]))]
+        return Graph.from_edges([tuple(e) for e in g["edges"]], n_agents=int(g["n"]),
+                                name=g.get("name", "")).with_(labels=labels)
+
+    def initial_state(self, graph=None) -> np.ndarray:
+        graph = graph or self.build_graph()
+        if self.x0 is not None:
+            return np.asarray(self.x0, dtype=float)
+        from .simulate import random_x0
+
+        return random_x0(graph.n_agents, self.seed if self.seed is not None else 0)
+
+    def run(self, **kwargs):
+        """Simulate the scenario (extra keyword arguments go to :func:`~consensus.simulate`)."""
+        from .simulate import simulate
+
+        graph = self.build_graph()
+        rule = make_rule(self.rule, gamma=self.gamma, a=self.a)
+        return simulate(graph, rule, self.initial_state(graph), t_end=self.t_end, tol=self.tol,
+                        **kwargs)
+
+    # ------------------------------------------------------------ JSON
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["a"] = list(self.a) if isinstance(self.a, tuple) else self.a
+        d["x0"] = list(self.x0) if self.x0 is not None else None
+        return {"scenario": 1, **d}
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=1)
+
+    @classmethod
+    def from_dict(cls, data) -> "Scenario":
+        if not isinstance(data, dict):
+            raise ParameterError("scenario: expected a JSON object")
+        unknown = set(data) - set(_KEYS) - {"scenario"}
+        if unknown:
+            raise ParameterError(f"scenario: unknown key {sorted(unknown)[0]!r}")
+        return cls(**{k: data[k] for k in _KEYS if k in data})
+
+    @classmethod
+    def from_json(cls, text) -> "Scenario":
+        if isinstance(text, bytes):
+            if len(text) > MAX_SCENARIO_BYTES:
+                raise ParameterError("scenario: file is too large")
+            try:
+                text = text.decode("utf-8")
+            except UnicodeDecodeError:
+                raise ParameterError("scenario: not UTF-8 text") from None
+        try:
+            data = json.loads(text)
+        except (json.JSONDecodeError, RecursionError) as exc:
+            raise ParameterError(f"scenario: invalid JSON ({exc})") from None
+        return cls.from_dict(data)
+
+    @classmethod
+    def read(cls, path) -> "Scenario":
+        from pathlib import Path
+
+        p = Path(path)
+        if not p.is_file():
+            raise ParameterError(f"--scenario: {path}: no such file")
+        if p.stat().st_size > MAX_SCENARIO_BYTES:
+            raise ParameterError(f"--scenario: {path}: file is too large")
+        try:
+            return cls.from_json(p.read_bytes())
+        except ParameterError as exc:
+            raise ParameterError(f"{path}: {exc}") from None
+
+    # ------------------------------------------------------------ URL
+    def to_query(self) -> str:
+        """URL query string (without ``?``); custom graphs travel zlib+base64url-compressed."""
+        q = {"rule": self.rule, "gamma": repr(self.gamma)}
+        if isinstance(self.graph, str):
+            q["graph"] = self.graph
+        else:
+            raw = zlib.compress(json.dumps(self.graph, separators=(",", ":")).encode(), 9)
+            q["g"] = base64.urlsafe_b64encode(raw).decode().rstrip("=")
+        if self.a is not None:
+            q["a"] = ",".join(repr(float(v)) for v in np.atleast_1d(self.a))
+        if self.x0 is not None:
+            q["x0"] = ",".join(repr(v) for v in self.x0)
+        if self.seed is not None:
+            q["seed"] = str(self.seed)
+        if self.t_end != 50.0:
+            q["t_end"] = repr(self.t_end)
+        if self.tol != 1e-4:
+            q["tol"] = repr(self.tol)
+        return urlencode(q)
+
+    @classmethod
+    def from_query(cls, query: str) -> "Scenario":
+        query = query[1:] if query.startswith("?") else query
+        if len(query) > MAX_SCENARIO_BYTES:
+            raise ParameterError("scenario URL: too long")
+        q = {k: v[-1] for k, v in parse_qs(query, keep_blank_values=True).items()}
+        kw = {}
+        if "g" in q:
+            try:
+                pad = "=" * (-len(q["g"]) % 4)
+                raw = zlib.decompressobj().decompress(
+                    base64.urlsafe_b64decode(q["g"] + pad), MAX_SCENARIO_BYTES)
+                kw["graph"] = json.loads(raw)
+            except (ValueError, zlib.error, RecursionError):
+                raise ParameterError("scenario URL: the graph parameter 'g' is corrupt") from None
+        elif "graph" in q:
+            kw["graph"] = q["graph"]
+        for key in ("rule", "gamma", "seed", "t_end", "tol"):
+            if key in q:
+                kw[key] = q[key]
+        try:
+            if "gamma" in kw:
+                kw["gamma"] = float(kw["gamma"])
+            for key in ("t_end", "tol"):
+                if key in kw:
+                    kw[key] = float(kw[key])
+            if "a" in q and q["a"] not in ("", "auto"):
+                vals = [float(v) for v in q["a"].split(",")]
+                kw["a"] = vals[0] if len(vals) == 1 else tuple(vals)
+            if "x0" in q and q["x0"]:
+                kw["x0"] = tuple(float(v) for v in q["x0"].split(","))
+        except ValueError:
+            raise ParameterError("scenario URL: a numeric parameter is not a number") from None
+        return cls(**kw)
