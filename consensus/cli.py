@@ -13,6 +13,7 @@ import sys
 import numpy as np
 
 from .errors import ConsensusError, ParameterError
+from .rules import make_rule
 
 __all__ = ["main", "parse_graph_spec", "parse_vector"]
 
@@ -79,6 +80,8 @@ def _parse_a(text):
 
 
 def _gamma(text):
+    if text is None:
+        return 0.9
     try:
         return float(text)
     except ValueError:
@@ -90,13 +93,13 @@ def _build_parser():
                 description="Exact event-triggered consensus (Yi, Lu & Chen).")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    def graph_args(q):
-        q.add_argument("--graph", required=True,
+    def graph_args(q, required=True):
+        q.add_argument("--graph", required=required,
                        help="example1, example2, NAME:N[:SEED] (ring, star, tree, scc, sym, path, "
                             "complete) or a file (CSV matrix, edge list, GraphML, GML, JSON)")
         q.add_argument("--kind", choices=["adjacency", "laplacian"],
                        help="how to read a CSV matrix (default: detect)")
-        q.add_argument("--gamma", default="0.9", help="gamma in (0, 1) (default 0.9)")
+        q.add_argument("--gamma", default=None, help="gamma in (0, 1) (default 0.9)")
         q.add_argument("--a", default=None, help="a (or a^1,a^2,... per SCC), default 'auto'")
         q.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -104,12 +107,16 @@ def _build_parser():
     graph_args(q)
 
     q = sub.add_parser("simulate", help="simulate one rule exactly")
-    graph_args(q)
-    q.add_argument("--rule", required=True, help="rule id: thm1, thm5, cor3, thm6, thm9, ...")
+    graph_args(q, required=False)
+    q.add_argument("--rule", default=None, help="rule id: thm1, thm5, cor3, thm6, thm9, ...")
+    q.add_argument("--scenario", default=None, metavar="FILE",
+                   help="a scenario JSON file (graph, rule, gamma, a, x0, seed); flags override it")
+    q.add_argument("--save-scenario", default=None, metavar="FILE",
+                   help="write this run's scenario as JSON")
     q.add_argument("--x0", default=None, help="initial state, e.g. --x0=-1.5,2,0.3,4")
     q.add_argument("--seed", type=int, default=None, help="draw x0 ~ U[-5,5]^m with this seed")
-    q.add_argument("--t-end", default="50", help="end time (default 50)")
-    q.add_argument("--tol", default="1e-4", help="consensus tolerance of T1 (default 1e-4)")
+    q.add_argument("--t-end", default=None, help="end time (default 50)")
+    q.add_argument("--tol", default=None, help="consensus tolerance of T1 (default 1e-4)")
     q.add_argument("--max-events", type=int, default=100_000)
     q.add_argument("--csv", default=None, metavar="FILE", help="write event times and states")
 
@@ -119,6 +126,9 @@ def _build_parser():
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--format", choices=["text", "csv", "json", "latex"], default="text")
     q.add_argument("--tol", default="1e-4", help="T1 tolerance (paper: 1e-4; Table 1 agrees with 1e-3)")
+
+    q = sub.add_parser("bench", help="run the benchmark suite (benchmarks/)")
+    q.add_argument("rest", nargs=argparse.REMAINDER, help="arguments for python -m benchmarks")
 
     q = sub.add_parser("serve", help="start the dashboard")
     q.add_argument("--host", default="127.0.0.1")
@@ -169,19 +179,48 @@ def _read_kind(args):
     return read_graph(args.graph, kind=args.kind)
 
 
+def _scenario_from_args(args):
+    """Merge ``--scenario FILE`` with the flags given (flags win)."""
+    from .scenario import Scenario
+
+    base = Scenario.read(args.scenario).to_dict() if args.scenario else {}
+    base.pop("scenario", None)
+    if args.graph is not None:
+        base["graph"] = args.graph
+    if args.rule is not None:
+        base["rule"] = args.rule
+    if args.gamma is not None:
+        base["gamma"] = _gamma(args.gamma)
+    if args.a is not None:
+        base["a"] = _parse_a(args.a)
+    if args.x0 is not None:
+        base["x0"] = tuple(parse_vector(args.x0).tolist())
+        base["seed"] = None
+    elif args.seed is not None:
+        base["seed"], base["x0"] = args.seed, None
+    for key, flag in (("t_end", args.t_end), ("tol", args.tol)):
+        if flag is not None:
+            try:
+                base[key] = float(flag)
+            except ValueError:
+                raise ParameterError(f"--{key.replace('_', '-')}: {flag!r} is not a number") from None
+    if "graph" not in base:
+        raise ParameterError("--graph: required (or give --scenario FILE)")
+    if "rule" not in base:
+        raise ParameterError("--rule: required (or give --scenario FILE)")
+    return Scenario(**base)
+
+
 def _cmd_simulate(args):
-    from .rules import make_rule
     from .simulate import simulate
 
-    g = parse_graph_spec(args.graph) if not args.kind else _read_kind(args)
-    rule = make_rule(args.rule, gamma=_gamma(args.gamma), a=_parse_a(args.a))
-    x0 = parse_vector(args.x0) if args.x0 is not None else None
-    try:
-        t_end, tol = float(args.t_end), float(args.tol)
-    except ValueError:
-        raise ParameterError("--t-end/--tol: must be numbers") from None
-    seed = args.seed if args.seed is not None else (0 if x0 is None else None)
-    res = simulate(g, rule, x0, seed=seed, t_end=t_end, tol=tol, max_events=args.max_events)
+    sc = _scenario_from_args(args)
+    g = _read_kind(args) if (args.kind and args.graph) else sc.build_graph()
+    rule = make_rule(sc.rule, gamma=sc.gamma, a=sc.a)
+    res = simulate(g, rule, sc.initial_state(g), t_end=sc.t_end, tol=sc.tol,
+                   max_events=args.max_events)
+    if args.save_scenario:
+        _write_text(args.save_scenario, sc.to_json(), "--save-scenario")
     if args.csv:
         try:
             res.to_dataframe().to_csv(args.csv, index=False)
@@ -194,6 +233,23 @@ def _cmd_simulate(args):
 
     print(format_result(res))
     return 0
+
+
+def _write_text(path, text, flag):
+    try:
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write(text)
+    except OSError as exc:
+        raise ParameterError(f"{flag}: cannot write {path} ({exc.strerror})") from None
+
+
+def _cmd_bench(args):
+    try:
+        from benchmarks.__main__ import main as bench_main
+    except ImportError:
+        raise ParameterError("bench: run it from the repository root (the benchmarks/ folder "
+                             "is not installed with the package)") from None
+    return int(bench_main(args.rest) or 0)
 
 
 def _cmd_reproduce(args):
@@ -226,8 +282,8 @@ def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = _build_parser()
     args = parser.parse_args(_fix_negative_values(argv))
-    handler = {"info": _cmd_info, "simulate": _cmd_simulate,
-               "reproduce": _cmd_reproduce, "serve": _cmd_serve}[args.command]
+    handler = {"info": _cmd_info, "simulate": _cmd_simulate, "reproduce": _cmd_reproduce,
+               "bench": _cmd_bench, "serve": _cmd_serve}[args.command]
     try:
         return handler(args)
     except ConsensusError as exc:

@@ -121,3 +121,17 @@ def test_bad_files_through_the_real_console_script(tmp_path, content, fragment):
     assert proc.returncode == 2
     assert fragment in proc.stderr and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_scenario_file_reproduces_the_run(tmp_path, capsys):
+    path = tmp_path / "s.json"
+    _, out1, _ = run(capsys, "simulate", "--graph", "example2", "--rule", "cor6", "--seed", "5",
+                     "--gamma", "0.6", "--save-scenario", str(path), "--json")
+    _, out2, _ = run(capsys, "simulate", "--scenario", str(path), "--json")
+    a, b = json.loads(out1), json.loads(out2)
+    assert a["event_times"] == b["event_times"] and b["gamma"] == 0.6 and b["rule"] == "cor6"
+
+
+def test_missing_scenario_file(capsys):
+    code, _, err = run(capsys, "simulate", "--scenario", "/nonexistent.json")
+    assert code == 2 and "no such file" in err
