@@ -7,6 +7,7 @@ so callbacks stay one-liners and the unit tests can call these directly.
 from __future__ import annotations
 
 import math
+from types import MappingProxyType
 
 import numpy as np
 
@@ -24,13 +25,13 @@ __all__ = ["parse_a", "parse_gamma", "parse_positive", "make_x0", "preset_graph"
 MAX_EVENTS = 20_000
 WALL_TIME = 3.0
 
-_GENERATORS = {
+_GENERATORS = MappingProxyType({
     "ring": lambda n, s: presets.directed_ring(n),
     "star": lambda n, s: presets.star(n),
     "tree": lambda n, s: presets.random_spanning_tree_digraph(n, seed=s),
     "scc": lambda n, s: presets.random_strongly_connected(n, seed=s),
     "sym": lambda n, s: presets.random_symmetric(n, seed=s),
-}
+})
 
 
 def parse_gamma(value) -> float:

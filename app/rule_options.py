@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from types import MappingProxyType
+
 from dash import html
 
 from consensus import FAMILIES, RULES
 
 __all__ = ["FAMILY_TITLES", "rule_options", "checklist_options", "best_rule", "applicability"]
 
-FAMILY_TITLES = {
+FAMILY_TITLES = MappingProxyType({
     "error_norm": "Error-norm rules (Thm 1, 4, 5, 7)",
     "lyapunov": "Lyapunov-derivative rules (Cor 1, 2, 3, 6)",
     "simple": "Simple self-triggered (Thm 6, 8, Cor 4)",
@@ -16,7 +18,7 @@ FAMILY_TITLES = {
     "band": "Topology-only band (Cor 5)",
     "continuous": "Continuous control",
     "dimarogonas": "Baseline: Dimarogonas et al. 2012",
-}
+})
 
 
 def applicability(diagnostics, gamma: float = 0.9) -> dict:

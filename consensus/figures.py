@@ -365,7 +365,9 @@ def compare_figure(results, *, mode: str = "grid", title: str | None = None) -> 
                         subplot_titles=titles, vertical_spacing=0.14 if rows > 1 else 0.1,
                         horizontal_spacing=0.04)
     fig.update_layout(template=TEMPLATE, title_text=title or "State trajectories per rule",
-                      height=max(320, 280 * rows))
+                      height=max(360, 300 * rows) + 40,
+                      legend=dict(orientation="h", yanchor="top", y=-0.12, xanchor="center", x=0.5),
+                      margin=dict(t=70, b=90))
     t_max = max(float(r.t_final) for r in results)
     for k, res in enumerate(results):
         r, c = divmod(k, cols)

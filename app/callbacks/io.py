@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 import binascii
+from types import MappingProxyType
 
 from dash import Input, Output, State, dcc, no_update
 
@@ -16,7 +17,8 @@ from ..state import graph_from_store, graph_to_store
 
 __all__ = ["register", "decode_upload", "EXTENSIONS"]
 
-EXTENSIONS = {"csv": "csv", "edgelist": "csv", "graphml": "graphml", "gml": "gml", "json": "json"}
+EXTENSIONS = MappingProxyType({"csv": "csv", "edgelist": "csv", "graphml": "graphml",
+                               "gml": "gml", "json": "json"})
 
 
 def decode_upload(contents: str, filename: str | None):

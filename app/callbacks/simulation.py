@@ -60,20 +60,25 @@ def register(app) -> None:
         Output(ids.RULE, "value"),
         Output(ids.RULE_MSG, "children"),
         Output(ids.COMPARE_RULES, "options"),
+        Output(ids.COMPARE_RULES, "value"),
         Output(ids.SWEEP_RULE, "options"),
+        Output(ids.SWEEP_RULE, "value"),
         Input(ids.GRAPH_STORE, "data"),
         State(ids.RULE, "value"),
         State(ids.GAMMA_SLIDER, "value"),
+        State(ids.COMPARE_RULES, "value"),
+        State(ids.SWEEP_RULE, "value"),
         prevent_initial_call=True,
     )
-    def rules_for_graph(store, current, gamma):
+    def rules_for_graph(store, current, gamma, compared, swept):
         d = graph_from_store(store).diagnostics
         why = applicability(d, gamma or 0.9)
         new = best_rule(current, why)
         msg = info(f"{current} does not apply here ({why.get(current)}): switched to {new}") \
             if new != current else ""
         opts = rule_options(why)
-        return opts, new, msg, checklist_options(why), opts
+        mapped = list(dict.fromkeys(best_rule(r, why) for r in compared or []))
+        return opts, new, msg, checklist_options(why), mapped, opts, best_rule(swept, why)
 
     @app.callback(Output(ids.FORMULA, "children"), Input(ids.RULE, "value"))
     def formula(rule_id):

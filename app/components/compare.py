@@ -9,7 +9,7 @@ from .common import msg_slot
 
 __all__ = ["compare_panel", "DEFAULT_COMPARE"]
 
-DEFAULT_COMPARE = ["thm5", "cor3", "thm6", "thm9", "continuous"]
+DEFAULT_COMPARE = ("thm5", "cor3", "thm6", "thm9", "continuous")
 
 
 def compare_panel(options, value):

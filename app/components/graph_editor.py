@@ -14,7 +14,7 @@ from .common import card, field, msg_slot
 
 __all__ = ["graph_card", "PRESET_OPTIONS", "LAYOUT_OPTIONS"]
 
-PRESET_OPTIONS = [
+PRESET_OPTIONS = (
     {"label": "Example 1 (paper, 4 agents, strongly connected)", "value": "example1"},
     {"label": "Example 2 (paper, 7 agents, reducible K = 2)", "value": "example2"},
     {"label": "Directed ring", "value": "ring"},
@@ -22,16 +22,16 @@ PRESET_OPTIONS = [
     {"label": "Random digraph with spanning tree", "value": "tree"},
     {"label": "Random strongly connected", "value": "scc"},
     {"label": "Random symmetric (undirected)", "value": "sym"},
-]
+)
 
-LAYOUT_OPTIONS = [
+LAYOUT_OPTIONS = (
     {"label": "keep positions", "value": "keep"},
     {"label": "circle", "value": "circular"},
     {"label": "spring", "value": "spring"},
     {"label": "Kamada-Kawai", "value": "kamada_kawai"},
     {"label": "shell (by SCC)", "value": "shell"},
     {"label": "spectral", "value": "spectral"},
-]
+)
 
 
 def _matrix(graph):
@@ -52,7 +52,7 @@ def graph_card(graph):
     """The left-hand card: everything about the network."""
     labels = [{"label": v, "value": v} for v in graph.labels]
     presets = html.Div([
-        dcc.Dropdown(id=ids.PRESET, options=PRESET_OPTIONS, value="example1", clearable=False,
+        dcc.Dropdown(id=ids.PRESET, options=[dict(o) for o in PRESET_OPTIONS], value="example1", clearable=False,
                      searchable=False, className="grow"),
         dcc.Input(id=ids.PRESET_N, type="number", value=6, min=2, max=60, step=1,
                   className="num"),
@@ -85,7 +85,7 @@ def graph_card(graph):
         html.Div([
             html.Button("Set weight of selected", id=ids.SET_WEIGHT, className="btn"),
             html.Button("Delete selected", id=ids.DELETE, className="btn btn-danger"),
-            dcc.Dropdown(id=ids.LAYOUT, options=LAYOUT_OPTIONS, value="keep", clearable=False,
+            dcc.Dropdown(id=ids.LAYOUT, options=[dict(o) for o in LAYOUT_OPTIONS], value="keep", clearable=False,
                          searchable=False, className="small-dd wide", placeholder="layout"),
         ], className="row tight"),
         msg_slot(ids.EDITOR_MSG),

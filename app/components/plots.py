@@ -8,12 +8,13 @@ from .. import ids
 
 __all__ = ["plots_panel"]
 
-_CONFIG = {"displaylogo": False, "toImageButtonOptions": {"format": "svg", "scale": 1},
-           "modeBarButtonsToRemove": ["lasso2d", "select2d"]}
+def _config() -> dict:
+    return {"displaylogo": False, "toImageButtonOptions": {"format": "svg", "scale": 1},
+            "modeBarButtonsToRemove": ["lasso2d", "select2d"]}
 
 
 def _graph(id_, figure=None):
-    return dcc.Graph(id=id_, figure=figure or {}, config=_CONFIG, className="plot",
+    return dcc.Graph(id=id_, figure=figure or {}, config=_config(), className="plot",
                      style={"height": "330px"})
 
 

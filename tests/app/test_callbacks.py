@@ -1,0 +1,194 @@
+"""The dashboard's callbacks, called directly (no browser)."""
+
+from __future__ import annotations
+
+import base64
+import importlib
+import pkgutil
+import types
+
+import pytest
+from dash import no_update
+
+import app
+from app import ids
+from app.callbacks.graph_editor import apply_edit, drawn_positions
+from app.callbacks.io import decode_upload
+from app.callbacks.simulation import formula_markdown
+from app.callbacks.sweep import new_job, step_job
+from app.compute import make_x0, parse_a, run_simulation, simulation_outputs
+from app.state import graph_from_store, graph_to_store
+from consensus import ConsensusError, example1, example2
+
+
+def _modules():
+    for info in pkgutil.walk_packages(app.__path__, "app."):
+        if info.name == "app.wsgi":
+            continue
+        yield importlib.import_module(info.name)
+
+
+def test_no_module_level_mutable_state():
+    import sys
+
+    import consensus  # noqa: F401  (registries imported from the package are not the app's)
+
+    foreign = {id(v) for m, mod in list(sys.modules.items()) if m.startswith("consensus")
+               for v in vars(mod).values()}
+    bad = []
+    for mod in _modules():
+        for name, val in vars(mod).items():
+            if name.startswith("__") or id(val) in foreign:
+                continue
+            if isinstance(val, (list, dict, set, bytearray)):
+                bad.append(f"{mod.__name__}.{name}")
+    assert bad == []
+
+
+def test_store_round_trip_keeps_positions_and_name():
+    g = example2()
+    g2 = graph_from_store(graph_to_store(g))
+    assert g2.labels == g.labels and g2.name == "example2"
+    assert (g2.laplacian == g.laplacian).all()
+    assert g2.positions == g.positions
+
+
+def test_gamma_change_updates_statistics(call):
+    store = graph_to_store(example1())
+    x0, _ = make_x0(example1(), "paper", 0, "")
+    out9 = call("fig-traj.figure", "gamma-slider.value", store, x0, "thm5", 0.9, "auto", 20, 1e-4)
+    out3 = call("fig-traj.figure", "gamma-slider.value", store, x0, "thm5", 0.3, "auto", 20, 1e-4)
+    assert out9[3] != out3[3]
+    assert {r["quantity"]: r["value"] for r in out9[3]}["consensus value ν"] == "1.6304"
+
+
+def test_bad_value_keeps_last_state_and_reports_beside_control(call):
+    store = graph_to_store(example1())
+    x0 = [1.0, 2.0, 3.0, 4.0]
+    out = call("fig-traj.figure", "a-input.value", store, x0, "thm5", 0.9, "-3", 20, 1e-4)
+    assert out[:5] == (no_update,) * 5
+    assert "msg-error" in out[6].className       # beside the a field
+    out = call("fig-traj.figure", "t-end.value", store, x0, "thm5", 0.9, "auto", -1, 1e-4)
+    assert "t_end" in out[7].children
+
+
+def test_gamma_field_validation(call):
+    slider, field, msg = call("gamma-slider.value", "gamma-input.value", 0.9, 1.5)
+    assert slider is no_update and "gamma" in msg.children
+
+
+def test_rule_switches_on_reducible_graph(call):
+    out = call("rule.options", "graph-store.data", graph_to_store(example2()), "thm5", 0.9,
+               ["thm5", "cor3", "thm6", "thm9", "continuous"], "cor3")
+    opts, value, msg, _, compared, _, swept = out
+    assert value == "thm7" and "switched" in msg.children
+    assert compared == ["thm7", "cor6", "thm8", "thm9", "continuous"]   # Table 5's rules
+    assert swept == "cor6"
+    disabled = {o["value"] for o in opts if o.get("disabled")}
+    assert {"thm1", "thm5", "cor1"} <= disabled
+
+
+def test_editing_add_node_edge_delete():
+    g = example1()
+    g2, _, _ = apply_edit(ids.ADD_NODE, g)
+    assert g2.n_agents == 5 and not g2.diagnostics.has_spanning_tree
+    g3, _, _ = apply_edit(ids.ADD_EDGE, g2, src="1", tgt="5", weight=2.0)
+    assert g3.diagnostics.n_scc == 2 and g3.diagnostics.has_spanning_tree
+    g4, _, _ = apply_edit(ids.DELETE, g3, selected_nodes=[{"id": "5"}])
+    assert (g4.laplacian == g.laplacian).all()
+    with pytest.raises(ConsensusError):
+        apply_edit(ids.ADD_EDGE, g, src="1", tgt="1", weight=1.0)
+
+
+def test_draw_edge_by_two_taps():
+    g = example1()
+    new, msg, pending = apply_edit(ids.CYTO, g, tapped={"id": "1"}, draw=True, pending=None)
+    assert new is None and pending == "1"
+    new, msg, pending = apply_edit(ids.CYTO, g, tapped={"id": "3"}, draw=True, pending="1", weight=1.5)
+    assert pending is None and new.adjacency[2, 0] == 1.5
+
+
+def test_matrix_edit_and_bad_matrix():
+    from app.editing import matrix_rows
+
+    g = example1()
+    rows = matrix_rows(g)
+    rows[0]["3"] = 1.0
+    new, _, _ = apply_edit(ids.MATRIX, g, rows=rows)
+    assert new.adjacency[0, 2] == 1.0
+    rows[0]["3"] = -1
+    with pytest.raises(ConsensusError):
+        apply_edit(ids.MATRIX, g, rows=rows)
+
+
+def test_drag_positions_are_kept():
+    els = [{"data": {"id": "1"}, "position": {"x": 130.0, "y": -260.0}},
+           {"data": {"id": "1→2", "source": "1", "target": "2"}}]
+    assert drawn_positions(els) == {"1": (1.0, 2.0)}
+
+
+@pytest.mark.parametrize("fmt", ["csv", "edgelist", "graphml", "gml", "json"])
+def test_upload_every_format(fmt):
+    from consensus.io import dumps_graph
+
+    text = dumps_graph(example2(), fmt)
+    ext = {"edgelist": "csv"}.get(fmt, fmt)
+    url = "data:application/octet-stream;base64," + base64.b64encode(text.encode()).decode()
+    g = decode_upload(url, f"g.{ext}")
+    assert g.n_agents == 7 and g.diagnostics.n_scc == 2
+
+
+def test_bad_upload_message(call):
+    url = "data:text/csv;base64," + base64.b64encode(b"0,1\n1\n").decode()
+    data, msg = call("upload-msg.children", "upload.contents", url, "bad.csv")
+    assert data is no_update and "bad.csv" in msg.children
+
+
+def test_x0_modes():
+    g = example1()
+    assert make_x0(g, "paper", 0, "")[0] == [3.147, 4.058, -3.73, 4.134]
+    assert len(make_x0(g, "random", 3, "")[0]) == 4
+    assert make_x0(g, "edit", 0, "1, 2, 3, 4")[0] == [1, 2, 3, 4]
+    with pytest.raises(ConsensusError):
+        make_x0(g, "edit", 0, "1, 2")
+    assert parse_a("auto") is None and parse_a("0.05") == 0.05 and parse_a("0.05,0.08") == (0.05, 0.08)
+
+
+def test_formula_has_equation_and_tex():
+    md = formula_markdown("thm5")
+    assert "Theorem 5" in md and "(event0.11)" in md and "$$" in md
+
+
+def test_simulation_outputs_keys():
+    g = example1()
+    res = run_simulation(g, "thm1", 0.9, "auto", [3.147, 4.058, -3.73, 4.134], 20, 1e-4)
+    out = simulation_outputs(res)
+    assert set(out) == {"traj", "lyap", "int", "stats"}
+    assert any(s.line.dash == "dash" for s in out["int"].layout.shapes)   # tau0 line
+
+
+def test_sweep_job_in_chunks():
+    job = new_job(graph_to_store(example1()), "thm6", 0.3, 0.9, 3, 2, 0)
+    assert job["state"] == "running"
+    while job["state"] == "running":
+        job = step_job(job, budget=0.0)
+    assert [r["gamma"] for r in job["rows"]] == [0.3, 0.6, 0.9]
+    with pytest.raises(ConsensusError):
+        new_job(graph_to_store(example2()), "thm5", 0.1, 0.9, 3, 2, 0)
+
+
+def test_compare_callback(call):
+    store = graph_to_store(example1())
+    fig, table, msg = call("fig-compare.figure", "compare-run.n_clicks", 1, "grid", "compare", store,
+                           [3.147, 4.058, -3.73, 4.134], 0.9,
+                           ["thm5", "cor3", "thm6", "thm9", "continuous", "cor4"], 20, 1e-4)
+    assert [r["rule"] for r in table] == ["thm5", "cor3", "thm6", "thm9", "continuous"]
+    assert "cor4" in msg.children
+
+
+def test_layout_builds_fresh_each_time():
+    from app.layout import build_layout
+
+    a, b = build_layout(), build_layout()
+    assert a is not b
+    assert isinstance(app.create_app, types.FunctionType)
