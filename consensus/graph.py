@@ -209,6 +209,8 @@ class Graph:
         array([[-1.,  1.],
                [ 2., -2.]])
         """
+        if n_agents is not None and n_agents > MAX_AGENTS:
+            raise LimitExceededError(f"edges: {n_agents} agents is beyond the cap of {MAX_AGENTS}")
         edges = list(edges)
         index = None
         if labels is not None:

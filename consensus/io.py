@@ -340,6 +340,16 @@ def _read_json(text, where, kind):
     if "nodes" not in data:
         raise GraphFormatError(f"{where}: JSON has neither 'nodes' (node-link) nor 'adjacency'/'laplacian'")
     edges_key = "links" if "links" in data else "edges"
+    nodes, links = data.get("nodes"), data.get(edges_key, [])
+    if not isinstance(nodes, list) or not isinstance(links, list):
+        raise GraphFormatError(f"{where}: 'nodes' and '{edges_key}' must be lists")
+    ids = {n.get("id") if isinstance(n, dict) else None for n in nodes}
+    for k, link in enumerate(links):
+        if not isinstance(link, dict):
+            raise GraphFormatError(f"{where}: {edges_key}[{k}] is not an object")
+        for end in ("source", "target"):
+            if link.get(end) not in ids:
+                raise GraphFormatError(f"{where}: {edges_key}[{k}]: unknown node id {link.get(end)!r}")
     try:
         g = nx.node_link_graph(data, directed=bool(data.get("directed", True)),
                                multigraph=bool(data.get("multigraph", False)), edges=edges_key)

@@ -68,8 +68,13 @@ def example2() -> Graph:
 
 
 def _check_size(n, minimum=2):
+    from .graph import MAX_AGENTS
+    from .errors import LimitExceededError
+
     if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < minimum:
         raise ParameterError(f"n: size must be an integer >= {minimum}, got {n!r}")
+    if n > MAX_AGENTS:
+        raise LimitExceededError(f"n: {n} agents is beyond the cap of {MAX_AGENTS}")
     return int(n)
 
 

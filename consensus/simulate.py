@@ -47,6 +47,11 @@ def check_x0(x0, n_agents: int) -> np.ndarray:
     try:
         x = np.asarray(x0, dtype=float)
     except (TypeError, ValueError):
+        for k, v in enumerate(np.ravel(np.asarray(x0, dtype=object))):
+            try:
+                float(v)
+            except (TypeError, ValueError):
+                raise ParameterError(f"x0: value {k + 1} ({v!r}) is not a number") from None
         raise ParameterError(f"x0: values must be numbers, got {x0!r}") from None
     if x.ndim != 1:
         raise ParameterError(f"x0: must be a vector, got shape {x.shape}")

@@ -168,7 +168,7 @@ def test_to_dict_contract():
     ([1, 2, 3], "has 3 values but the graph has 4"),
     ([1, 2, np.nan, 4], "not finite"),
     ([[1, 2], [3, 4]], "vector"),
-    (["a", 1, 2, 3], "numbers"),
+    (["a", 1, 2, 3], "not a number"),
 ])
 def test_bad_x0(x0, fragment):
     with pytest.raises(ParameterError, match=fragment):

@@ -1,0 +1,120 @@
+"""Every bad input gets a clear answer (issue 6): one table, run through the CLI and the API.
+
+Each case names the problem the message must mention. The CLI must exit 2 with
+exactly one line on stderr and no traceback; the API must raise the package's
+own exception, a subclass of ValueError.
+"""
+
+import json
+
+import pytest
+
+from consensus import ConsensusError, Graph, make_rule, simulate
+from consensus.cli import main, parse_graph_spec
+from consensus.io import read_graph
+from consensus.presets import example1, example2
+from test_io import BILLION_LAUGHS, EXTERNAL_ENTITY
+
+DEEP_JSON = b"[" * 100 + b"]" * 100
+# (id, file name, file content, extra CLI flags, fragment the message must contain)
+FILE_CASES = [
+    ("empty", "g.csv", b"", [], "empty"),
+    ("binary", "g.csv", bytes(range(256)) * 4, [], "binary"),
+    ("latin1", "g.csv", "0,1\n1,0 é".encode("latin-1"), [], "UTF-8"),
+    ("truncated", "g.csv", b"0,1,1\n1,0,1\n1,", [], "truncated"),
+    ("non-square", "g.csv", b"0,1,1\n1,0,1\n", [], "square"),
+    ("ragged", "g.csv", b"0,1\n1,0,0\n", [], "ragged"),
+    ("non-numeric", "g.csv", b"0,one\n1,0\n", [], "not a number"),
+    ("nan", "g.csv", b"0,nan\n1,0\n", [], "not finite"),
+    ("inf", "g.csv", b"0,inf\n1,0\n", [], "not finite"),
+    ("negative-weight", "g.csv", b"0,-2\n1,0\n", [], "negative"),
+    ("laplacian-rowsum", "g.csv", b"-1,2\n1,-1\n", ["--kind", "laplacian"], "sums to"),
+    ("self-loop", "g.csv", b"source,target,weight\na,a,1\n", [], "self-loop"),
+    ("duplicate-edge", "g.csv", b"source,target,weight\na,b,1\na,b,1\n", [], "duplicate"),
+    ("zero-agents", "g.csv", b"source,target,weight\n", [], "0 agents"),
+    ("unknown-node", "g.json",
+     json.dumps({"nodes": [{"id": 1}], "links": [{"source": 1, "target": 7}]}).encode(),
+     [], "unknown node id 7"),
+    ("billion-laughs", "g.graphml", BILLION_LAUGHS, [], "unsafe XML"),
+    ("external-entity", "g.graphml", EXTERNAL_ENTITY, [], "unsafe XML"),
+    ("malformed-xml", "g.graphml", b"<graphml><graph", [], "malformed"),
+    ("deep-json", "g.json", DEEP_JSON, [], "deeper"),
+    ("json-not-object", "g.json", b'"just a string"', [], "JSON object"),
+    ("bad-gml", "g.gml", b"graph [ node [ id 0 ", [], "GML"),
+]
+
+
+@pytest.mark.parametrize("case", FILE_CASES, ids=[c[0] for c in FILE_CASES])
+def test_bad_file_cli(case, tmp_path, capsys):
+    _, name, content, flags, fragment = case
+    path = tmp_path / name
+    path.write_bytes(content)
+    code = main(["info", "--graph", str(path), *flags])
+    err = capsys.readouterr().err
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0] and name in lines[0], err
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize("case", FILE_CASES, ids=[c[0] for c in FILE_CASES])
+def test_bad_file_api(case, tmp_path):
+    _, name, content, flags, fragment = case
+    path = tmp_path / name
+    path.write_bytes(content)
+    kind = flags[1] if flags else None
+    with pytest.raises(ConsensusError, match=fragment) as info:
+        read_graph(path, kind=kind)
+    assert isinstance(info.value, ValueError)
+
+
+# (id, CLI argv, API call, fragment)
+PARAM_CASES = [
+    ("missing-file", ["info", "--graph", "/no/such/graph.csv"],
+     lambda: read_graph("/no/such/graph.csv"), "no such file"),
+    ("million-agents", ["info", "--graph", "ring:1000000"],
+     lambda: Graph.from_edges([(0, 1, 1.0)], n_agents=10**6), "beyond the cap"),
+    ("gamma-above-1", ["simulate", "--graph", "example1", "--rule", "thm5", "--gamma", "1.2"],
+     lambda: make_rule("thm5", gamma=1.2), "gamma"),
+    ("gamma-zero", ["simulate", "--graph", "example1", "--rule", "thm6", "--gamma", "0"],
+     lambda: make_rule("thm6", gamma=0.0), "gamma"),
+    ("a-out-of-range", ["simulate", "--graph", "example1", "--rule", "thm5", "--a", "1"],
+     lambda: simulate(example1(), "thm5", seed=0, a=1.0), "out of range"),
+    ("a-negative", ["simulate", "--graph", "example1", "--rule", "thm5", "--a=-0.1"],
+     lambda: make_rule("thm5", a=-0.1), "positive"),
+    ("x0-length", ["simulate", "--graph", "example1", "--rule", "thm5", "--x0=1,2,3"],
+     lambda: simulate(example1(), "thm5", [1, 2, 3]), "has 3 values"),
+    ("x0-text", ["simulate", "--graph", "example1", "--rule", "thm5", "--x0=1,2,x,4"],
+     lambda: simulate(example1(), "thm5", [1, 2, "x", 4]), "not a number"),
+    ("unknown-rule", ["simulate", "--graph", "example1", "--rule", "rule2"],
+     lambda: make_rule("rule2"), "unknown rule"),
+    ("rule-outside-class", ["simulate", "--graph", "example2", "--rule", "cor3"],
+     lambda: simulate(example2(), "cor3", seed=0), "use cor6"),
+    ("symmetric-rule-on-digraph", ["simulate", "--graph", "example1", "--rule", "cor5"],
+     lambda: simulate(example1(), "cor5", seed=0), "symmetric"),
+    ("negative-t-end", ["simulate", "--graph", "example1", "--rule", "thm5", "--t-end=-1"],
+     lambda: simulate(example1(), "thm5", seed=0, t_end=-1), "t_end"),
+    ("bad-generator", ["info", "--graph", "ring:1"],
+     lambda: parse_graph_spec("ring:1"), "size must be"),
+]
+
+
+@pytest.mark.parametrize("case", PARAM_CASES, ids=[c[0] for c in PARAM_CASES])
+def test_bad_parameter_cli(case, capsys):
+    _, argv, _, fragment = case
+    code = main(argv)
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and fragment in lines[0], err
+
+
+@pytest.mark.parametrize("case", PARAM_CASES, ids=[c[0] for c in PARAM_CASES])
+def test_bad_parameter_api(case):
+    _, _, call, fragment = case
+    with pytest.raises(ConsensusError, match=fragment) as info:
+        call()
+    assert isinstance(info.value, ValueError)
+
+
+def test_the_table_is_at_least_25_cases():
+    assert len(FILE_CASES) + len(PARAM_CASES) >= 25
