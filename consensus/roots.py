@@ -7,7 +7,8 @@ event is the first ``s > 0`` at which ``p`` crosses from ``<= 0`` to ``> 0``.
 
 Robustness rules:
 
-* a tangency (double root with ``p <= 0`` on both sides) is not a crossing;
+* a tangency (double root with ``p <= 0`` on both sides) is not a crossing,
+  also when round-off leaves the discriminant a few ulps above zero;
 * a root at ``s = 0`` is not a crossing when ``p`` is non-positive just after it
   ("the condition holds with equality at s = 0");
 * roots use the cancellation-free form ``2C / (-B - sqrt(B^2 - 4AC))``.
@@ -20,6 +21,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+#: A discriminant within this relative round-off of zero is a tangency, not a crossing.
+_TANGENT = 16 * np.finfo(float).eps
 
 __all__ = ["first_crossing", "first_entry", "first_crossing_scalar", "first_entry_scalar",
            "min_first_crossing"]
@@ -48,7 +52,9 @@ def first_crossing(A, B, C):
         sq = np.sqrt(np.maximum(disc, 0.0))
         neg = C < 0
         # C < 0: a crossing exists iff A > 0, or A == 0 and B > 0, or A < 0, B > 0, disc > 0.
-        has = neg & ((A > 0) | ((A == 0) & (B > 0)) | ((A < 0) & (B > 0) & (disc > 0)))
+        # A < 0: two positive roots only if disc exceeds its own round-off (else: tangency).
+        tangent = disc <= _TANGENT * (B * B + 4.0 * np.abs(A * C))
+        has = neg & ((A > 0) | ((A == 0) & (B > 0)) | ((A < 0) & (B > 0) & ~tangent))
         stable = np.where(B >= 0, 2.0 * C / (-B - sq), (-B + sq) / (2.0 * A))
         out = np.where(has, stable, out)
         # C == 0: p = s (A s + B).
@@ -87,8 +93,8 @@ def first_crossing_scalar(A: float, B: float, C: float) -> float:
     if C < 0:
         if A > 0 or (A == 0 and B > 0) or (A < 0 and B > 0):
             disc = B * B - 4.0 * A * C
-            if A < 0 and disc <= 0:
-                return math.inf  # tangency or no real root: never crosses
+            if A < 0 and disc <= _TANGENT * (B * B + 4.0 * abs(A * C)):
+                return math.inf  # tangency (to round-off) or no real root: never crosses
             sq = math.sqrt(max(disc, 0.0))
             r = 2.0 * C / (-B - sq) if B >= 0 else (-B + sq) / (2.0 * A)
             return max(r, 0.0)
