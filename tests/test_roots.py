@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from consensus.roots import (first_crossing, first_crossing_scalar, first_entry,
@@ -50,7 +50,11 @@ def test_vectorised_equals_scalar():
 @given(r1=st.floats(0.01, 10), r2=st.floats(0.01, 10), k=st.floats(0.1, 10),
        sign=st.sampled_from([-1.0, 1.0]))
 def test_against_brute_force_scan(r1, r2, k, sign):
-    """p(s) = sign * k (s - r1)(s - r2) - shifted so p(0) < 0; compare with a fine scan."""
+    """p(s) = sign * k (s - r1)(s - r2), made negative at 0; compare with a fine scan.
+
+    Roots closer than the scan's resolution (but distinct) are out of its reach.
+    """
+    assume(r1 == r2 or abs(r1 - r2) > 1e-3)
     A, B, C = sign * k, -sign * k * (r1 + r2), sign * k * r1 * r2
     if C >= 0:
         C = -abs(C) - 1e-3
