@@ -409,7 +409,8 @@ def sweep_figure(df: pd.DataFrame, *, title: str | None = None, paper: pd.DataFr
     """
     fig = make_subplots(rows=1, cols=3, subplot_titles=(
         "number of events", "minimum interval vs τ<sub>0</sub>", "T1"), horizontal_spacing=0.08)
-    fig.update_layout(template=TEMPLATE, title_text=title or "γ sweep")
+    fig.update_layout(template=TEMPLATE, title_text=title or "γ sweep", margin=dict(t=70, b=90),
+                      legend=dict(orientation="h", yanchor="top", y=-0.2, xanchor="center", x=0.5))
     if df is None or len(df) == 0:
         return fig
     df = df.sort_values("gamma")

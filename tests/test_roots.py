@@ -60,7 +60,8 @@ def test_against_brute_force_scan(r1, r2, k, sign):
         C = -abs(C) - 1e-3
     s = np.linspace(0, 25, 250_001)
     p = A * s * s + B * s + C
-    pos = np.flatnonzero(p > 0)
+    noise = 1e-12 * (abs(A) * s * s + abs(B) * s + abs(C))  # the scan's own round-off
+    pos = np.flatnonzero(p > noise)
     got = first_crossing_scalar(A, B, C)
     if len(pos) == 0:  # never positive on [0, 25] (tangencies included)
         assert got > 25

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dash import Input, Output, Patch, State, ctx, no_update
+from dash import ClientsideFunction, Input, Output, Patch, State, ctx, no_update
 
 from .. import ids
 
@@ -19,6 +19,16 @@ def advance(frac: float | None) -> tuple[float, bool]:
 
 
 def register(app) -> None:
+    # Linked time axes of the Simulate panels (assets/linked_zoom.js), browser-only.
+    app.clientside_callback(
+        ClientsideFunction(namespace="etc", function_name="linkTime"),
+        Output(ids.SIM_MSG, "title"),
+        Input(ids.FIG_TRAJ, "relayoutData"),
+        Input(ids.FIG_LYAP, "relayoutData"),
+        Input(ids.FIG_INT, "relayoutData"),
+        prevent_initial_call=True,
+    )
+
     @app.callback(
         Output(ids.PLAY_SLIDER, "value"),
         Output(ids.PLAY_INTERVAL, "disabled"),

@@ -14,9 +14,9 @@ import numpy as np
 import pandas as pd
 from dash import Input, Output, State, ctx, no_update
 
-from consensus import ConsensusError, ParameterError, make_rule
+from consensus import RULES, ConsensusError, ParameterError, make_rule
 from consensus import figures as F
-from consensus.experiments import monte_carlo
+from consensus.experiments import initial_states, monte_carlo
 from consensus.paper import TABLES
 
 from .. import ids
@@ -24,9 +24,11 @@ from ..compute import WALL_TIME
 from ..messages import error, info, ok
 from ..state import graph_from_store
 
-__all__ = ["register", "new_job", "step_job", "job_frame", "paper_frame", "CHUNK_SECONDS"]
+__all__ = ["register", "new_job", "step_job", "progress", "job_frame", "paper_frame", "CHUNK_SECONDS"]
 
-CHUNK_SECONDS = 0.4
+CHUNK_SECONDS = 0.25
+#: Monte Carlo runs per batch inside one tick.
+BATCH = 5
 MAX_STEPS = 99
 MAX_RUNS = 500
 
@@ -46,27 +48,43 @@ def new_job(store, rule_id, gmin, gmax, steps, runs, seed) -> dict:
     make_rule(rule_id, gamma=gmin).check_applicable(graph_from_store(store).diagnostics)
     gammas = np.linspace(gmin, gmax, steps).round(6).tolist() if steps > 1 else [gmin]
     return {"graph": store, "rule": rule_id, "gammas": gammas, "runs": runs, "seed": seed,
-            "rows": [], "state": "running"}
+            "rows": [], "partial": [], "state": "running"}
 
 
 def step_job(job: dict, budget: float = CHUNK_SECONDS) -> dict:
-    """Compute the next gamma values of ``job`` within ``budget`` seconds."""
+    """Advance ``job`` by batches of :data:`BATCH` runs until ``budget`` seconds are spent.
+
+    Every gamma uses the same initial states (common random numbers, as in
+    :func:`consensus.experiments.gamma_sweep`); the runs of the gamma in
+    progress are kept in ``job["partial"]`` so one tick never blocks for long.
+    """
     graph = graph_from_store(job["graph"])
     d = graph.diagnostics
-    rows = list(job["rows"])
+    rows, partial = list(job["rows"]), list(job.get("partial", []))
+    x0s = initial_states(graph.n_agents, job["runs"], job["seed"])
     start = time.perf_counter()
     while len(rows) < len(job["gammas"]):
         g = job["gammas"][len(rows)]
-        mc = monte_carlo(graph, job["rule"], runs=job["runs"], seed=job["seed"], gamma=g,
-                         max_wall_time=WALL_TIME, max_events=20_000)
-        m = mc.mean
-        tau0 = d.tau0(g) if make_rule(job["rule"], gamma=g).family == "error_norm" else d.tau0(g)
-        rows.append({"gamma": g, "tau0": None if not np.isfinite(tau0) else float(tau0),
-                     "min_interval": m["min_interval"], "n_events": m["n_events"], "T1": m["T1"]})
+        batch = x0s[len(partial):len(partial) + BATCH]
+        mc = monte_carlo(graph, job["rule"], gamma=g, x0s=batch, max_wall_time=WALL_TIME,
+                         max_events=20_000)
+        partial += mc.runs[["min_interval", "n_events", "T1"]].to_dict("records")
+        if len(partial) >= job["runs"]:
+            df = pd.DataFrame(partial)
+            tau0 = d.tau0(g) if RULES[job["rule"]].family == "error_norm" else float("nan")
+            rows.append({"gamma": g, "tau0": float(tau0) if np.isfinite(tau0) else None,
+                         "min_interval": float(df["min_interval"].mean()),
+                         "n_events": float(df["n_events"].mean()), "T1": float(df["T1"].mean())})
+            partial = []
         if time.perf_counter() - start > budget:
             break
     done = len(rows) >= len(job["gammas"])
-    return {**job, "rows": rows, "state": "done" if done else "running"}
+    return {**job, "rows": rows, "partial": partial, "state": "done" if done else "running"}
+
+
+def progress(job) -> tuple[int, int]:
+    """Runs done and runs in total."""
+    return len(job["rows"]) * job["runs"] + len(job.get("partial", [])), len(job["gammas"]) * job["runs"]
 
 
 def job_frame(job) -> pd.DataFrame:
@@ -83,12 +101,12 @@ def paper_frame(graph_name: str, rule_id: str):
 
 def _outputs(job, msg):
     df = job_frame(job)
-    n, total = len(df), len(job["gammas"])
+    n, total = progress(job)
     name = job["graph"].get("name") or ""
     title = f"γ sweep of {job['rule']} on {name or 'the current graph'} ({job['runs']} runs per γ)"
     fig = F.sweep_figure(df, title=title, paper=paper_frame(name, job["rule"]))
     table = df.round(4).to_dict("records")
-    return (job, job["state"] != "running", str(n), str(total), f"{n} / {total}", fig, table, msg,
+    return (job, job["state"] != "running", str(n), str(total), f"{len(df)} / {len(job['gammas'])} γ", fig, table, msg,
             job["state"] != "running")
 
 

@@ -1,0 +1,142 @@
+"""The vectorised batch engine (consensus.batch) against the scalar consensus.simulate.
+
+Run by run, a batch must give the scalar engine's metrics: the same number of
+triggering instants up to T1 and the same status exactly, and the same
+intervals and T1 up to round-off. "Round-off" is measured, not guessed: on
+Example 2 a one-ulp change of x(0) already moves the scalar engine's own
+intervals and T1 by up to ~4e-6 relative (measured over 12 runs of cor2, cor6,
+thm4, thm7 and thm8), and batch-vs-scalar differences are of the same size,
+so floats are compared there with rtol 1e-4 (a wrong formula is off by
+orders more, and changes the event counts); on Example 1 the same
+experiment moves them by ~1e-13 and the tolerance is 1e-9.
+"""
+
+import numpy as np
+import pytest
+
+from consensus.batch import BatchResult, is_batched, simulate_batch
+from consensus.errors import ParameterError, RuleNotApplicableError
+from consensus.experiments import initial_states, monte_carlo
+from consensus.presets import example1, example2, random_symmetric
+from consensus.rules import RULES, make_rule
+from consensus.simulate import simulate
+
+RUNS = 12
+GRAPHS = {"example1": example1(), "example2": example2(), "sym6": random_symmetric(6, seed=1)}
+RTOL = {"example1": 1e-9, "example2": 1e-4, "sym6": 1e-6}
+
+
+def _cases():
+    for gname, g in GRAPHS.items():
+        for rid in RULES:
+            rule = make_rule(rid, gamma=0.9)
+            if not is_batched(rule):
+                continue
+            if rule.applicability(g.diagnostics) is not None:
+                continue
+            yield pytest.param(gname, rid, id=f"{gname}-{rid}")
+
+
+def _assert_same(batch, i, res, rtol):
+    m = res.metrics
+    assert batch.status[i] == res.status
+    assert batch.n_events[i] == m.n_events
+    assert batch.n_events_total[i] == res.n_events_total
+    for key in ("min_interval", "mean_interval", "max_interval", "T1"):
+        got, want = getattr(batch, key)[i], getattr(m, key)
+        assert np.isclose(got, want, rtol=rtol, atol=0, equal_nan=True), (key, got, want)
+    assert np.isclose(batch.consensus_value[i], m.consensus_value, rtol=1e-14, atol=1e-15)
+    assert np.isclose(batch.t_final[i], res.t_final, rtol=rtol, atol=0)
+
+
+@pytest.mark.parametrize("gname,rid", list(_cases()))
+def test_batch_matches_scalar_run_by_run(gname, rid):
+    g = GRAPHS[gname]
+    rule = make_rule(rid, gamma=0.9)
+    X0 = initial_states(g.n_agents, RUNS, seed=7)
+    batch = simulate_batch(g, rule, X0)
+    assert batch.runs == RUNS
+    for i, x0 in enumerate(X0):
+        _assert_same(batch, i, simulate(g, rule, x0), RTOL[gname])
+
+
+@pytest.mark.parametrize("gname,rid", [("example1", "thm5"), ("example2", "cor6"),
+                                       ("example1", "thm9"), ("sym6", "dimarogonas")])
+def test_batch_matches_scalar_with_margin_and_caps(gname, rid):
+    # margin (events after T1 are run but not counted), t_end and max_events caps
+    g = GRAPHS[gname]
+    rule = make_rule(rid, gamma=0.5)
+    X0 = initial_states(g.n_agents, 6, seed=3)
+    for kw in ({"margin": 0.7}, {"t_end": 0.9}, {"max_events": 9}, {"tol": 1e-9, "t_end": 20.0}):
+        # at tol = 1e-9, x - nu carries an absolute round-off of ~eps * |x| ~ 1e-15,
+        # i.e. ~1e-6 relative: T1 cannot be reproduced more closely than that
+        rtol = max(RTOL[gname], 1e-6) if "tol" in kw else RTOL[gname]
+        batch = simulate_batch(g, rule, X0, **kw)
+        for i, x0 in enumerate(X0):
+            _assert_same(batch, i, simulate(g, rule, x0, **kw), rtol)
+
+
+def test_statuses_differ_within_one_batch():
+    # runs leave the batch at different times and for different reasons
+    g = example1()
+    X0 = np.vstack([initial_states(4, 3, seed=1), np.full((1, 4), 2.0), [[1e-6, 0, 0, 0]]])
+    batch = simulate_batch(g, "thm5", X0, gamma=0.9, t_end=1.0)
+    assert list(batch.status[:3]) == ["t_end"] * 3
+    assert batch.status[3] == "converged" and batch.T1[3] == 0.0 and batch.n_events[3] == 1
+    assert batch.status[4] == "converged" and batch.T1[4] == 0.0
+    assert np.isnan(batch.min_interval[3])
+    for i, x0 in enumerate(X0):
+        _assert_same(batch, i, simulate(g, "thm5", x0, gamma=0.9, t_end=1.0), 1e-9)
+
+
+def test_one_gamma_per_run_is_one_batch():
+    g = example1()
+    X0 = initial_states(4, 6, seed=2)
+    rules = [make_rule("cor3", gamma=gm) for gm in (0.1, 0.3, 0.5, 0.7, 0.9, 0.2)]
+    batch = simulate_batch(g, rules, X0)
+    for i, (r, x0) in enumerate(zip(rules, X0)):
+        _assert_same(batch, i, simulate(g, r, x0), 1e-9)
+
+
+def test_thm6_ten_thousand_runs_shape_and_agreement():
+    g = example1()
+    X0 = initial_states(4, 10_000, seed=0)
+    batch = simulate_batch(g, "thm6", X0, gamma=0.9)
+    assert isinstance(batch, BatchResult) and batch.n_events.shape == (10_000,)
+    assert set(batch.status) == {"converged"}
+    for i in (0, 4999, 9999):
+        _assert_same(batch, i, simulate(g, "thm6", X0[i], gamma=0.9), 1e-9)
+
+
+def test_continuous_falls_back_to_the_scalar_engine():
+    g = example1()
+    X0 = initial_states(4, 2, seed=0)
+    batch = simulate_batch(g, "continuous", X0)
+    for i, x0 in enumerate(X0):
+        assert batch.T1[i] == simulate(g, "continuous", x0).T1
+    assert list(batch.n_events) == [0, 0]
+
+
+def test_validation():
+    g = example2()
+    X0 = initial_states(7, 2, seed=0)
+    with pytest.raises(RuleNotApplicableError):
+        simulate_batch(g, "thm5", X0)  # Example 2 is reducible
+    with pytest.raises(ParameterError, match="X0"):
+        simulate_batch(g, "thm7", X0[:, :3])
+    with pytest.raises(ParameterError, match="same rule id"):
+        simulate_batch(g, [make_rule("thm7"), make_rule("cor6")], X0)
+    with pytest.raises(ParameterError, match="x0"):
+        simulate_batch(g, "thm7", np.where(np.eye(7)[:2] > 0, np.nan, X0))
+
+
+def test_monte_carlo_uses_the_batch_and_keeps_its_table():
+    g = example2()
+    x0s = initial_states(7, 5, seed=4)
+    mc = monte_carlo(g, "thm8", gamma=0.9, x0s=x0s)
+    assert list(mc.runs.columns) == ["run", "n_events", "min_interval", "mean_interval",
+                                     "max_interval", "T1", "status", "consensus_value"]
+    for i, x0 in enumerate(x0s):
+        m = simulate(g, "thm8", x0, gamma=0.9).metrics
+        assert mc.runs["n_events"][i] == m.n_events
+        assert mc.runs["T1"][i] == pytest.approx(m.T1, rel=1e-6)
