@@ -128,8 +128,11 @@ def tau0_bound(gamma, a, *, lambda2, lambda_m, beta_m, norm_L):
     square-root form of the ODE above it (paper-notes item 5).
     ``||B|| = sqrt(lambda_m)`` since ``B^2 = -R`` (eq. RB).
 
+    With every constant 1, ``k1 = k2`` and ``phi* = 1/sqrt(2)``, so
+    ``tau0 = phi*/(1 + phi*)``:
+
     >>> round(tau0_bound(0.5, 1.0, lambda2=1.0, lambda_m=1.0, beta_m=1.0, norm_L=1.0), 6)
-    0.292893
+    0.414214
     """
     gamma = np.asarray(gamma, dtype=float)
     phi = np.sqrt(2.0 * gamma * a * (1.0 - a * beta_m / (2.0 * lambda2)))
@@ -156,7 +159,7 @@ class Diagnostics:
     >>> round(d.a_default, 4)   # Section 5: a = lambda_2/beta_m = 0.0666
     0.0666
     >>> d2 = example2().diagnostics
-    >>> [list(s) for s in d2.sccs]   # PF order, root SCC last
+    >>> [s.tolist() for s in d2.sccs]   # PF order, root SCC last
     [[0, 1, 2, 3], [4, 5, 6]]
     """
 

@@ -612,15 +612,7 @@ def test_continuous_control_against_expm(mk, x0spec):
 # --------------------------------------------------------------------------- metamorphic oracle
 SHIFT_RULES = ["thm1", "thm5", "cor1", "cor3", "thm4", "thm7", "cor2", "cor6", "thm6", "thm8",
                "cor4", "dimarogonas", "dimarogonas_self", "thm9", "cor5"]
-_COR4_SHIFT = ("Corollary4.next_interval forms x^T L x and ||L x||^2 from the raw state x instead of "
-               "x - nu 1 (as Theorem 6 / SimpleRule does); with a common offset of 100 the float row "
-               "sums of L dominate x^T L x near agreement, the interval turns negative, is clamped "
-               "to 0 and the run stalls with status 'zeno' far above the round-off floor")
-
-
-@pytest.mark.parametrize("rid", [
-    pytest.param(r, marks=pytest.mark.xfail(strict=True, reason=_COR4_SHIFT)) if r == "cor4" else r
-    for r in SHIFT_RULES])
+@pytest.mark.parametrize("rid", SHIFT_RULES)
 def test_event_times_invariant_under_common_offset(rid):
     """L 1 = 0 and xi^T 1 = 1: x0 -> x0 + c 1 shifts the whole trajectory by c (eq. mg2), and every
     trigger condition of the paper depends on x only through x - nu 1 (or L x), so the event

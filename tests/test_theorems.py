@@ -405,15 +405,9 @@ def test_periodic_interval_is_T0(kind, i, gamma):
 
 
 # --------------------------------------------------------------------------- Corollary 4
-_COR4 = ("Corollary4.next_interval evaluates x^T L x and ||L x||^2 on the raw state x, not on "
-         "x - nu 1 as Theorem 6 does: relative round-off ~ m eps ||L|| max|x|^2 / |x^T L x| "
-         "(the float L has row sums ~eps ||L||), so near agreement its instants drift from "
-         "Theorem 6's (8e-6 relative at tol = 1e-6 here); see also "
-         "test_oracles.py::test_event_times_invariant_under_common_offset")
-
-
-@pytest.mark.parametrize("i", [pytest.param(0, marks=pytest.mark.xfail(strict=True, reason=_COR4)), 1,
-                               pytest.param(2, marks=pytest.mark.xfail(strict=True, reason=_COR4)), 3])
+# Found by this test: Corollary 4 once used the raw state x, whose large common offset
+# swamped x^T L x near agreement; it now works on x - nu 1 like Theorem 6.
+@pytest.mark.parametrize("i", [0, 1, 2, 3])
 def test_corollary4_equals_theorem6_on_symmetric(i):
     """Corollary 4 (eq. event0.12c) is Theorem 6 on a symmetric graph (Xi = I/m, R = L/m)."""
     g = sym_graph(i)

@@ -87,8 +87,14 @@ class Corollary4(Rule):
     )
 
     def next_interval(self, x, u, state):
-        den = float(u @ u)  # x^T L L x with L symmetric
-        num = -float(x @ u)
-        if den <= 0 or state.settled(x - state.nu).all():
+        # Evaluated on e = x - nu 1 (L 1 = 0): the same value in exact arithmetic, but
+        # free of the round-off of a large common offset in x (float L 1 is only ~eps).
+        e = x - state.nu
+        if state.settled(e).all():
+            return float("inf")
+        Le = state.graph.laplacian @ e
+        den = float(Le @ Le)  # e^T L L e with L symmetric
+        num = -float(e @ Le)
+        if den <= 0:
             return float("inf")
         return self.gamma * num / den
