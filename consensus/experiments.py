@@ -4,8 +4,20 @@ The paper's protocol: ``x(0) ~ U[-5, 5]^m``, 50 runs, averages of the
 per-run metrics. Runs are seeded (``numpy.random.default_rng(seed)`` draws
 all initial states at once), so every number here is reproducible.
 
+Runs of one rule advance together as one vectorised batch
+(:func:`consensus.batch.simulate_batch`); a gamma sweep is one batch over
+every (gamma, run) pair. Continuous control has no events and runs through
+the scalar :func:`consensus.simulate`.
+
 Work can be spread over any :class:`concurrent.futures.Executor`
-(``executor.map`` over chunks of runs); without one it runs in-process.
+(``executor.map`` over chunks of runs, each chunk one batch); without one it
+runs in-process. A ``dask.distributed`` cluster works the same way::
+
+    from dask.distributed import Client, LocalCluster
+    with LocalCluster(n_workers=2, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        mc = monte_carlo(graph, "thm6", runs=100_000, executor=client.get_executor(),
+                         chunks=8)
 """
 
 from __future__ import annotations
@@ -15,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from .batch import is_batched, simulate_batch
 from .graph import Graph
 from .paper import GAMMAS, table_spec
 from .presets import preset
@@ -47,10 +60,21 @@ class MonteCarloResult:
 
 
 def _run_chunk(args):
-    graph, rule_id, params, x0s, sim_kwargs = args
-    rule = make_rule(rule_id, **params)
+    """One task: a chunk of runs as one vectorised batch.
+
+    ``param_sets`` are the distinct rule parameters (e.g. one per gamma) and
+    ``which[r]`` picks run ``r``'s set, so each distinct rule is prepared once.
+    """
+    graph, rule_id, param_sets, which, x0s, sim_kwargs = args
+    distinct = [make_rule(rule_id, **p) for p in param_sets]
+    rules = [distinct[k] for k in which]
+    if is_batched(distinct[0]):
+        kw = dict(sim_kwargs)
+        if kw.get("max_wall_time") is not None:  # a per-run budget, summed over the chunk
+            kw["max_wall_time"] = float(kw["max_wall_time"]) * len(x0s)
+        return simulate_batch(graph, rules, x0s, keep_final=False, **kw).metrics_rows()
     rows = []
-    for x0 in x0s:
+    for rule, x0 in zip(rules, x0s):
         res = simulate(graph, rule, x0, **sim_kwargs)
         m = res.metrics
         rows.append({"n_events": m.n_events, "min_interval": m.min_interval,
@@ -59,43 +83,89 @@ def _run_chunk(args):
     return rows
 
 
+def _n_workers(executor) -> int:
+    """Workers behind an executor: ``_max_workers`` (concurrent.futures) or the
+    threads of a dask.distributed client (``Client.get_executor()``), else 2."""
+    n = getattr(executor, "_max_workers", None)
+    if n:
+        return int(n)
+    client = getattr(executor, "_client", None)
+    if client is not None:
+        try:
+            return max(1, int(sum(client.nthreads().values())))
+        except Exception:  # pragma: no cover - a client that cannot answer
+            pass
+    return 2
+
+
+def _fan_out(graph, rule, param_sets, which, x0s, sim_kwargs, executor, chunks):
+    """Split the runs into chunks (default: 1 in-process, 2 per worker) and map them."""
+    n_chunks = chunks or (1 if executor is None else 2 * _n_workers(executor))
+    idx = [p for p in np.array_split(np.arange(len(x0s)), max(1, min(n_chunks, len(x0s)))) if len(p)]
+    tasks = [(graph, rule, param_sets, which[p], x0s[p], sim_kwargs) for p in idx]
+    mapper = map if executor is None else executor.map
+    return [row for chunk in mapper(_run_chunk, tasks) for row in chunk]
+
+
+def _split_params(params):
+    sim_keys = {"t_end", "tol", "max_events", "max_wall_time"}
+    sim_kwargs = {k: params.pop(k) for k in list(params) if k in sim_keys}
+    return params, sim_kwargs
+
+
 def monte_carlo(graph: Graph, rule: str, runs: int = 50, seed=0, gamma: float = 0.9,
                 executor=None, chunks: int | None = None, x0s=None, **params) -> MonteCarloResult:
     """Run ``rule`` from ``runs`` random initial states (the paper's protocol).
 
-    ``executor`` may be any :class:`concurrent.futures.Executor`; the runs are
-    split into ``chunks`` (default: 2 per worker, or 1 in-process).
+    ``executor`` may be any :class:`concurrent.futures.Executor`, including
+    ``dask.distributed.Client(...).get_executor()``; the runs are split into
+    ``chunks`` (default: 2 per worker, or 1 in-process), each advanced as one
+    vectorised batch. ``max_wall_time`` is a per-run budget; a batch of
+    ``n`` runs gets ``n`` times it.
     """
-    sim_keys = {"t_end", "tol", "max_events", "max_wall_time"}
-    sim_kwargs = {k: params.pop(k) for k in list(params) if k in sim_keys}
+    params, sim_kwargs = _split_params(dict(params))
     make_rule(rule, gamma=gamma, **params)  # validate before fanning out
     if x0s is None:
         x0s = initial_states(graph.n_agents, runs, seed)
     x0s = np.asarray(x0s, dtype=float)
-    n_chunks = chunks or (1 if executor is None else 2 * getattr(executor, "_max_workers", 2))
-    parts = [p for p in np.array_split(x0s, max(1, min(n_chunks, len(x0s)))) if len(p)]
-    tasks = [(graph, rule, dict(gamma=gamma, **params), p, sim_kwargs) for p in parts]
-    mapper = map if executor is None else executor.map
-    rows = [row for chunk in mapper(_run_chunk, tasks) for row in chunk]
-    df = pd.DataFrame(rows)
+    which = np.zeros(len(x0s), dtype=int)
+    rows = _fan_out(graph, rule, [dict(gamma=gamma, **params)], which, x0s, sim_kwargs,
+                    executor, chunks)
+    df = pd.DataFrame(rows, columns=_COLUMNS)
     df.insert(0, "run", np.arange(len(df)))
     return MonteCarloResult(rule, float(gamma), df)
 
 
+_COLUMNS = ["n_events", "min_interval", "mean_interval", "max_interval", "T1", "status",
+            "consensus_value"]
+
+
 def gamma_sweep(graph: Graph, rule: str, gammas=GAMMAS, runs: int = 50, seed=0,
-                executor=None, **params) -> pd.DataFrame:
+                executor=None, chunks: int | None = None, **params) -> pd.DataFrame:
     """Mean metrics of ``rule`` for each ``gamma`` (as in Tables 1-3), with ``tau0``.
 
-    Every gamma uses the same initial states (common random numbers).
+    Every gamma uses the same initial states (common random numbers). All
+    (gamma, run) pairs advance as one batch (or ``chunks`` batches over an
+    ``executor``).
     """
+    params, sim_kwargs = _split_params(dict(params))
+    gammas = [float(g) for g in gammas]
+    for g in gammas:
+        make_rule(rule, gamma=g, **params)  # validate before fanning out
     x0s = initial_states(graph.n_agents, runs, seed)
+    n = len(x0s)
+    which = np.repeat(np.arange(len(gammas)), n)
+    all_x0 = np.tile(x0s, (len(gammas), 1))
+    rows = _fan_out(graph, rule, [dict(gamma=g, **params) for g in gammas], which, all_x0,
+                    sim_kwargs, executor, chunks)
+    df = pd.DataFrame(rows, columns=_COLUMNS)
     d = graph.diagnostics
     out = []
-    for g in gammas:
-        mc = monte_carlo(graph, rule, gamma=g, executor=executor, x0s=x0s, **params)
-        row = {"gamma": float(g), "tau0": d.tau0(g, params.get("a"))}
-        row.update({k: mc.mean[k] for k in ("min_interval", "n_events", "T1")})
-        row["min_interval_min"] = float(mc.runs["min_interval"].min())
+    for k, g in enumerate(gammas):
+        part = df.iloc[k * n:(k + 1) * n]
+        row = {"gamma": g, "tau0": d.tau0(g, params.get("a"))}
+        row.update({c: float(part[c].mean()) for c in ("min_interval", "n_events", "T1")})
+        row["min_interval_min"] = float(part["min_interval"].min())
         out.append(row)
     return pd.DataFrame(out)
 
