@@ -31,7 +31,6 @@ from scipy.sparse.linalg import expm_multiply
 from .errors import ParameterError
 from .graph import Graph
 from .result import SimulationResult
-from .roots import first_entry_scalar
 from .rules import Rule, make_rule
 
 __all__ = ["simulate", "check_x0", "random_x0"]
@@ -190,8 +189,7 @@ def simulate(
         if not tau >= 0:  # NaN
             tau = 0.0
         if has_nu and not np.isfinite(T1):
-            e = x - nu
-            s1 = first_entry_scalar(float(u @ u), 2.0 * float(e @ u), float(e @ e) - tol2)
+            s1 = _ball_entry(x - nu, u, tol2)
             if s1 <= min(tau, stop_at - t):
                 T1 = t + s1
                 stop_at = min(stop_at, T1 + margin)
@@ -233,6 +231,27 @@ def simulate(
         status=status, message=message, T1=float(T1), tol=tol,
         exact_record=(every == 1), wall_time=time.perf_counter() - start, extras=extras,
     )
+
+
+def _ball_entry(e, u, tol2):
+    """First ``s >= 0`` with ``||e + s u||^2 <= tol^2`` (``inf`` if none).
+
+    Solved around the closest point ``s* = -e.u/||u||^2`` so that no digits are lost
+    to ``||e||^2 - tol^2`` when ``||e|| >> tol``.
+    """
+    if float(e @ e) <= tol2:
+        return 0.0
+    uu = float(u @ u)
+    if uu == 0.0:
+        return np.inf
+    s_star = -float(e @ u) / uu
+    if s_star <= 0.0:
+        return np.inf  # moving away: the closest point on s >= 0 is s = 0, outside the ball
+    w = e + s_star * u
+    r2 = float(w @ w)
+    if r2 > tol2:
+        return np.inf
+    return max(0.0, s_star - np.sqrt((tol2 - r2) / uu))
 
 
 def _a_values(rule, state):
