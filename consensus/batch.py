@@ -38,7 +38,7 @@ import scipy.sparse as sp
 
 from .errors import ParameterError
 from .graph import Graph
-from .roots import first_crossing, first_entry
+from .roots import first_crossing
 from .rules import Rule, make_rule
 from .rules.base import DISAGREEMENT_FLOOR
 from .rules.monitor import quadratic_through
@@ -304,6 +304,23 @@ class _Kernel:
         raise ParameterError(f"rule: {self.id} ({fam}) has no batched form")
 
 
+def _ball_entry(E, U, tol2):
+    """Row-wise first ``s >= 0`` with ``||e + s u||^2 <= tol^2`` (``inf`` if none).
+
+    As the scalar engine: solved around the closest point ``s* = -e.u/||u||^2``,
+    so no digits are lost to ``||e||^2 - tol^2`` when ``||e|| >> tol``.
+    """
+    ee = _rowdot(E, E)
+    uu = _rowdot(U, U)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s_star = -_rowdot(E, U) / uu
+        W = E + np.where(np.isfinite(s_star), s_star, 0.0)[:, None] * U
+        r2 = _rowdot(W, W)
+        s = np.maximum(0.0, s_star - np.sqrt((tol2 - r2) / uu))
+    s = np.where((uu == 0.0) | ~(s_star > 0.0) | (r2 > tol2), np.inf, s)
+    return np.where(ee <= tol2, 0.0, s)
+
+
 # --------------------------------------------------------------------------- the loop
 def _as_rules(rule, runs, rule_params):
     if isinstance(rule, str):
@@ -488,7 +505,7 @@ def simulate_batch(
             if look.any():
                 e = X[look] - nu[look, None]
                 Ul = U[look]
-                s1 = first_entry(_rowdot(Ul, Ul), 2.0 * _rowdot(e, Ul), _rowdot(e, e) - tol2)
+                s1 = _ball_entry(e, Ul, tol2)
                 hit = s1 <= np.minimum(tau[look], stop_at[look] - t[look])
                 if hit.any():
                     w = np.flatnonzero(look)[hit]
