@@ -6,6 +6,7 @@ import base64
 import importlib
 import pkgutil
 import types
+from contextvars import copy_context
 
 import pytest
 from dash import no_update
@@ -19,6 +20,38 @@ from app.callbacks.sweep import new_job, step_job
 from app.compute import make_x0, parse_a, run_simulation, simulation_outputs
 from app.state import graph_from_store, graph_to_store
 from consensus import ConsensusError, example1, example2
+
+
+# ---- helpers to call the raw callbacks (kept here: a second conftest.py would clash
+# with tests/browser/conftest.py under --doctest-modules)
+
+
+@pytest.fixture(scope="module")
+def dash_app():
+    from app import create_app
+
+    return create_app()
+
+
+@pytest.fixture
+def call(dash_app):
+    """``call(output_substring, trigger_prop_id, *args)`` runs the raw callback."""
+    from dash._callback_context import context_value
+    from dash._utils import AttributeDict
+
+    def run(output_key: str, trigger: str, *args):
+        matches = [k for k in dash_app.callback_map if output_key in k]
+        assert matches, f"no callback writes {output_key}"
+        fn = dash_app.callback_map[matches[0]]["callback"].__wrapped__
+
+        def inner():
+            context_value.set(AttributeDict(triggered_inputs=[{"prop_id": trigger, "value": None}]))
+            return fn(*args)
+
+        return copy_context().run(inner)
+
+    return run
+
 
 
 def _modules():
