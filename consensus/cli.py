@@ -93,12 +93,13 @@ def _build_parser():
                 description="Exact event-triggered consensus (Yi, Lu & Chen).")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    def graph_args(q, required=True):
+    def graph_args(q, required=True, matrix_kind=True):
         q.add_argument("--graph", required=required,
                        help="example1, example2, NAME:N[:SEED] (ring, star, tree, scc, sym, path, "
                             "complete) or a file (CSV matrix, edge list, GraphML, GML, JSON)")
-        q.add_argument("--kind", choices=["adjacency", "laplacian"],
-                       help="how to read a CSV matrix (default: detect)")
+        if matrix_kind:
+            q.add_argument("--kind", choices=["adjacency", "laplacian"],
+                           help="how to read a CSV matrix (default: detect)")
         q.add_argument("--gamma", default=None, help="gamma in (0, 1) (default 0.9)")
         q.add_argument("--a", default=None, help="a (or a^1,a^2,... per SCC), default 'auto'")
         q.add_argument("--json", action="store_true", help="print one JSON object")
@@ -126,6 +127,26 @@ def _build_parser():
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--format", choices=["text", "csv", "json", "latex"], default="text")
     q.add_argument("--tol", default="1e-4", help="T1 tolerance (paper: 1e-4; Table 1 agrees with 1e-3)")
+
+    q = sub.add_parser("figure", help="export a comparison, decay, interval or sweep figure")
+    graph_args(q, required=False, matrix_kind=False)
+    q.add_argument("--rules", default=None,
+                   help="comma-separated rule ids (default thm5,cor3,thm6,thm9,continuous; "
+                        "the first one for single-rule kinds and sweeps)")
+    q.add_argument("--kind", dest="figure_kind", default="compare",
+                   choices=["compare", "trajectories", "lyapunov", "intervals", "sweep"])
+    q.add_argument("--mode", choices=["grid", "overlay"], default="grid",
+                   help="compare: small multiples (grid) or one disagreement panel (overlay)")
+    q.add_argument("--agents", default=None, help="only these agents' labels, e.g. 1,3,5,7 (Figure 3)")
+    q.add_argument("--x0", default=None, help="initial state, e.g. --x0=-1.5,2,0.3,4")
+    q.add_argument("--seed", type=int, default=None)
+    q.add_argument("--scenario", default=None, metavar="FILE")
+    q.add_argument("--runs", type=int, default=50, help="sweep: Monte Carlo runs per gamma")
+    q.add_argument("--gammas", default=None, help="sweep: comma-separated gamma values")
+    q.add_argument("--title", default=None)
+    q.add_argument("--width", type=int, default=None)
+    q.add_argument("--height", type=int, default=None)
+    q.add_argument("--out", required=True, help="FILE.pdf, .svg, .png or .html")
 
     q = sub.add_parser("bench", help="run the benchmark suite (benchmarks/)")
     q.add_argument("rest", nargs=argparse.REMAINDER, help="arguments for python -m benchmarks")
@@ -243,6 +264,28 @@ def _write_text(path, text, flag):
         raise ParameterError(f"{flag}: cannot write {path} ({exc.strerror})") from None
 
 
+def _cmd_figure(args):
+    from .composer import compose_figure
+    from .export import write_figure
+
+    args.rule = (args.rules or "thm5,cor3,thm6,thm9,continuous").split(",")[0]
+    args.t_end = args.tol = None
+    sc = _scenario_from_args(args)
+    g = sc.build_graph()
+    rules = [r.strip() for r in args.rules.split(",") if r.strip()] if args.rules else (
+        [sc.rule] if args.scenario else ["thm5", "cor3", "thm6", "thm9", "continuous"])
+    agents = [a.strip() for a in args.agents.split(",")] if args.agents else None
+    gammas = tuple(parse_vector(args.gammas, "--gammas").tolist()) if args.gammas else None
+    if args.runs < 1:
+        raise ParameterError(f"--runs: must be >= 1, got {args.runs}")
+    fig = compose_figure(args.figure_kind, g, rules, sc.initial_state(g), gamma=sc.gamma, a=sc.a,
+                         agents=agents, mode=args.mode, gammas=gammas, runs=args.runs,
+                         seed=sc.seed or 0, title=args.title)
+    path = write_figure(fig, args.out, width=args.width, height=args.height)
+    print(f"wrote {path}")
+    return 0
+
+
 def _cmd_bench(args):
     try:
         from benchmarks.__main__ import main as bench_main
@@ -283,7 +326,7 @@ def main(argv=None) -> int:
     parser = _build_parser()
     args = parser.parse_args(_fix_negative_values(argv))
     handler = {"info": _cmd_info, "simulate": _cmd_simulate, "reproduce": _cmd_reproduce,
-               "bench": _cmd_bench, "serve": _cmd_serve}[args.command]
+               "figure": _cmd_figure, "bench": _cmd_bench, "serve": _cmd_serve}[args.command]
     try:
         return handler(args)
     except ConsensusError as exc:

@@ -32,7 +32,7 @@ __all__ = [
 
 #: Okabe--Ito, colour-blind safe; agents cycle through it.
 PALETTE = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9",
-           "#F0E442", "#000000")
+           "#000000", "#F0E442")  # the pale yellow last: weak on white paper
 #: Soft fills for strongly connected components (PF order; root SCC uses the last slot).
 SCC_PALETTE = ("#8ecae6", "#ffb703", "#90be6d", "#f4a3c0", "#bdb2ff", "#ffd6a5",
                "#caffbf", "#a0c4ff")
@@ -361,14 +361,19 @@ def compare_figure(results, *, mode: str = "grid", title: str | None = None) -> 
     cols = min(3, n)
     rows = int(np.ceil(n / cols))
     titles = [f"{r.rule.id}: {_rule_title(r)}" for r in results]
-    fig = make_subplots(rows=rows, cols=cols, shared_xaxes=True, shared_yaxes=True,
+    # unused cells get no axes at all (an empty axis would join the shared range at [-1, 4])
+    specs = [[{} if r * cols + c < n else None for c in range(cols)] for r in range(rows)]
+    fig = make_subplots(rows=rows, cols=cols, shared_xaxes=True, shared_yaxes=True, specs=specs,
                         subplot_titles=titles, vertical_spacing=0.14 if rows > 1 else 0.1,
                         horizontal_spacing=0.04)
     fig.update_layout(template=TEMPLATE, title_text=title or "State trajectories per rule",
-                      height=max(360, 300 * rows) + 40,
-                      legend=dict(orientation="h", yanchor="top", y=-0.12, xanchor="center", x=0.5),
-                      margin=dict(t=70, b=90))
+                      height=max(360, 300 * rows) + 60, margin=dict(t=100, b=60),
+                      legend=dict(orientation="h", yref="container", y=0.985, yanchor="top",
+                                  xanchor="right", x=1.0))
     t_max = max(float(r.t_final) for r in results)
+    lo = min(float(np.min(r.states)) for r in results if r.states.size)
+    hi = max(float(np.max(r.states)) for r in results if r.states.size)
+    pad = 0.05 * (hi - lo or 1.0)
     for k, res in enumerate(results):
         r, c = divmod(k, cols)
         mask = _event_mask(res)
@@ -387,8 +392,10 @@ def compare_figure(results, *, mode: str = "grid", title: str | None = None) -> 
                     hoverinfo="skip",
                 ), row=r + 1, col=c + 1)
         fig.update_xaxes(range=[0, t_max], row=r + 1, col=c + 1)
-    for c in range(cols):
-        fig.update_xaxes(title_text="t", row=rows, col=c + 1)
+        fig.update_yaxes(range=[lo - pad, hi + pad], row=r + 1, col=c + 1)
+        # the bottom panel of each column carries the time axis title
+        if k + cols >= n:
+            fig.update_xaxes(title_text="t", showticklabels=True, row=r + 1, col=c + 1)
     for r in range(rows):
         fig.update_yaxes(title_text="x<sub>i</sub>", row=r + 1, col=1)
     fig.update_annotations(font_size=12)
