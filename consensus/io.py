@@ -382,7 +382,7 @@ def dumps_graph(graph: Graph, format: str = "csv") -> str:
 
 
 def _labelled_nx(graph):
-    g = nx.DiGraph()
+    g = nx.DiGraph(name=graph.name) if graph.name else nx.DiGraph()
     for lab in graph.labels:
         attrs = {}
         if lab in graph.positions:

@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
+import scipy.sparse as sp
+from scipy.linalg import expm
 from scipy.sparse.linalg import expm_multiply
 
 __all__ = ["SimulationResult", "Metrics", "STATUSES"]
@@ -138,14 +140,7 @@ class SimulationResult:
         if np.any((t < 0) | (t > self.t_final * (1 + 1e-12))):
             raise ValueError(f"t: must lie in [0, {self.t_final:g}]")
         if self.is_continuous:
-            lap = self.graph.laplacian
-            out = np.empty((len(t), self.graph.n_agents))
-            order = np.argsort(t)
-            prev_t, prev_x = 0.0, np.asarray(self.x0, dtype=float)
-            for k in order:
-                prev_x = expm_multiply(lap * (t[k] - prev_t), prev_x)
-                prev_t = t[k]
-                out[k] = prev_x
+            out = continuous_states(self.graph.laplacian, np.asarray(self.x0, dtype=float), t)
             return out[:, self.recorded_agents]
         if not self.exact_record:
             raise ValueError("state_at: the run recorded only every n-th event; "
@@ -226,6 +221,33 @@ class SimulationResult:
         m = self.metrics
         return (f"<SimulationResult {self.rule.id} gamma={self.rule.gamma:g}: {self.status}, "
                 f"{m.n_events} events to T1={m.T1:.4g}>")
+
+
+def continuous_states(lap, x0, t) -> np.ndarray:
+    """``x(t_j) = expm(L t_j) x0`` for continuous control (eq. mg4), shape ``(len(t), m)``.
+
+    The instants are visited in increasing order and propagated with
+    ``expm(L (t_j - t_{j-1}))``; the propagator of each distinct step is
+    computed once, so uniform grids cost one matrix exponential.
+    """
+    t = np.asarray(t, dtype=float)
+    order = np.argsort(t, kind="stable")
+    out = np.empty((len(t), len(x0)))
+    cache = {}
+    prev_t, x = 0.0, x0
+    for k in order:
+        dt = float(t[k] - prev_t)
+        if dt != 0.0:
+            if sp.issparse(lap):
+                x = expm_multiply(lap * dt, x)
+            else:
+                key = round(dt, 14)
+                if key not in cache:
+                    cache[key] = expm(lap * dt)
+                x = cache[key] @ x
+        out[k] = x
+        prev_t = float(t[k])
+    return out
 
 
 def _a_used(res):

@@ -30,7 +30,7 @@ from scipy.sparse.linalg import expm_multiply
 
 from .errors import ParameterError
 from .graph import Graph
-from .result import SimulationResult
+from .result import SimulationResult, continuous_states
 from .rules import Rule, make_rule
 
 __all__ = ["simulate", "check_x0", "random_x0"]
@@ -300,7 +300,7 @@ def _simulate_continuous(graph, rule, x0, state, t_end, tol, margin, agents, n_s
             T1 = 0.0
         else:
             grid = np.linspace(0.0, t_end, 4001)
-            xs = _expm_samples(lap, x0, t_end, len(grid))
+            xs = continuous_states(lap, x0, grid)
             below = np.flatnonzero(np.linalg.norm(xs - nu, axis=1) <= tol)
             if len(below):
                 j = int(below[0])
@@ -309,7 +309,7 @@ def _simulate_continuous(graph, rule, x0, state, t_end, tol, margin, agents, n_s
             t_hi = min(t_end, T1 + margin) if margin > 0 else T1
             t_hi = max(t_hi, 1e-12)
     times = np.linspace(0.0, t_hi, n_samples)
-    xs = _expm_samples(lap, x0, t_hi, n_samples)
+    xs = continuous_states(lap, x0, times)
     status = "converged" if np.isfinite(T1) else "t_end"
     d = graph.diagnostics
     return SimulationResult(
@@ -327,19 +327,3 @@ def _expm_apply(lap, t, x0):
     if sp.issparse(lap):
         return expm_multiply(lap * t, x0)
     return expm(lap * t) @ x0
-
-
-def _expm_samples(lap, x0, t_stop, num):
-    """``x(t_j) = expm(L t_j) x0`` on ``num`` uniform instants of ``[0, t_stop]``.
-
-    Dense graphs propagate with the exact one-sample propagator
-    ``E = expm(L dt)``; sparse graphs use ``expm_multiply``'s interval mode.
-    """
-    if sp.issparse(lap):
-        return expm_multiply(lap, x0, start=0.0, stop=t_stop, num=num, endpoint=True)
-    prop = expm(lap * (t_stop / (num - 1))).T
-    out = np.empty((num, len(x0)))
-    out[0] = x0
-    for j in range(1, num):
-        out[j] = out[j - 1] @ prop
-    return out
