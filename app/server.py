@@ -2,18 +2,121 @@
 
 Everything is served locally (``serve_locally=True``, no external scripts or
 stylesheets, MathJax from dash's own bundle): the dashboard works offline.
+
+Safe defaults (docs/RELIABILITY.md): debug off, bind 127.0.0.1 unless told
+otherwise, a request-size cap (``MAX_CONTENT_LENGTH``) whose refusal is shown
+beside the upload control, a ``/health`` route for the container's
+HEALTHCHECK, and security headers on every response -- including a
+Content-Security-Policy the page really satisfies (checked in headless
+Chromium by tests/browser/test_security.py).
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import dash
 
-__all__ = ["create_app", "run", "ASSETS"]
+from consensus.io import MAX_FILE_BYTES
+
+__all__ = ["create_app", "run", "ASSETS", "HEALTH_PATH", "MAX_UPLOAD_BYTES", "MAX_REQUEST_BYTES",
+           "content_security_policy", "security_headers"]
 
 #: The repository's top-level ``assets/`` folder (CSS).
 ASSETS = Path(__file__).resolve().parent.parent / "assets"
+
+#: The route the container's HEALTHCHECK polls.
+HEALTH_PATH = "/health"
+
+#: Largest graph file accepted by the upload (the package's own file cap, 5 MB).
+MAX_UPLOAD_BYTES = MAX_FILE_BYTES
+#: Flask's ``MAX_CONTENT_LENGTH``: a 5 MB file travels base64-encoded (4/3) inside
+#: a JSON callback body, plus a little room for the rest of the request.
+MAX_REQUEST_BYTES = (MAX_UPLOAD_BYTES * 4) // 3 + 256 * 1024
+
+
+def content_security_policy(script_hashes=()) -> str:
+    """The CSP header value.
+
+    Scripts only from the app itself plus the hashes of Dash's inline
+    renderer bootstrap (no ``'unsafe-inline'`` and no ``'unsafe-eval'`` for
+    scripts). Plotly, cytoscape and MathJax set inline styles, so styles
+    allow ``'unsafe-inline'``; images/fonts may be ``data:`` URIs (plotly's
+    modebar, MathJax). No framing by other sites (``frame-ancestors 'none'``).
+    """
+    directives = {
+        "default-src": ["'self'"],
+        "script-src": ["'self'", *script_hashes],
+        "style-src": ["'self'", "'unsafe-inline'"],
+        "img-src": ["'self'", "data:", "blob:"],
+        "font-src": ["'self'", "data:"],
+        "connect-src": ["'self'"],
+        "worker-src": ["'self'", "blob:"],
+        "object-src": ["'none'"],
+        "base-uri": ["'self'"],
+        "form-action": ["'self'"],
+        "frame-ancestors": ["'none'"],
+    }
+    return "; ".join(f"{k} {' '.join(v)}" for k, v in directives.items())
+
+
+def security_headers(csp: str) -> tuple[tuple[str, str], ...]:
+    """The headers added to every response (immutable)."""
+    return (
+        ("Content-Security-Policy", csp),
+        ("X-Content-Type-Options", "nosniff"),
+        ("X-Frame-Options", "DENY"),
+        ("Referrer-Policy", "no-referrer"),
+        ("Cross-Origin-Opener-Policy", "same-origin"),
+        ("Permissions-Policy", "camera=(), microphone=(), geolocation=()"),
+    )
+
+
+def _too_large_response():
+    """What a refused (413) callback request gets: the message beside the upload.
+
+    The only callback whose body can be that large is the upload's, so the
+    answer is a regular Dash response updating the upload message (the graph
+    store is left alone: the last good graph is kept). Anything else gets a
+    plain 413.
+    """
+    import flask
+
+    from . import ids
+
+    limit = f"{MAX_UPLOAD_BYTES / 2**20:g} MB"
+    if flask.request.path.endswith("_dash-update-component"):
+        text = f"upload: the file is larger than the server's limit of {limit}"
+        span = {"type": "Span", "namespace": "dash_html_components",
+                "props": {"children": text, "className": "msg msg-error", "title": text}}
+        body = {"multi": True, "response": {ids.UPLOAD_MSG: {"children": span}}}
+        return flask.Response(json.dumps(body), status=200, mimetype="application/json")
+    return flask.Response(f"request larger than the server's limit of {limit}\n", status=413,
+                          mimetype="text/plain")
+
+
+def _harden(app: dash.Dash) -> None:
+    """Limits, the health route and the security headers on ``app.server``."""
+    import flask
+
+    server = app.server
+    server.config["MAX_CONTENT_LENGTH"] = MAX_REQUEST_BYTES
+    headers = security_headers(content_security_policy(app.csp_hashes()))
+
+    @server.route(HEALTH_PATH)
+    def health():
+        return flask.jsonify(status="ok")
+
+    @server.errorhandler(413)
+    def too_large(_exc):
+        return _too_large_response()
+
+    @server.after_request
+    def add_headers(response):
+        for key, value in headers:
+            response.headers.setdefault(key, value)
+        return response
 
 
 def create_app(**kwargs) -> dash.Dash:
@@ -28,6 +131,7 @@ def create_app(**kwargs) -> dash.Dash:
     )
     app.layout = build_layout
     register_all(app)
+    _harden(app)
     return app
 
 
