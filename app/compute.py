@@ -11,7 +11,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from consensus import ParameterError, RULES, make_rule, random_x0, simulate
+from consensus import LimitExceededError, ParameterError, RULES, make_rule, random_x0, simulate
 from consensus import figures as F
 from consensus import presets
 from consensus.bounds import lyapunov_rate
@@ -19,11 +19,38 @@ from consensus.bounds import lyapunov_rate
 from .state import paper_x0
 
 __all__ = ["parse_a", "parse_gamma", "parse_positive", "make_x0", "preset_graph", "relayout",
-           "run_simulation", "simulation_outputs", "playback_payload", "MAX_EVENTS", "WALL_TIME"]
+           "run_simulation", "simulation_outputs", "playback_payload", "check_size", "budget_note",
+           "MAX_EVENTS", "WALL_TIME", "COMPARE_WALL_TIME", "MAX_NODES", "MAX_EDGES"]
 
-#: Caps that keep one interactive run responsive.
+#: Per-request budget of one interactive run (events, wall-clock seconds).
 MAX_EVENTS = 20_000
 WALL_TIME = 3.0
+#: Wall-clock budget of one Compare request, shared by all its rules.
+COMPARE_WALL_TIME = 6.0
+#: The dashboard's own size caps (far below the package's): what the editor,
+#: the upload and the matrix accept, so drawing and diagnostics stay interactive.
+MAX_NODES = 200
+MAX_EDGES = 2_000
+
+
+def check_size(graph):
+    """``graph`` if it is within the dashboard's caps, else ``LimitExceededError``."""
+    if graph.n_agents > MAX_NODES:
+        raise LimitExceededError(f"graph: {graph.n_agents} agents is beyond the dashboard's cap of "
+                                 f"{MAX_NODES} (the etc-consensus CLI takes larger graphs)")
+    if graph.n_edges > MAX_EDGES:
+        raise LimitExceededError(f"graph: {graph.n_edges} links is beyond the dashboard's cap of "
+                                 f"{MAX_EDGES} (the etc-consensus CLI takes larger graphs)")
+    return graph
+
+
+def budget_note(res) -> str | None:
+    """A one-line note when a run did not converge (e.g. stopped by the request's budget)."""
+    if res.status == "converged":
+        return None
+    if res.status in ("budget", "max_events"):
+        return f"{res.rule.id} stopped early ({res.status}): {res.message}; shown up to there"
+    return f"{res.status}: {res.message}"
 
 _GENERATORS = MappingProxyType({
     "ring": lambda n, s: presets.directed_ring(n),
@@ -143,8 +170,13 @@ def relayout(graph, method: str):
                                   for i, lab in enumerate(graph.labels)})
 
 
-def run_simulation(graph, rule_id: str, gamma, a, x0, t_end, tol):
-    """One interactive run (raises ``ConsensusError`` on bad input)."""
+def run_simulation(graph, rule_id: str, gamma, a, x0, t_end, tol, max_wall_time=WALL_TIME):
+    """One interactive run within the request's budget (raises ``ConsensusError`` on bad input).
+
+    Stops at :data:`MAX_EVENTS` triggering instants or ``max_wall_time``
+    seconds (status ``"max_events"`` / ``"budget"``), whichever comes first.
+    """
+    check_size(graph)
     if rule_id not in RULES:
         raise ParameterError(f"rule: choose a rule (got {rule_id!r})")
     gamma = parse_gamma(gamma)
@@ -156,7 +188,7 @@ def run_simulation(graph, rule_id: str, gamma, a, x0, t_end, tol):
         params["a"] = a_val
     rule = make_rule(rule_id, **params)
     return simulate(graph, rule, x0, t_end=t_end, tol=tol, max_events=MAX_EVENTS,
-                    max_wall_time=WALL_TIME)
+                    max_wall_time=min(float(max_wall_time), WALL_TIME))
 
 
 def _tau0(res):

@@ -2,27 +2,39 @@
 
 from __future__ import annotations
 
+import time
+
 from dash import Input, Output, State, no_update
 
 from consensus import ConsensusError, RULES
 from consensus import figures as F
 
 from .. import ids
-from ..compute import run_simulation
+from ..compute import COMPARE_WALL_TIME, run_simulation
 from ..messages import error, info
 from ..state import graph_from_store
 
 __all__ = ["register", "compare_runs"]
 
 
-def compare_runs(graph, rule_ids, gamma, x0, t_end, tol):
-    """Run each applicable rule; returns (results, skipped [(id, reason)])."""
+def compare_runs(graph, rule_ids, gamma, x0, t_end, tol, budget=COMPARE_WALL_TIME):
+    """Run each applicable rule within one request's ``budget`` (seconds, shared).
+
+    Each rule gets an equal share of what is left (at most the single-run
+    cap); a rule stopped by it keeps its partial run (status ``"budget"``).
+    Returns (results, skipped [(id, reason)]).
+    """
     results, skipped = [], []
-    for rid in rule_ids or []:
-        if rid not in RULES:
+    todo = [rid for rid in dict.fromkeys(rule_ids or []) if rid in RULES]
+    deadline = time.perf_counter() + float(budget)
+    for k, rid in enumerate(todo):
+        share = (deadline - time.perf_counter()) / (len(todo) - k)
+        if share <= 0.01:
+            skipped.append((rid, "the request's time budget was used up"))
             continue
         try:
-            results.append(run_simulation(graph, rid, gamma, "auto", x0, t_end, tol))
+            results.append(run_simulation(graph, rid, gamma, "auto", x0, t_end, tol,
+                                          max_wall_time=share))
         except ConsensusError as exc:
             skipped.append((rid, str(exc)))
     return results, skipped
@@ -54,6 +66,11 @@ def register(app) -> None:
             return no_update, no_update, error(exc)
         fig = F.compare_figure(results, mode=mode)
         table = F.compare_table(results).to_dict("records")
-        msg = info("skipped: " + "; ".join(f"{r} ({why.split(';')[0]})" for r, why in skipped)) \
-            if skipped else ""
+        notes = []
+        if skipped:
+            notes.append("skipped: " + "; ".join(f"{r} ({why.split(';')[0]})" for r, why in skipped))
+        stopped = [r.rule.id for r in results if r.status in ("budget", "max_events")]
+        if stopped:
+            notes.append("stopped early by the request's budget (shown up to there): " + ", ".join(stopped))
+        msg = info(" · ".join(notes)) if notes else ""
         return fig, table, msg

@@ -7,7 +7,7 @@ from dash import Input, Output, State, ctx, no_update
 from consensus import ConsensusError
 
 from .. import editing, ids
-from ..compute import preset_graph, relayout
+from ..compute import check_size, preset_graph, relayout
 from ..drawing import elements, stylesheet
 from ..editing import matrix_rows
 from ..messages import error, info, ok
@@ -106,6 +106,8 @@ def register(app) -> None:
                 trigger, graph, preset=preset, n=n, seed=seed, src=src, tgt=tgt, weight=weight,
                 selected_nodes=sel_nodes, selected_edges=sel_edges, tapped=tapped,
                 draw=bool(draw), pending=pending, rows=rows, layout=layout)
+            if new is not None:
+                check_size(new)   # the dashboard's node/edge cap; the last good graph is kept
         except ConsensusError as exc:
             msgs[target] = error(exc)
             return no_update, msgs[ids.EDITOR_MSG], msgs[ids.PRESET], msgs[ids.MATRIX], no_update

@@ -12,6 +12,7 @@ from consensus import ConsensusError
 from consensus.io import dumps_graph, load_graph
 
 from .. import ids
+from ..compute import check_size
 from ..messages import error, ok
 from ..state import graph_from_store, graph_to_store
 
@@ -30,7 +31,7 @@ def decode_upload(contents: str, filename: str | None):
         raw = base64.b64decode(b64, validate=False)
     except (ValueError, binascii.Error):
         raise GraphFormatError(f"{filename or 'upload'}: could not decode the upload") from None
-    g = load_graph(raw, filename=filename)
+    g = check_size(load_graph(raw, filename=filename))   # the dashboard's node/edge cap
     stem = (filename or "uploaded").rsplit("/", 1)[-1].rsplit(".", 1)[0]
     return g.with_(name=g.name or stem)
 

@@ -8,7 +8,8 @@ from consensus import RULES, ConsensusError
 
 from .. import ids
 from ..components.diagnostics import render_diagnostics
-from ..compute import make_x0, parse_a, parse_gamma, playback_payload, run_simulation, simulation_outputs
+from ..compute import (budget_note, make_x0, parse_a, parse_gamma, playback_payload, run_simulation,
+                       simulation_outputs)
 from ..messages import error, info
 from ..rule_options import applicability, best_rule, checklist_options, rule_options
 from ..state import graph_from_store
@@ -159,5 +160,6 @@ def register(app) -> None:
             msgs = {"sim": no_update, "a": "", "run": ""}
             msgs[slot] = error(exc)
             return (no_update,) * 5 + (msgs["sim"], msgs["a"], msgs["run"])
-        note = "" if res.status == "converged" else info(f"{res.status}: {res.message}")
+        note = budget_note(res)   # e.g. stopped by the request's event/wall-time budget
+        note = info(note) if note else ""
         return out["traj"], out["lyap"], out["int"], out["stats"], playback_payload(res), note, "", ""

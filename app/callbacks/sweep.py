@@ -20,7 +20,7 @@ from consensus.experiments import initial_states, monte_carlo
 from consensus.paper import TABLES
 
 from .. import ids
-from ..compute import WALL_TIME
+from ..compute import MAX_EVENTS, check_size
 from ..messages import error, info, ok
 from ..state import graph_from_store
 
@@ -31,6 +31,9 @@ CHUNK_SECONDS = 0.25
 BATCH = 5
 MAX_STEPS = 99
 MAX_RUNS = 500
+#: Wall-clock budget of one batch (all its runs together), so that one tick holds a
+#: worker for at most about CHUNK_SECONDS + BATCH_SECONDS.
+BATCH_SECONDS = 2.0
 
 
 def new_job(store, rule_id, gmin, gmax, steps, runs, seed) -> dict:
@@ -45,10 +48,10 @@ def new_job(store, rule_id, gmin, gmax, steps, runs, seed) -> dict:
         raise ParameterError(f"steps: must be between 1 and {MAX_STEPS}")
     if not (1 <= runs <= MAX_RUNS):
         raise ParameterError(f"runs: must be between 1 and {MAX_RUNS}")
-    make_rule(rule_id, gamma=gmin).check_applicable(graph_from_store(store).diagnostics)
+    make_rule(rule_id, gamma=gmin).check_applicable(check_size(graph_from_store(store)).diagnostics)
     gammas = np.linspace(gmin, gmax, steps).round(6).tolist() if steps > 1 else [gmin]
     return {"graph": store, "rule": rule_id, "gammas": gammas, "runs": runs, "seed": seed,
-            "rows": [], "partial": [], "state": "running"}
+            "rows": [], "partial": [], "stopped": 0, "state": "running"}
 
 
 def step_job(job: dict, budget: float = CHUNK_SECONDS) -> dict:
@@ -58,17 +61,20 @@ def step_job(job: dict, budget: float = CHUNK_SECONDS) -> dict:
     :func:`consensus.experiments.gamma_sweep`); the runs of the gamma in
     progress are kept in ``job["partial"]`` so one tick never blocks for long.
     """
-    graph = graph_from_store(job["graph"])
+    graph = check_size(graph_from_store(job["graph"]))
     d = graph.diagnostics
     rows, partial = list(job["rows"]), list(job.get("partial", []))
+    stopped = int(job.get("stopped", 0))
     x0s = initial_states(graph.n_agents, job["runs"], job["seed"])
     start = time.perf_counter()
     while len(rows) < len(job["gammas"]):
         g = job["gammas"][len(rows)]
         batch = x0s[len(partial):len(partial) + BATCH]
-        mc = monte_carlo(graph, job["rule"], gamma=g, x0s=batch, max_wall_time=WALL_TIME,
-                         max_events=20_000)
+        # max_wall_time is per run: the batch as a whole gets BATCH_SECONDS
+        mc = monte_carlo(graph, job["rule"], gamma=g, x0s=batch,
+                         max_wall_time=BATCH_SECONDS / len(batch), max_events=MAX_EVENTS)
         partial += mc.runs[["min_interval", "n_events", "T1"]].to_dict("records")
+        stopped += int(mc.runs["status"].isin(["budget", "max_events"]).sum())
         if len(partial) >= job["runs"]:
             df = pd.DataFrame(partial)
             tau0 = d.tau0(g) if RULES[job["rule"]].family == "error_norm" else float("nan")
@@ -79,7 +85,8 @@ def step_job(job: dict, budget: float = CHUNK_SECONDS) -> dict:
         if time.perf_counter() - start > budget:
             break
     done = len(rows) >= len(job["gammas"])
-    return {**job, "rows": rows, "partial": partial, "state": "done" if done else "running"}
+    return {**job, "rows": rows, "partial": partial, "stopped": stopped,
+            "state": "done" if done else "running"}
 
 
 def progress(job) -> tuple[int, int]:
@@ -153,4 +160,7 @@ def register(app) -> None:
             job = {**job, "state": "failed"}
             return _outputs(job, error(exc))
         msg = ok("done") if job["state"] == "done" else info("running…")
+        if job.get("stopped"):
+            msg = info(f"{'done' if job['state'] == 'done' else 'running…'} · {job['stopped']} run(s) "
+                       f"stopped early by the per-request budget (their means use the partial runs)")
         return _outputs(job, msg)

@@ -1,0 +1,144 @@
+"""The dashboard's limits: node/edge caps and per-request budgets (issue 6)."""
+
+from __future__ import annotations
+
+import base64
+import time
+from contextvars import copy_context
+
+import numpy as np
+import pytest
+from dash import no_update
+
+from app import compute, create_app, ids
+from app.callbacks import sweep
+from app.callbacks.compare import compare_runs
+from app.callbacks.io import decode_upload
+from app.compute import MAX_EDGES, MAX_NODES, budget_note, run_simulation
+from app.state import graph_to_store
+from consensus import Graph, LimitExceededError, example1, presets, random_x0
+
+
+@pytest.fixture(scope="module")
+def dash_app():
+    return create_app()
+
+
+def _call(dash_app, output_key, trigger, *args):
+    from dash._callback_context import context_value
+    from dash._utils import AttributeDict
+
+    key = next(k for k in dash_app.callback_map if output_key in k)
+    fn = dash_app.callback_map[key]["callback"].__wrapped__
+
+    def inner():
+        context_value.set(AttributeDict(triggered_inputs=[{"prop_id": trigger, "value": None}]))
+        return fn(*args)
+
+    return copy_context().run(inner)
+
+
+def _data_url(text: str) -> str:
+    return "data:text/csv;base64," + base64.b64encode(text.encode()).decode()
+
+
+def _matrix_csv(adj) -> str:
+    return "\n".join(",".join(f"{v:g}" for v in row) for row in adj) + "\n"
+
+
+def test_upload_beyond_node_cap_names_the_cap():
+    m = MAX_NODES + 1
+    adj = np.roll(np.eye(m), 1, axis=1)            # a directed ring
+    with pytest.raises(LimitExceededError, match=f"{m} agents .* cap of {MAX_NODES}"):
+        decode_upload(_data_url(_matrix_csv(adj)), "ring.csv")
+    ok = decode_upload(_data_url(_matrix_csv(adj[:MAX_NODES, :MAX_NODES])), "ring.csv")
+    assert ok.n_agents == MAX_NODES
+
+
+def test_upload_beyond_edge_cap_names_the_cap():
+    m = 50                                          # 50 * 49 = 2450 links
+    adj = np.ones((m, m)) - np.eye(m)
+    assert m * (m - 1) > MAX_EDGES
+    with pytest.raises(LimitExceededError, match=f"links .* cap of {MAX_EDGES}"):
+        decode_upload(_data_url(_matrix_csv(adj)), "dense.csv")
+
+
+def test_upload_callback_keeps_last_graph_on_cap(dash_app):
+    adj = np.ones((50, 50)) - np.eye(50)
+    store, msg = _call(dash_app, "upload-msg.children", "upload.contents",
+                       _data_url(_matrix_csv(adj)), "dense.csv")
+    assert store is no_update
+    assert "msg-error" in msg.className and "cap of 2000" in msg.children
+
+
+def test_editor_add_node_at_cap_reports_beside_control(dash_app):
+    g = presets.directed_ring(MAX_NODES)
+    store = graph_to_store(g)
+    out = _call(dash_app, "editor-msg.children", "add-node.n_clicks",
+                None, 1, None, None, None, None, None, None,           # the 8 inputs
+                store, [], "example1", 6, 0, None, None, 1.0, [], [], [], None, [])
+    assert out[0] is no_update                                          # last good graph kept
+    assert "msg-error" in out[1].className and f"cap of {MAX_NODES}" in out[1].children
+
+
+def _long_run():
+    # 200 agents, a tight tolerance: thousands of triggering instants (about 0.6 s unbudgeted)
+    g = presets.random_strongly_connected(MAX_NODES, seed=0)
+    return dict(graph=g, rule_id="thm5", gamma=0.9, a="auto",
+                x0=[float(v) for v in random_x0(MAX_NODES, 0)], t_end=1e4, tol=1e-9)
+
+
+def test_simulation_stops_at_the_budget_with_a_clear_status():
+    start = time.perf_counter()
+    res = run_simulation(**_long_run(), max_wall_time=0.05)
+    assert time.perf_counter() - start < 0.05 + 1.0
+    assert res.status in ("budget", "max_events")
+    note = budget_note(res)
+    assert "stopped early" in note and res.status in note
+
+
+def test_single_run_cap_cannot_be_raised_by_the_caller():
+    start = time.perf_counter()
+    run_simulation(**_long_run(), max_wall_time=1e9)
+    assert time.perf_counter() - start < compute.WALL_TIME + 1.5
+
+
+def test_compare_shares_one_budget():
+    kw = _long_run()
+    rules = ["thm5", "cor3", "thm6", "continuous"]
+    start = time.perf_counter()
+    results, skipped = compare_runs(kw["graph"], rules, 0.9, kw["x0"], kw["t_end"], kw["tol"],
+                                    budget=0.2)
+    assert time.perf_counter() - start < 0.2 + 1.5
+    assert len(results) + len(skipped) == len(rules)
+    assert any(r.status == "budget" for r in results)
+    results, skipped = compare_runs(kw["graph"], rules, 0.9, kw["x0"], 20, 1e-4, budget=0.0)
+    assert results == [] and all("budget" in why for _, why in skipped)
+
+
+def test_compare_callback_shows_budget_status(dash_app, monkeypatch):
+    kw = _long_run()
+    monkeypatch.setattr(compute, "WALL_TIME", 0.05)
+    store = graph_to_store(kw["graph"])
+    fig, table, msg = _call(dash_app, "fig-compare.figure", "compare-run.n_clicks",
+                            1, "overlay", "compare", store, kw["x0"], 0.9, ["thm5"],
+                            kw["t_end"], kw["tol"])
+    assert "budget" in msg.children and "thm5" in msg.children
+
+
+def test_sweep_tick_is_bounded_and_reports_stopped_runs(monkeypatch):
+    monkeypatch.setattr(sweep, "BATCH_SECONDS", 1e-4)
+    g = example1()
+    job = sweep.new_job(graph_to_store(g), "thm5", 0.5, 0.9, 3, 10, 0)
+    job = {**job, "graph": graph_to_store(g)}
+    start = time.perf_counter()
+    job = sweep.step_job(job, budget=0.05)
+    assert time.perf_counter() - start < 2.0
+    assert job["stopped"] > 0            # counted, and shown in the sweep message
+
+
+def test_sweep_rejects_graph_beyond_cap():
+    big = Graph.from_edges([(str(i), str(i + 1), 1.0) for i in range(MAX_NODES)],
+                           labels=[str(i) for i in range(MAX_NODES + 1)])
+    with pytest.raises(LimitExceededError):
+        sweep.new_job(graph_to_store(big), "thm5", 0.5, 0.9, 3, 10, 0)
