@@ -1,0 +1,34 @@
+"""Smoke test of the benchmark runner: `python -m benchmarks --quick` runs and reports.
+
+No timing thresholds here (CI machines are shared and noisy); the numbers
+live in docs/PERFORMANCE.md, written by the full run.
+"""
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_quick_benchmark_runs_and_writes_its_report(tmp_path):
+    out = tmp_path / "PERFORMANCE.md"
+    proc = subprocess.run([sys.executable, "-m", "benchmarks", "--quick", "--out", str(out)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    text = out.read_text()
+    for needle in ("## Machine", "CPU model", "solve_ivp DOP853", "Euler dt=0.0001",
+                   "ours (exact)", "## 2. Vectorised Monte Carlo", "## 3. Large sparse graphs"):
+        assert needle in text, needle
+    assert "| Example 1, thm5 | ours (exact) |" in proc.stdout
+
+
+def test_main_is_importable_and_rejects_bad_flags():
+    from benchmarks.__main__ import main
+
+    try:
+        main(["--no-such-flag"])
+    except SystemExit as exc:
+        assert exc.code == 2
+    else:  # pragma: no cover
+        raise AssertionError("argparse accepted an unknown flag")
