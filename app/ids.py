@@ -37,3 +37,17 @@ SWEEP_RULE, SWEEP_GMIN, SWEEP_GMAX, SWEEP_STEPS, SWEEP_RUNS, SWEEP_SEED = (
 SWEEP_START, SWEEP_CANCEL, SWEEP_INTERVAL, SWEEP_PROGRESS, SWEEP_LABEL = (
     "sweep-start", "sweep-cancel", "sweep-interval", "sweep-progress", "sweep-label")
 FIG_SWEEP, SWEEP_TABLE, SWEEP_MSG = "fig-sweep", "sweep-table", "sweep-msg"
+
+# Export panel and shareable scenarios (app/components/export.py, app/callbacks/export.py)
+EXPORT_FIGURE, EXPORT_FORMAT, EXPORT_WIDTH, EXPORT_HEIGHT, EXPORT_SCALE, EXPORT_NAME = (
+    "export-figure", "export-format", "export-width", "export-height", "export-scale", "export-name")
+EXPORT_FIG_BTN, EXPORT_FIG_MSG, EXPORT_FIG_DOWNLOAD = (
+    "export-fig-btn", "export-fig-msg", "export-fig-download")
+EXPORT_TABLE, EXPORT_TABLE_FMT, EXPORT_TABLE_BTN, EXPORT_EVENTS_BTN = (
+    "export-table", "export-table-format", "export-table-btn", "export-events-btn")
+EXPORT_GRAPH_FMT, EXPORT_GRAPH_BTN, EXPORT_DATA_MSG, EXPORT_DATA_DOWNLOAD = (
+    "export-graph-format", "export-graph-btn", "export-data-msg", "export-data-download")
+LOCATION = "location"
+SHARE_BTN, SHARE_URL, SHARE_COPY, SHARE_JSON_BTN, SHARE_DOWNLOAD, SCENARIO_UPLOAD, SHARE_MSG = (
+    "share-btn", "share-url", "share-copy", "share-json-btn", "share-download", "scenario-upload",
+    "share-msg")

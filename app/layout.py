@@ -14,6 +14,7 @@ from . import ids
 from .components.compare import DEFAULT_COMPARE, compare_panel
 from .components.controls import controls_card, formula_card
 from .components.diagnostics import diagnostics_card
+from .components.export import export_card
 from .components.graph_editor import graph_card
 from .components.plots import plots_panel
 from .components.sweep import sweep_panel
@@ -53,6 +54,7 @@ def build_layout():
             dcc.Tab(label="γ sweep", value="sweep", className="tab", selected_className="tab-selected",
                     children=sweep_panel(rule_options(why))),
         ]),
+        export_card(),
     ], className="right")
     stores = [
         dcc.Store(id=ids.GRAPH_STORE, data=graph_to_store(graph)),
@@ -60,6 +62,7 @@ def build_layout():
         dcc.Store(id=ids.SIM_STORE, data=playback_payload(res)),
         dcc.Store(id=ids.PENDING_SOURCE, data=None),
         dcc.Store(id=ids.SWEEP_STORE, data=None),
+        dcc.Location(id=ids.LOCATION, refresh=False),   # ?scenario query (app/callbacks/export.py)
     ]
     return html.Div([*stores, header,
                      html.Main([html.Div(graph_card(graph), className="left"), right],

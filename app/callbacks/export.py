@@ -1,0 +1,481 @@
+"""Export & share: figures (PNG/SVG/PDF/HTML), data, tables, the graph, and scenarios.
+
+The pure helpers (``figure_file``, ``events_file``, ``table_file``, ``booktabs``,
+``scenario_from_state``, ``scenario_from_query``, ``restore_values``) take plain
+values and return ``dcc.send_*`` dicts or plain values, so the unit tests call
+them (and the raw callbacks) directly. Static rendering goes through
+:func:`consensus.export.figure_bytes` (kaleido + the system Chromium, offline).
+
+Scenarios are decoded from untrusted URLs and files: a graph named by a string
+must be a preset or a generator spec (never a file path on the server), and a
+graph has at most :data:`MAX_AGENTS` agents, the dashboard's own cap.
+"""
+
+from __future__ import annotations
+
+import base64
+import binascii
+import re
+from types import MappingProxyType
+
+import numpy as np
+import pandas as pd
+from dash import Input, Output, Patch, State, ctx, dcc, no_update
+
+from consensus import RULES, ConsensusError, ParameterError
+from consensus.io import dumps_graph
+from consensus.presets import PRESETS, preset
+from consensus.scenario import MAX_SCENARIO_BYTES, Scenario
+
+from .. import ids
+from ..components.export import DEFAULT_NAME, DEFAULT_SIZE, FIGURE_CHOICES, FIGURE_FORMATS
+from ..compute import MAX_EVENTS, WALL_TIME, make_x0, parse_a, parse_positive, run_simulation
+from ..messages import describe, error, ok
+from ..rule_options import applicability
+from ..state import ensure_positions, graph_from_store, graph_to_store, paper_x0
+from .io import EXTENSIONS
+
+__all__ = ["register", "safe_stem", "figure_size", "current_figure", "composite_figure",
+           "figure_file", "events_file", "table_file", "graph_file", "booktabs", "image_options",
+           "scenario_from_state", "scenario_from_query", "is_scenario_query", "scenario_from_upload", "scenario_graph",
+           "restore_values", "share_url", "MAX_AGENTS", "MAX_LINKS", "PLOTS"]
+
+#: Largest graph a scenario may bring into the dashboard (the dashboard's upload caps).
+MAX_AGENTS = 200
+MAX_LINKS = 2_000
+#: Kind -> the dcc.Graph it is shown in (the composite figure is built on demand).
+PLOTS = MappingProxyType({"traj": ids.FIG_TRAJ, "lyap": ids.FIG_LYAP, "int": ids.FIG_INT,
+         "compare": ids.FIG_COMPARE, "sweep": ids.FIG_SWEEP})
+_KINDS = tuple(k for k, _ in FIGURE_CHOICES)
+_SPEC = re.compile(r"^(ring|star|tree|scc|sym|path|complete):(\d{1,4})(?::(\d{1,9}))?$")
+_MIME = MappingProxyType({"png": "image/png", "svg": "image/svg+xml", "pdf": "application/pdf", "html": "text/html"})
+
+
+# ------------------------------------------------------------------ settings
+def safe_stem(name) -> str:
+    """A file-name stem from the user's text: letters, digits, ``._-`` only."""
+    stem = re.sub(r"[^A-Za-z0-9._-]+", "-", str(name or "").strip()).strip("-.")
+    return stem[:80] or DEFAULT_NAME
+
+
+def figure_size(width, height, scale) -> tuple[int, int, float]:
+    """Validated (width, height, scale); raises ``ParameterError`` naming the field."""
+    out = []
+    for name, v, lo, hi in (("width", width, 100, 4000), ("height", height, 100, 4000),
+                            ("scale", scale, 0.5, 5)):
+        try:
+            f = float(v)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{name}: must be a number between {lo} and {hi}") from None
+        if not (lo <= f <= hi):
+            raise ParameterError(f"{name}: must be between {lo} and {hi}, got {v!r}")
+        out.append(f)
+    return int(out[0]), int(out[1]), out[2]
+
+
+def image_options(fmt, width, height, scale, name, kind) -> dict:
+    """The modebar camera button's ``toImageButtonOptions`` for one plot."""
+    try:
+        w, h, s = figure_size(width, height, scale)
+    except ParameterError:
+        (w, h), s = DEFAULT_SIZE, 2.0
+    cam = fmt if fmt in ("png", "svg") else "svg"   # the camera cannot write PDF or HTML
+    return {"format": cam, "filename": f"{safe_stem(name)}-{kind}", "width": w, "height": h,
+            "scale": s if cam == "png" else 1}
+
+
+def _config(opts: dict) -> dict:
+    return {"displaylogo": False, "toImageButtonOptions": opts,
+            "modeBarButtonsToRemove": ["lasso2d", "select2d"]}
+
+
+# ------------------------------------------------------------------ figures
+def current_figure(kind: str, fig_json):
+    """The plot ``kind`` as shown (its ``figure`` prop) as a plotly Figure."""
+    import plotly.graph_objects as go
+
+    if not fig_json or not fig_json.get("data"):
+        what = {"compare": "run the comparison", "sweep": "run a γ sweep"}.get(kind, "run a simulation")
+        raise ParameterError(f"export: the {kind} plot is empty: {what} first")
+    try:
+        return go.Figure(fig_json)
+    except ValueError:
+        return go.Figure(fig_json, skip_invalid=True)
+
+
+def composite_figure(store, rules, x0, gamma, a, mode, t_end, tol):
+    """The paper-style comparison of the Compare tab's rules (common time axis)."""
+    from consensus.composer import compose_figure
+
+    graph = graph_from_store(store)
+    why = applicability(graph.diagnostics, gamma or 0.9)
+    use = [r for r in rules or [] if r in RULES and why.get(r) is None]
+    if not use:
+        raise ParameterError("export: tick at least one applicable rule in the Compare tab")
+    return compose_figure("compare", graph, use, x0, gamma=float(gamma), a=parse_a(a),
+                          mode=mode or "grid", t_end=parse_positive("t_end", t_end),
+                          tol=parse_positive("tol", tol), max_events=MAX_EVENTS,
+                          max_wall_time=WALL_TIME)
+
+
+def figure_file(fig, fmt: str, width, height, scale, name: str, kind: str) -> dict:
+    """``dcc.Download`` data for ``fig`` rendered as ``fmt`` (raises ``ConsensusError``)."""
+    from consensus.export import figure_bytes
+
+    if fmt not in FIGURE_FORMATS:
+        raise ParameterError(f"format: choose one of {', '.join(FIGURE_FORMATS)}")
+    w, h, s = figure_size(width, height, scale)
+    data = figure_bytes(fig, fmt, width=w, height=h, scale=s if fmt == "png" else 1.0)
+    return dcc.send_bytes(data, f"{safe_stem(name)}-{kind}.{fmt}", type=_MIME[fmt])
+
+
+# ------------------------------------------------------------------ data and tables
+def events_file(res, name) -> dict:
+    """Event times and states of one run (``SimulationResult.to_dataframe``), as CSV."""
+    text = res.to_dataframe().to_csv(index=False)
+    return dcc.send_string(text, f"{safe_stem(name)}-events.csv", type="text/csv")
+
+
+_TEX_ESCAPE = MappingProxyType({"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
+               "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}",
+               "^": r"\textasciicircum{}"})
+_TEX_MATH = (("ν", r"$\nu$"), ("≤", r"$\le$"), ("γ", r"$\gamma$"), ("τ", r"$\tau$"),
+             ("‖", r"$\|$"), ("−", "-"))
+
+
+def _tex(cell) -> str:
+    text = "" if cell is None else str(cell)
+    if text == "/":
+        return "--"
+    text = "".join(_TEX_ESCAPE.get(c, c) for c in text)
+    text = re.sub(r"\bT1\b", r"$T_1$", text)
+    for u, t in _TEX_MATH:
+        text = text.replace(u, t)
+    return text
+
+
+def _numeric(values) -> bool:
+    seen = False
+    for v in values:
+        if v in ("/", None, ""):
+            continue
+        try:
+            float(v)
+        except (TypeError, ValueError):
+            return False
+        seen = True
+    return seen
+
+
+def booktabs(df: pd.DataFrame, caption: str = "") -> str:
+    """A booktabs ``table`` for a dashboard table (statistics or rules compared).
+
+    Numeric columns are right-aligned, the paper's "/" cells become "--", text
+    is escaped and the unicode symbols the tables use become LaTeX math.
+    """
+    cols = list(df.columns)
+    align = "".join("r" if _numeric(df[c].tolist()) else "l" for c in cols)
+    lines = [r"\begin{table}[htbp]", r"\centering", rf"\begin{{tabular}}{{{align}}}", r"\toprule",
+             " & ".join(_tex(c) for c in cols) + r" \\", r"\midrule"]
+    for row in df.itertuples(index=False):
+        lines.append(" & ".join(_tex(v) for v in row) + r" \\")
+    lines += [r"\bottomrule", r"\end{tabular}"]
+    if caption:
+        lines.append(rf"\caption{{{_tex(caption)}}}")
+    lines.append(r"\end{table}")
+    return "\n".join(lines) + "\n"
+
+
+def table_file(records, which: str, fmt: str, name, caption: str = "") -> dict:
+    """The statistics or compare table (as shown) as CSV or LaTeX booktabs."""
+    label = {"stats": "statistics", "compare": "compare"}[which]
+    if not records:
+        hint = "run the comparison first" if which == "compare" else "run a simulation first"
+        raise ParameterError(f"table: the {label} table is empty: {hint}")
+    df = pd.DataFrame.from_records(records)
+    stem = f"{safe_stem(name)}-{label}"
+    if fmt == "latex":
+        return dcc.send_string(booktabs(df, caption), f"{stem}.tex", type="text/x-tex")
+    return dcc.send_string(df.to_csv(index=False), f"{stem}.csv", type="text/csv")
+
+
+def graph_file(store, fmt: str, name) -> dict:
+    """The graph in any format the package writes (as the Network card's download)."""
+    g = graph_from_store(store)
+    return dcc.send_string(dumps_graph(g, fmt), f"{safe_stem(name)}-graph.{EXTENSIONS.get(fmt, fmt)}")
+
+
+# ------------------------------------------------------------------ scenarios
+def _same_graph(a, b) -> bool:
+    return a.labels == b.labels and np.array_equal(a.adjacency, b.adjacency)
+
+
+def scenario_from_state(store, rule_id, gamma, a, x0, x0_mode=None, seed=None, t_end=20, tol=1e-4):
+    """The dashboard's current scenario (raises ``ConsensusError`` on bad fields).
+
+    A graph equal to a paper example is named (``graph=example1``); any other
+    graph travels as its edge list (with its drawing positions under ``pos``,
+    which the package ignores and the dashboard restores).
+    """
+    graph = graph_from_store(store)
+    if rule_id not in RULES:
+        raise ParameterError(f"rule: choose a rule (got {rule_id!r})")
+    a_val = parse_a(a) if RULES[rule_id].uses_a else None
+    kw = dict(rule=rule_id, gamma=gamma, a=a_val, x0=tuple(float(v) for v in x0),
+              seed=int(seed or 0) if x0_mode == "random" else None,
+              t_end=parse_positive("t_end", t_end), tol=parse_positive("tol", tol))
+    if graph.name in PRESETS and _same_graph(graph, preset(graph.name)):
+        return Scenario(graph=graph.name, **kw)
+    s = Scenario.from_graph(graph, **kw)
+    pos = {lab: [round(float(x), 4), round(float(y), 4)] for lab, (x, y) in graph.positions.items()}
+    return Scenario(graph={**s.graph, "pos": pos}, **kw)
+
+
+def scenario_graph(s: Scenario):
+    """The scenario's graph, refusing file paths and graphs above :data:`MAX_AGENTS`."""
+    spec = s.graph
+    if isinstance(spec, str):
+        m = _SPEC.match(spec)
+        if spec not in PRESETS and not m:
+            raise ParameterError(f"scenario graph: {spec[:40]!r} is not a preset "
+                                 f"({', '.join(PRESETS)}) or a generator such as ring:6")
+        if m and int(m.group(2)) > MAX_AGENTS:
+            raise ParameterError(f"scenario graph: the dashboard draws at most {MAX_AGENTS} agents")
+    else:
+        try:
+            n = int(spec["n"])
+        except (TypeError, ValueError):
+            raise ParameterError("scenario graph: 'n' must be an integer") from None
+        if not (1 <= n <= MAX_AGENTS):
+            raise ParameterError(f"scenario graph: the dashboard draws 1 to {MAX_AGENTS} agents, got {n}")
+        if not isinstance(spec["edges"], list):
+            raise ParameterError("scenario graph: 'edges' must be a list of [source, target, weight]")
+        if len(spec["edges"]) > MAX_LINKS:
+            raise ParameterError(f"scenario graph: the dashboard takes at most {MAX_LINKS} links")
+    try:
+        graph = s.build_graph()
+    except ConsensusError:
+        raise
+    except (TypeError, ValueError, KeyError, IndexError) as exc:
+        raise ParameterError(f"scenario graph: invalid edge list ({type(exc).__name__})") from None
+    pos = spec.get("pos") if isinstance(spec, dict) else None
+    if isinstance(pos, dict):
+        try:
+            keep = {lab: (float(pos[lab][0]), float(pos[lab][1])) for lab in graph.labels
+                    if lab in pos}
+        except (TypeError, ValueError, IndexError, KeyError):
+            keep = {}
+        if all(np.isfinite(v).all() for v in keep.values()):
+            graph = graph.with_(positions=keep)
+    return ensure_positions(graph)
+
+
+_QUERY_KEYS = frozenset({"graph", "g", "rule", "gamma", "a", "x0", "seed", "t_end", "tol"})
+
+
+def is_scenario_query(search: str | None) -> bool:
+    """Whether the page URL carries a scenario (other query parameters are ignored)."""
+    from urllib.parse import parse_qs
+
+    q = (search or "").lstrip("?")
+    return bool(q) and bool(_QUERY_KEYS & set(parse_qs(q, keep_blank_values=True)))
+
+
+def scenario_from_query(search: str) -> Scenario:
+    """A scenario from the page URL's query string (``?rule=...``)."""
+    return Scenario.from_query(search or "")
+
+
+def scenario_from_upload(contents: str, filename: str | None = None) -> Scenario:
+    """A scenario from a ``dcc.Upload`` data URL of a JSON scenario file."""
+    try:
+        _, b64 = contents.split(",", 1)
+        if len(b64) > MAX_SCENARIO_BYTES * 4 // 3 + 4:
+            raise ParameterError("scenario: file is too large")
+        raw = base64.b64decode(b64, validate=False)
+    except (ValueError, binascii.Error, AttributeError):
+        raise ParameterError(f"{filename or 'upload'}: could not decode the upload") from None
+    try:
+        return Scenario.from_json(raw)
+    except ConsensusError as exc:
+        raise ParameterError(f"{filename or 'scenario'}: {exc}") from None
+
+
+def _exact(values) -> str:
+    return ", ".join(repr(float(v)) for v in values)
+
+
+def restore_values(s: Scenario) -> dict:
+    """The control values that reproduce ``s`` in the dashboard (raises ``ConsensusError``).
+
+    ``x0`` is the scenario's own (or ``random_x0(seed)`` as the CLI draws it);
+    it is shown as the paper's or the dashboard's random draw when it is one,
+    else typed in full precision (``repr``) so the run is the same to the bit.
+    """
+    graph = scenario_graph(s)
+    m = graph.n_agents
+    x0 = [float(v) for v in s.initial_state(graph)]
+    if len(x0) != m:
+        raise ParameterError(f"scenario x0: has {len(x0)} values but the graph has {m} agents")
+    seed = s.seed if s.seed is not None else 0
+    if x0 == paper_x0(graph.name, m):
+        mode, text = "paper", no_update
+    elif s.seed is not None and x0 == make_x0(graph, "random", seed, None)[0]:
+        mode, text = "random", no_update
+    else:
+        mode, text = "edit", _exact(x0)
+    a = "auto" if s.a is None else _exact(np.atleast_1d(s.a))
+    return {"store": graph_to_store(graph), "rule": s.rule, "gamma": float(s.gamma), "a": a,
+            "x0_mode": mode, "seed": seed, "x0_text": text, "t_end": s.t_end, "tol": s.tol,
+            "x0": x0}
+
+
+def share_url(href: str | None, s: Scenario) -> str:
+    base = (href or "/").split("#", 1)[0].split("?", 1)[0]
+    return f"{base}?{s.to_query()}"
+
+
+# ------------------------------------------------------------------ callbacks
+def register(app) -> None:
+    @app.callback(
+        *[Output(fid, "config") for fid in PLOTS.values()],
+        *[Output(fid, "figure", allow_duplicate=True) for fid in PLOTS.values()],
+        Input(ids.EXPORT_FORMAT, "value"),
+        Input(ids.EXPORT_WIDTH, "value"),
+        Input(ids.EXPORT_HEIGHT, "value"),
+        Input(ids.EXPORT_SCALE, "value"),
+        Input(ids.EXPORT_NAME, "value"),
+        prevent_initial_call="initial_duplicate",
+    )
+    def camera_options(fmt, width, height, scale, name):
+        # dcc.Graph applies a new config only when it redraws: a one-key figure Patch
+        # (layout.meta, which nothing reads) makes it redraw with the new camera options.
+        opts = [image_options(fmt, width, height, scale, name, kind) for kind in PLOTS]
+        patches = []
+        for o in opts:
+            p = Patch()
+            p["layout"]["meta"] = {"image": o["filename"]}
+            patches.append(p)
+        return (*[_config(o) for o in opts], *patches)
+
+    @app.callback(
+        Output(ids.EXPORT_FIG_DOWNLOAD, "data"),
+        Output(ids.EXPORT_FIG_MSG, "children"),
+        Input(ids.EXPORT_FIG_BTN, "n_clicks"),
+        State(ids.EXPORT_FIGURE, "value"), State(ids.EXPORT_FORMAT, "value"),
+        State(ids.EXPORT_WIDTH, "value"), State(ids.EXPORT_HEIGHT, "value"),
+        State(ids.EXPORT_SCALE, "value"), State(ids.EXPORT_NAME, "value"),
+        *[State(fid, "figure") for fid in PLOTS.values()],
+        State(ids.GRAPH_STORE, "data"), State(ids.X0_STORE, "data"),
+        State(ids.GAMMA_SLIDER, "value"), State(ids.A_INPUT, "value"),
+        State(ids.COMPARE_RULES, "value"), State(ids.COMPARE_MODE, "value"),
+        State(ids.T_END, "value"), State(ids.TOL, "value"),
+        prevent_initial_call=True,
+    )
+    def download_figure(_n, kind, fmt, width, height, scale, name, f_traj, f_lyap, f_int, f_cmp,
+                        f_sweep, store, x0, gamma, a, rules, mode, t_end, tol):
+        shown = dict(zip(PLOTS, (f_traj, f_lyap, f_int, f_cmp, f_sweep)))
+        try:
+            if kind not in _KINDS:
+                raise ParameterError(f"figure: choose one of {', '.join(_KINDS)}")
+            figure_size(width, height, scale)          # fail fast, before any rendering
+            fig = (composite_figure(store, rules, x0, gamma, a, mode, t_end, tol)
+                   if kind == "composite" else current_figure(kind, shown[kind]))
+            data = figure_file(fig, fmt, width, height, scale, name, kind)
+        except ConsensusError as exc:
+            return no_update, error(exc)
+        return data, ok(f"saved {data['filename']}")
+
+    @app.callback(
+        Output(ids.EXPORT_DATA_DOWNLOAD, "data"),
+        Output(ids.EXPORT_DATA_MSG, "children"),
+        Input(ids.EXPORT_EVENTS_BTN, "n_clicks"),
+        Input(ids.EXPORT_TABLE_BTN, "n_clicks"),
+        Input(ids.EXPORT_GRAPH_BTN, "n_clicks"),
+        State(ids.EXPORT_NAME, "value"),
+        State(ids.EXPORT_TABLE, "value"), State(ids.EXPORT_TABLE_FMT, "value"),
+        State(ids.EXPORT_GRAPH_FMT, "value"),
+        State(ids.STATS, "data"), State(ids.COMPARE_TABLE, "data"),
+        State(ids.GRAPH_STORE, "data"), State(ids.X0_STORE, "data"),
+        State(ids.RULE, "value"), State(ids.GAMMA_SLIDER, "value"), State(ids.A_INPUT, "value"),
+        State(ids.T_END, "value"), State(ids.TOL, "value"),
+        prevent_initial_call=True,
+    )
+    def download_data(_e, _t, _g, name, which, table_fmt, graph_fmt, stats, compared, store, x0,
+                      rule_id, gamma, a, t_end, tol):
+        trigger = ctx.triggered_id
+        try:
+            if trigger == ids.EXPORT_EVENTS_BTN:
+                res = run_simulation(graph_from_store(store), rule_id, gamma, a, x0, t_end, tol)
+                data = events_file(res, name)
+            elif trigger == ids.EXPORT_TABLE_BTN:
+                caption = (f"Rules compared on {graph_from_store(store).name or 'the graph'}, "
+                           f"γ = {gamma:g}") if which == "compare" else \
+                    f"{rule_id} on {graph_from_store(store).name or 'the graph'}, γ = {gamma:g}"
+                data = table_file(compared if which == "compare" else stats, which,
+                                  table_fmt, name, caption)
+            elif trigger == ids.EXPORT_GRAPH_BTN:
+                data = graph_file(store, graph_fmt, name)
+            else:
+                return no_update, no_update
+        except ConsensusError as exc:
+            return no_update, error(exc)
+        return data, ok(f"saved {data['filename']}")
+
+    @app.callback(
+        Output(ids.SHARE_URL, "value"),
+        Output(ids.SHARE_DOWNLOAD, "data"),
+        Output(ids.SHARE_MSG, "children"),
+        Input(ids.SHARE_BTN, "n_clicks"),
+        Input(ids.SHARE_JSON_BTN, "n_clicks"),
+        State(ids.LOCATION, "href"),
+        State(ids.GRAPH_STORE, "data"), State(ids.RULE, "value"),
+        State(ids.GAMMA_SLIDER, "value"), State(ids.A_INPUT, "value"),
+        State(ids.X0_STORE, "data"), State(ids.X0_MODE, "value"), State(ids.X0_SEED, "value"),
+        State(ids.T_END, "value"), State(ids.TOL, "value"), State(ids.EXPORT_NAME, "value"),
+        prevent_initial_call=True,
+    )
+    def share(_s, _j, href, store, rule_id, gamma, a, x0, mode, seed, t_end, tol, name):
+        try:
+            s = scenario_from_state(store, rule_id, gamma, a, x0, mode, seed, t_end, tol)
+        except ConsensusError as exc:
+            return no_update, no_update, error(exc)
+        url = share_url(href, s)
+        if ctx.triggered_id == ids.SHARE_JSON_BTN:
+            fname = f"{safe_stem(name)}-scenario.json"
+            return url, dcc.send_string(s.to_json(), fname, type="application/json"), \
+                ok(f"saved {fname}")
+        return url, no_update, ok("link ready: opening it reproduces this run")
+
+    @app.callback(
+        Output(ids.GRAPH_STORE, "data", allow_duplicate=True),
+        Output(ids.RULE, "value", allow_duplicate=True),
+        Output(ids.GAMMA_SLIDER, "value", allow_duplicate=True),
+        Output(ids.GAMMA_INPUT, "value", allow_duplicate=True),
+        Output(ids.A_INPUT, "value"),
+        Output(ids.X0_MODE, "value"),
+        Output(ids.X0_SEED, "value"),
+        Output(ids.X0_TEXT, "value", allow_duplicate=True),
+        Output(ids.T_END, "value"),
+        Output(ids.TOL, "value"),
+        Output(ids.SHARE_MSG, "children", allow_duplicate=True),
+        Input(ids.LOCATION, "search"),
+        Input(ids.SCENARIO_UPLOAD, "contents"),
+        State(ids.SCENARIO_UPLOAD, "filename"),
+        prevent_initial_call="initial_duplicate",
+    )
+    def restore(search, contents, filename):
+        from_file = ctx.triggered_id == ids.SCENARIO_UPLOAD
+        if (from_file and not contents) or (not from_file and not is_scenario_query(search)):
+            return (no_update,) * 11
+        try:
+            s = scenario_from_upload(contents, filename) if from_file else scenario_from_query(search)
+            v = restore_values(s)
+        except ConsensusError as exc:
+            text = describe(exc)
+            if not from_file and not text.startswith("scenario"):
+                text = f"scenario link: {text}"
+            return (no_update,) * 10 + (error(text),)
+        what = f"loaded {filename}" if from_file else "scenario restored from the link"
+        return (v["store"], v["rule"], v["gamma"], v["gamma"], v["a"], v["x0_mode"], v["seed"],
+                v["x0_text"], v["t_end"], v["tol"], ok(f"{what}: {s.rule}, γ = {s.gamma:g}"))
