@@ -1,0 +1,46 @@
+"""CI smoke version of the load test: gunicorn with 2 workers, 5 clients x 3 requests.
+
+No latency or memory thresholds here (the full run is in docs/RELIABILITY.md):
+every request must get a correct callback answer, none a 5xx, and the real
+server must answer its health route with the security headers.
+"""
+
+from __future__ import annotations
+
+import json
+import urllib.request
+
+import pytest
+
+import dashload
+
+
+@pytest.fixture(scope="module")
+def server():
+    proc, base = dashload.start_server(workers=2)
+    try:
+        yield proc, base
+    finally:
+        log = dashload.stop_server(proc)
+        assert "Traceback" not in log, log[-2000:]
+
+
+def test_health_and_headers_under_gunicorn(server):
+    _, base = server
+    with urllib.request.urlopen(base + "/health", timeout=10) as r:
+        assert r.status == 200 and json.loads(r.read()) == {"status": "ok"}
+    with urllib.request.urlopen(base + "/", timeout=10) as r:
+        assert r.headers["X-Content-Type-Options"] == "nosniff"
+        assert "frame-ancestors 'none'" in r.headers["Content-Security-Policy"]
+
+
+def test_smoke_load_no_errors(server):
+    proc, base = server
+    payloads = dashload.Payloads(base)
+    results = dashload.run_clients(base, payloads, clients=5, requests=3)
+    report = dashload.summarise(results)
+    assert report["requests"] == 15
+    assert report["server_errors_5xx"] == 0
+    assert report["errors"] == 0, report["error_kinds"]
+    assert {k for k, _, _ in results} == set(dashload.KINDS)
+    assert dashload.server_memory(proc.pid)["n_workers"] == 2
