@@ -29,7 +29,8 @@ from consensus.scenario import MAX_SCENARIO_BYTES, Scenario
 
 from .. import ids
 from ..components.export import DEFAULT_NAME, DEFAULT_SIZE, FIGURE_CHOICES, FIGURE_FORMATS
-from ..compute import MAX_EVENTS, WALL_TIME, make_x0, parse_a, parse_positive, run_simulation
+from ..compute import (COMPARE_WALL_TIME, MAX_EDGES, MAX_EVENTS, MAX_NODES, check_size, make_x0, parse_a,
+                       parse_positive, run_simulation)
 from ..messages import describe, error, ok
 from ..rule_options import applicability
 from ..state import ensure_positions, graph_from_store, graph_to_store, paper_x0
@@ -40,9 +41,9 @@ __all__ = ["register", "safe_stem", "figure_size", "current_figure", "composite_
            "scenario_from_state", "scenario_from_query", "is_scenario_query", "scenario_from_upload", "scenario_graph",
            "restore_values", "share_url", "MAX_AGENTS", "MAX_LINKS", "PLOTS"]
 
-#: Largest graph a scenario may bring into the dashboard (the dashboard's upload caps).
-MAX_AGENTS = 200
-MAX_LINKS = 2_000
+#: Largest graph a scenario may bring into the dashboard (the dashboard's own caps).
+MAX_AGENTS = MAX_NODES
+MAX_LINKS = MAX_EDGES
 #: Kind -> the dcc.Graph it is shown in (the composite figure is built on demand).
 PLOTS = MappingProxyType({"traj": ids.FIG_TRAJ, "lyap": ids.FIG_LYAP, "int": ids.FIG_INT,
          "compare": ids.FIG_COMPARE, "sweep": ids.FIG_SWEEP})
@@ -112,10 +113,11 @@ def composite_figure(store, rules, x0, gamma, a, mode, t_end, tol):
     use = [r for r in rules or [] if r in RULES and why.get(r) is None]
     if not use:
         raise ParameterError("export: tick at least one applicable rule in the Compare tab")
-    return compose_figure("compare", graph, use, x0, gamma=float(gamma), a=parse_a(a),
+    # one request's budget, shared by the rules (each runs twice: to T1, then to the common horizon)
+    return compose_figure("compare", check_size(graph), use, x0, gamma=float(gamma), a=parse_a(a),
                           mode=mode or "grid", t_end=parse_positive("t_end", t_end),
                           tol=parse_positive("tol", tol), max_events=MAX_EVENTS,
-                          max_wall_time=WALL_TIME)
+                          max_wall_time=COMPARE_WALL_TIME / (2 * len(use)))
 
 
 def figure_file(fig, fmt: str, width, height, scale, name: str, kind: str) -> dict:
@@ -132,7 +134,11 @@ def figure_file(fig, fmt: str, width, height, scale, name: str, kind: str) -> di
 # ------------------------------------------------------------------ data and tables
 def events_file(res, name) -> dict:
     """Event times and states of one run (``SimulationResult.to_dataframe``), as CSV."""
-    text = res.to_dataframe().to_csv(index=False)
+    df = res.to_dataframe()
+    if not res.is_continuous:
+        # exact membership: to_dataframe's 15-digit rounding misses some instants (package bug)
+        df["kind"] = np.where(np.isin(df["t"].to_numpy(), np.asarray(res.event_times)), "event", "final")
+    text = df.to_csv(index=False)
     return dcc.send_string(text, f"{safe_stem(name)}-events.csv", type="text/csv")
 
 
@@ -258,6 +264,7 @@ def scenario_graph(s: Scenario):
         raise
     except (TypeError, ValueError, KeyError, IndexError) as exc:
         raise ParameterError(f"scenario graph: invalid edge list ({type(exc).__name__})") from None
+    check_size(graph)
     pos = spec.get("pos") if isinstance(spec, dict) else None
     if isinstance(pos, dict):
         try:
