@@ -305,7 +305,8 @@ def run(clients=50, requests=20, soak=120.0, workers=4, seed=0, log=print) -> di
     """The whole test: start gunicorn, warm up, burst, soak, stop. Returns the report."""
     proc, base = start_server(workers)
     report = {"clients": clients, "requests_per_client": requests, "soak_s": soak, "workers": workers,
-              "cpus": os.cpu_count(), "python": sys.version.split()[0]}
+              "cpus": os.cpu_count(), "python": sys.version.split()[0],
+              "loadavg_at_start": [round(x, 2) for x in os.getloadavg()]}
     try:
         payloads = Payloads(base)
         report["memory_idle"] = server_memory(proc.pid)
@@ -313,6 +314,10 @@ def run(clients=50, requests=20, soak=120.0, workers=4, seed=0, log=print) -> di
         report["warmup"] = summarise(warm)
         report["memory_warm"] = server_memory(proc.pid)
         log(f"warm: {report['memory_warm']['total_mib']} MiB")
+        # service time without queueing: one client, each kind 4 times
+        report["single_client"] = summarise(run_clients(base, payloads, 1, requests=4 * len(KINDS),
+                                                        seed=seed + 3))
+        log(f"single client: {json.dumps(report['single_client'])}")
         t = time.perf_counter()
         report["burst"] = summarise(run_clients(base, payloads, clients, requests=requests, seed=seed))
         report["burst"]["wall_s"] = round(time.perf_counter() - t, 1)
@@ -327,6 +332,7 @@ def run(clients=50, requests=20, soak=120.0, workers=4, seed=0, log=print) -> di
             after = report["memory_after_soak"]["total_mib"]
             report["soak_memory_growth_pct"] = round(100 * (after - before) / before, 2)
             log(f"soak: {json.dumps(report['soak'])}")
+        report["loadavg_at_end"] = [round(x, 2) for x in os.getloadavg()]
     finally:
         report["server_log_tail"] = stop_server(proc)[-2000:]
     return report
