@@ -23,7 +23,7 @@ import networkx as nx
 import numpy as np
 import scipy.sparse as sp
 
-from .linalg import left_null_vector, spectral_norm, sym_eigvals
+from .linalg import left_null_vector, smallest_eigs, spectral_norm, sym_eigvals
 
 __all__ = ["Diagnostics", "SCCBlock", "tau0_bound"]
 
@@ -80,9 +80,8 @@ class SCCBlock:
         qmat = 0.5 * (g + g.T)
         if self.size == 1:
             return float(-(qmat.toarray() if sp.issparse(qmat) else qmat)[0, 0])
-        if self.is_root:
-            return float(sym_eigvals(-qmat, "SA", k=2)[1])
-        return float(sym_eigvals(-qmat, "SA", k=1)[0])
+        null = np.ones(self.size) if self.is_root else None  # R^K 1 = 0 (zero row sums)
+        return float(smallest_eigs(-qmat, 1, null=null)[0])
 
     @cached_property
     def rho_hat(self) -> float:
@@ -328,8 +327,19 @@ class Diagnostics:
 
     @cached_property
     def beta2(self) -> float:
-        b = self.betas
-        return float(b[1]) if len(b) > 1 else float("nan")
+        """Second smallest eigenvalue of ``Q = Xi L L^T Xi`` (its null vector is ``1``)."""
+        g = self._root_R[1]
+        n = g.shape[0]
+        if n < 2:
+            return float("nan")
+        if not sp.issparse(g) or n <= 1500:
+            return float(self.betas[1])
+        import scipy.sparse.linalg as spla
+
+        gt = g.T.tocsr()
+        op = spla.LinearOperator((n, n), matvec=lambda v: g @ (gt @ v), dtype=float)
+        diag = np.asarray(g.multiply(g).sum(axis=1)).ravel()
+        return float(smallest_eigs(op, 1, null=np.ones(n), diag=diag)[0])
 
     @cached_property
     def mus(self) -> np.ndarray:

@@ -151,3 +151,19 @@ def test_summary_is_json_ready():
     s = example2().diagnostics.summary(0.9)
     json.dumps(s)
     assert s["sccs"] == [[0, 1, 2, 3], [4, 5, 6]] and s["tau0"] is None
+
+
+def test_sparse_spectra_match_dense_lapack():
+    # Above DENSE_LIMIT the spectra come from LOBPCG (constrained to 1-perp); check them
+    # against LAPACK on the same root block.
+    import scipy.linalg as sla
+
+    g = random_strongly_connected(1700, mean_in_degree=3, seed=2)
+    d = g.diagnostics
+    G = d.root_block._G.toarray()
+    lam = sla.eigvalsh(-0.5 * (G + G.T))
+    beta = sla.eigvalsh(G @ G.T)
+    assert d.lambda2 == pytest.approx(lam[1], rel=1e-8)
+    assert d.lambda_m == pytest.approx(lam[-1], rel=1e-8)
+    assert d.beta2 == pytest.approx(beta[1], rel=1e-3)
+    assert d.beta_m == pytest.approx(beta[-1], rel=1e-8)
