@@ -83,6 +83,26 @@ def _first_offdiag_negative(adj):
     return None
 
 
+def _edges_array(edges):
+    """``edges`` as an ``(E, 3)`` float array when they are plain numbers, else None."""
+    if isinstance(edges, np.ndarray):
+        arr = edges
+    else:
+        edges = edges if isinstance(edges, (list, tuple)) else list(edges)
+        if not edges or any(not isinstance(e, (list, tuple, np.ndarray)) or len(e) not in (2, 3)
+                            for e in edges[:1]):
+            return None
+        try:
+            arr = np.array(edges, dtype=float)
+        except (TypeError, ValueError):
+            return None
+    if arr.ndim != 2 or arr.shape[1] not in (2, 3):
+        return None
+    if arr.shape[1] == 2:
+        arr = np.column_stack([arr, np.ones(len(arr))])
+    return arr
+
+
 @dataclass(frozen=True, eq=False)
 class Graph:
     """A directed weighted graph, stored as its Laplacian ``L = A - D``.
@@ -211,6 +231,10 @@ class Graph:
         """
         if n_agents is not None and n_agents > MAX_AGENTS:
             raise LimitExceededError(f"edges: {n_agents} agents is beyond the cap of {MAX_AGENTS}")
+        if labels is None:
+            fast = _edges_array(edges)
+            if fast is not None:
+                return cls._from_edge_array(fast, n_agents, **kwargs)
         edges = list(edges)
         index = None
         if labels is not None:
@@ -265,6 +289,46 @@ class Graph:
         if n_agents <= SPARSE_THRESHOLD:
             adj = adj.toarray()
         return cls.from_adjacency(adj, labels=labels or (), **kwargs)
+
+    @classmethod
+    def _from_edge_array(cls, arr, n_agents, **kwargs) -> "Graph":
+        """Vectorised :meth:`from_edges` for an ``(E, 3)`` float array of 0-based edges."""
+        src, dst, w = arr[:, 0], arr[:, 1], arr[:, 2]
+        ids = arr[:, :2]
+        bad = np.flatnonzero((ids < 0).any(axis=1) | (ids != np.floor(ids)).any(axis=1))
+        if len(bad):
+            k = int(bad[0])
+            raise GraphError(f"edge {k}: node ids must be non-negative integers, got {tuple(arr[k, :2])}")
+        src, dst = src.astype(np.int64), dst.astype(np.int64)
+        if n_agents is None:
+            n_agents = int(max(src.max(), dst.max())) + 1 if len(arr) else 0
+        if n_agents <= 0:
+            raise GraphError("edges: the graph has 0 agents")
+        if n_agents > MAX_AGENTS:
+            raise LimitExceededError(f"edges: {n_agents} agents is beyond the cap of {MAX_AGENTS}")
+        checks = (
+            (~np.isfinite(w), "weight {w} is not finite"),
+            (w < 0, "weight {w:g} is negative"),
+            (src == dst, "self-loop at node {s}"),
+            ((src >= n_agents) | (dst >= n_agents), "unknown node id {big} (only {n} agents)"),
+        )
+        for mask, msg in checks:
+            hit = np.flatnonzero(mask)
+            if len(hit):
+                k = int(hit[0])
+                raise GraphError(f"edge {k}: " + msg.format(w=w[k], s=int(src[k]), n=n_agents,
+                                                          big=int(max(src[k], dst[k]))))
+        key = dst * n_agents + src
+        order = np.argsort(key, kind="stable")
+        dup = np.flatnonzero(np.diff(key[order]) == 0)
+        if len(dup):
+            k = int(order[dup[0] + 1])
+            raise GraphError(f"edge {k}: duplicate edge {int(src[k])} -> {int(dst[k])}")
+        keep = w != 0
+        adj = sp.csr_matrix((w[keep], (dst[keep], src[keep])), shape=(n_agents, n_agents))
+        if n_agents <= SPARSE_THRESHOLD:
+            adj = adj.toarray()
+        return cls.from_adjacency(adj, **kwargs)
 
     @classmethod
     def from_networkx(cls, graph: nx.DiGraph, weight: str = "weight", **kwargs) -> "Graph":
