@@ -92,6 +92,8 @@ def test_scenario_link_restores_the_run(dash_duo, shot):
     dash_duo.wait_for_contains_text(f"#{ids.SHARE_MSG}", "link ready", timeout=10)
     url = dash_duo.find_element(f"#{ids.SHARE_URL}").get_attribute("value")
     assert Scenario.from_query(url.split("?", 1)[1]) == s
+    dash_duo.driver.execute_script("arguments[0].scrollIntoView()",
+                                   dash_duo.find_element(f"#{ids.SHARE_MSG}"))
     shot("07-scenario-link")
 
 
