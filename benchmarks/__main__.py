@@ -9,20 +9,30 @@ unless ``--quick`` (or with an explicit ``--out``), writes
 
 from __future__ import annotations
 
-import argparse
 import os
-import platform
-import sys
-import time
-from importlib import metadata
-from pathlib import Path
 
-import numpy as np
+# Single-threaded BLAS for every engine and peer (and inherited by dask's worker
+# processes): on this shared 2-core machine, OpenBLAS's 2-thread level-1 kernels
+# (ddot on 1e5-vectors) were measured to stall by up to ~500x under load; all the
+# engines compared here are single-threaded. Override with ETC_BENCH_BLAS_THREADS.
+_BLAS = os.environ.get("ETC_BENCH_BLAS_THREADS", "1")
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = _BLAS
 
-from consensus import make_rule, simulate
-from consensus.presets import EXAMPLE1_X0, EXAMPLE2_X0, example1, example2, random_strongly_connected
+import argparse  # noqa: E402
+import platform  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from importlib import metadata  # noqa: E402
+from pathlib import Path  # noqa: E402
 
-from . import montecarlo, peers, sparse
+import numpy as np  # noqa: E402
+
+from consensus import make_rule, simulate  # noqa: E402
+from consensus.presets import (EXAMPLE1_X0, EXAMPLE2_X0, example1, example2,  # noqa: E402
+                               random_strongly_connected)
+
+from . import montecarlo, peers, sparse  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = ROOT / "docs" / "PERFORMANCE.md"
@@ -171,7 +181,7 @@ def bench_sparse(quick, reps):
         gs = sparse.strongly_connected_digraph(m, 5.0, seed=0)
         todo = ((gt, "thm9"),) if quick else ((gs, "thm6"), (gt, "thm8"), (gt, "thm9"))
         for g, rid in todo:
-            r = sparse.per_event_cost(g, rid, events=events, reps=reps)
+            r = sparse.per_event_cost(g, rid, events=events, reps=max(reps, 3))
             rows.append(r)
             print(f"  sparse m={m} {rid}: {r['per_event'] * 1e3:.2f} ms/event, "
                   f"{r['ratio']:.1f} mat-vecs", flush=True)
@@ -179,8 +189,9 @@ def bench_sparse(quick, reps):
         diag[f"from_edges_{m}"] = (slow, fast)
     if not quick:
         g = sparse.spanning_tree_digraph(10_000, 5.0, seed=0)
-        diag["summary_1e4"] = sparse.diagnostics_seconds(g)[0]
-        diag["itemised_1e4"] = _itemised_diagnostics(g)
+        items = _itemised_diagnostics(g)  # every cached property summary() needs, then the rest
+        diag["itemised_1e4"] = items
+        diag["summary_1e4"] = sum(items.values())
         print("  diagnostics done", flush=True)
     return rows, diag
 
@@ -200,6 +211,9 @@ def _itemised_diagnostics(graph):
         t = time.perf_counter()
         fn()
         items[name] = time.perf_counter() - t
+    t = time.perf_counter()
+    d.summary()
+    items["summary() itself, everything above cached"] = time.perf_counter() - t
     return items
 
 
@@ -237,6 +251,7 @@ def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, r
         ["load average at the end (1, 5, 15 min)", info["load"]],
         ["Python", info["python"]], ["platform", info["platform"]],
         ["BLAS (threadpoolctl)", info["blas"]],
+        ["BLAS threads for this run (ETC_BENCH_BLAS_THREADS)", _BLAS],
         ["OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE",
          f"{info['openblas_env']['OPENBLAS_CORETYPE']} / {info['openblas_env']['OPENBLAS_L2_SIZE']}"],
     ] + [[f"version: {k}", v] for k, v in info["versions"].items()]))
@@ -325,15 +340,21 @@ def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, r
              "peak = tracemalloc peak during the run; setup = `rule.prepare` (SCCs, xi, blocks), "
              "not included in the run time.\n")
     srows = [[r["m"], r["nnz"], r["n_scc"], r["rule"], r["events"], r["status"], r["wall"],
-              r["per_event"] * 1e3, r["matvec"] * 1e3, r["ratio"], r["peak_mb"], r["setup"]]
+              r["per_event"] * 1e3, r["matvec"] * 1e3, r["ratio"], r["per_event_cpu"] * 1e3,
+              r["matvec_cpu"] * 1e3, r["ratio_cpu"], r["peak_mb"], r["setup"]]
              for r in sparse_rows]
+    L.append("Each run and its mat-vecs are timed interleaved, in wall-clock and in process CPU "
+             "time; CPU time is the steadier of the two on a loaded machine.\n")
     L.append(_table(["m", "nnz(L)", "SCCs", "rule", "events", "status", "run [s]", "per event [ms]",
-                     "mat-vec [ms]", "ratio", "peak [MB]", "setup [s]"], srows))
+                     "mat-vec [ms]", "ratio", "per event CPU [ms]", "mat-vec CPU [ms]",
+                     "ratio (CPU)", "peak [MB]", "setup [s]"], srows))
     L.append("")
     big = [r for r in sparse_rows if r["m"] >= 100_000 and r["rule"] in ("thm8", "thm9")]
     for r in big:
         est = r["per_event"] * 1000
-        L.append(f"- m = 1e5, {r['rule']}: 1,000 events would take {est:.2f} s (target < 5 s: "
+        L.append(f"- m = 1e5, {r['rule']}: 1,000 events take {est:.2f} s wall "
+                 f"({r['per_event_cpu'] * 1000:.2f} s CPU; runs that stop early, status settled, "
+                 f"are scaled to 1,000 events) (target < 5 s: "
                  f"**{'met' if est < 5 else 'missed'}**), peak traced memory {r['peak_mb']:.0f} MB, "
                  f"process max RSS {r['maxrss_mb']:.0f} MB (target < 1 GB: "
                  f"**{'met' if r['maxrss_mb'] < 1024 else 'missed'}**).")

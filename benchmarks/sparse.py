@@ -80,17 +80,28 @@ def per_event_cost(graph, rule_id, events=1000, gamma=0.9, seed=0, reps=1):
     first = time.perf_counter() - t
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    runs = [first] + [_median_seconds(lambda: simulate(graph, rule, x0, **kw), 1)
-                      for _ in range(reps - 1)]
-    wall = float(np.median(runs))
-    n_ev = len(res.event_times) - 1
     lap = graph.laplacian
-    reps_mv = 50 if graph.n_agents >= 50_000 else 200
-    matvec = _median_seconds(lambda: lap @ x0, reps_mv)
+    n_mv = 20 if graph.n_agents >= 50_000 else 100
+    walls, cpus, mv_walls, mv_cpus = [first], [], [], []
+    for _ in range(reps):  # run and mat-vecs interleaved, so that both see the same load
+        c, t = time.process_time(), time.perf_counter()
+        simulate(graph, rule, x0, **kw)
+        walls.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
+        c, t = time.process_time(), time.perf_counter()
+        for _ in range(n_mv):
+            lap @ x0
+        mv_walls.append((time.perf_counter() - t) / n_mv)
+        mv_cpus.append((time.process_time() - c) / n_mv)
+    n_ev = len(res.event_times) - 1
+    wall, cpu = float(np.median(walls[1:])), float(np.median(cpus))
+    matvec, matvec_cpu = float(np.median(mv_walls)), float(np.median(mv_cpus))
     per_event = wall / max(n_ev, 1)
+    per_event_cpu = cpu / max(n_ev, 1)
     return {"m": graph.n_agents, "nnz": int(lap.nnz), "rule": rule_id, "events": n_ev,
             "status": res.status, "wall": wall, "per_event": per_event, "matvec": matvec,
-            "ratio": per_event / matvec, "peak_mb": peak / 2**20, "setup": setup,
+            "ratio": per_event / matvec, "cpu": cpu, "per_event_cpu": per_event_cpu,
+            "matvec_cpu": matvec_cpu, "ratio_cpu": per_event_cpu / matvec_cpu, "peak_mb": peak / 2**20, "setup": setup,
             "n_scc": graph.diagnostics.n_scc,
             "maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
