@@ -236,7 +236,7 @@ def _cmd_simulate(args):
     from .simulate import simulate
 
     sc = _scenario_from_args(args)
-    g = _read_kind(args) if (args.kind and args.graph) else sc.build_graph()
+    g = _read_kind(args) if (args.kind and args.graph) else sc.build_graph(allow_files=True)
     rule = make_rule(sc.rule, gamma=sc.gamma, a=sc.a)
     res = simulate(g, rule, sc.initial_state(g), t_end=sc.t_end, tol=sc.tol,
                    max_events=args.max_events)
@@ -271,7 +271,7 @@ def _cmd_figure(args):
     args.rule = (args.rules or "thm5,cor3,thm6,thm9,continuous").split(",")[0]
     args.t_end = args.tol = None
     sc = _scenario_from_args(args)
-    g = sc.build_graph()
+    g = sc.build_graph(allow_files=True)
     rules = [r.strip() for r in args.rules.split(",") if r.strip()] if args.rules else (
         [sc.rule] if args.scenario else ["thm5", "cor3", "thm6", "thm9", "continuous"])
     agents = [a.strip() for a in args.agents.split(",")] if args.agents else None

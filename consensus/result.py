@@ -179,8 +179,7 @@ class SimulationResult:
         if self.is_continuous:
             kind = ["sample"] * len(self.times)
         else:
-            ev = set(np.round(self.event_times, 15).tolist())
-            kind = ["event" if round(float(t), 15) in ev else "final" for t in self.times]
+            kind = np.where(np.isin(self.times, self.event_times), "event", "final").tolist()
         df.insert(0, "kind", kind)
         df.insert(0, "t", self.times)
         return df

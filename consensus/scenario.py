@@ -32,10 +32,21 @@ MAX_SCENARIO_BYTES = 2 * 1024 * 1024
 _KEYS = ("graph", "rule", "gamma", "a", "x0", "seed", "t_end", "tol")
 
 
+def _is_builtin_spec(spec: str) -> bool:
+    from .cli import _GENERATORS
+    from .presets import PRESETS
+
+    head, _, rest = spec.partition(":")
+    return spec in PRESETS or (head in _GENERATORS and bool(rest))
+
+
 def _graph_payload(graph) -> dict:
     """A compact, JSON-ready description of a graph (edges in 0-based indices)."""
-    return {"n": graph.n_agents, "labels": list(graph.labels),
-            "edges": [[s, t, w] for s, t, w in graph.edges()], "name": graph.name}
+    out = {"n": graph.n_agents, "labels": list(graph.labels),
+           "edges": [[s, t, w] for s, t, w in graph.edges()], "name": graph.name}
+    if graph.positions:
+        out["pos"] = {lab: [float(x), float(y)] for lab, (x, y) in graph.positions.items()}
+    return out
 
 
 @dataclass(frozen=True)
@@ -88,18 +99,33 @@ class Scenario:
         """A scenario for a :class:`~consensus.graph.Graph` object (stored as its edge list)."""
         return cls(graph=_graph_payload(graph), **kwargs)
 
-    def build_graph(self):
-        """The :class:`~consensus.graph.Graph` this scenario names."""
+    def build_graph(self, allow_files: bool = False):
+        """The :class:`~consensus.graph.Graph` this scenario names.
+
+        A string names a preset or a generator (``"ring:6"``). Only with
+        ``allow_files=True`` (the CLI, on the user's own machine) may it be a
+        file path: a scenario from a URL or an upload never reads the server's files.
+        """
         from .graph import Graph
 
         if isinstance(self.graph, str):
             from .cli import parse_graph_spec
 
+            if not allow_files and not _is_builtin_spec(self.graph):
+                raise ParameterError(
+                    f"scenario graph: {self.graph!r} is not a preset or generator "
+                    "(example1, example2, ring:N, ...); files cannot be named here")
             return parse_graph_spec(self.graph)
         g = self.graph
-        labels = g.get("labels") or [str(i + 1) for i in range(int(g["n"]))]
-        return Graph.from_edges([tuple(e) for e in g["edges"]], n_agents=int(g["n"]),
-                                name=g.get("name", "")).with_(labels=labels)
+        try:
+            n = int(g["n"])
+            labels = [str(v) for v in (g.get("labels") or [str(i + 1) for i in range(n)])]
+            pos = {str(k): (float(v[0]), float(v[1])) for k, v in (g.get("pos") or {}).items()}
+            edges = [tuple(e) for e in g["edges"]]
+        except (TypeError, ValueError, KeyError, IndexError, AttributeError):
+            raise ParameterError("scenario graph: malformed edge-list object") from None
+        return Graph.from_edges(edges, n_agents=n, name=str(g.get("name", ""))).with_(
+            labels=labels, positions=pos)
 
     def initial_state(self, graph=None) -> np.ndarray:
         graph = graph or self.build_graph()
@@ -109,11 +135,11 @@ class Scenario:
 
         return random_x0(graph.n_agents, self.seed if self.seed is not None else 0)
 
-    def run(self, **kwargs):
+    def run(self, allow_files: bool = False, **kwargs):
         """Simulate the scenario (extra keyword arguments go to :func:`~consensus.simulate`)."""
         from .simulate import simulate
 
-        graph = self.build_graph()
+        graph = self.build_graph(allow_files=allow_files)
         rule = make_rule(self.rule, gamma=self.gamma, a=self.a)
         return simulate(graph, rule, self.initial_state(graph), t_end=self.t_end, tol=self.tol,
                         **kwargs)

@@ -58,3 +58,18 @@ def test_bad_scenario_urls(query, fragment):
 def test_bad_scenario_files(text, fragment):
     with pytest.raises(ParameterError, match=fragment):
         Scenario.from_json(text)
+
+
+def test_a_shared_scenario_never_reads_server_files(tmp_path):
+    path = tmp_path / "g.csv"
+    path.write_text("0,1\n1,0\n")
+    s = Scenario.from_query(f"rule=thm6&graph={path}")
+    with pytest.raises(ParameterError, match="files cannot be named"):
+        s.build_graph()
+    assert s.build_graph(allow_files=True).n_agents == 2  # the CLI on the user's own files
+
+
+def test_positions_travel_with_a_custom_graph():
+    g = example2()
+    h = Scenario.from_query(Scenario.from_graph(g, rule="thm8").to_query()).build_graph()
+    assert h.positions == {k: tuple(v) for k, v in g.positions.items()}
