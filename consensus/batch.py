@@ -264,8 +264,10 @@ class _Kernel:
             settled = self.blocks.settled(e, floor)
             g = self.gamma[cols]
             if self.id == "cor4":
-                den = _rowdot(U, U)
-                num = -_rowdot(X, U)
+                # as Corollary4.next_interval: on e = x - nu 1, with L e (L symmetric)
+                Le = _times(self.lap, e)
+                den = _rowdot(Le, Le)
+                num = -_rowdot(e, Le)
                 with np.errstate(divide="ignore", invalid="ignore"):
                     tau = g * num / den
                 return np.where((den <= 0) | settled.all(axis=1), np.inf, tau)

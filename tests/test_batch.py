@@ -23,7 +23,7 @@ from consensus.simulate import simulate
 
 RUNS = 12
 GRAPHS = {"example1": example1(), "example2": example2(), "sym6": random_symmetric(6, seed=1)}
-RTOL = {"example1": 1e-9, "example2": 1e-4, "sym6": 1e-6}
+RTOL = {"example1": 1e-9, "example2": 1e-4, "sym6": 1e-9}
 
 
 def _cases():
