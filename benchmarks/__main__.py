@@ -306,10 +306,13 @@ def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, r
         L.append(f"Target 'all of Tables 1-5, 50 runs each, under 1 s': **{'met' if target < 1 else 'missed'}** "
                  f"({target:.2f} s). The event-based rows take {ev_batch:.2f} s; the 100 continuous-control "
                  f"runs take {cont:.2f} s through the scalar path in `consensus/simulate.py` "
-                 "(`_simulate_continuous`), which per run propagates a 4,001-sample grid with a Python "
-                 "loop of 4,000 dense mat-vecs, brackets T1 on it, refines it with `brentq` (each "
-                 "evaluation a fresh `scipy.linalg.expm`), then builds 400 trajectory samples with a "
-                 "second loop. Continuous control was left unbatched as agreed.\n")
+                 "(`_simulate_continuous` with `consensus.result.continuous_states`): per run it walks a "
+                 "4,001-sample grid and then 400 trajectory samples in a Python loop (one `round`, "
+                 "one `issparse`, one dict look-up and one small mat-vec per sample, ~440,000 "
+                 "iterations for the 100 runs), and refines T1 with `brentq`, each evaluation a fresh "
+                 "`scipy.linalg.expm` (~1,500 `expm` calls in all). Continuous control was left "
+                 "unbatched as agreed; the same grid advanced for all runs at once (one `(R, m)` "
+                 "product per sample) would remove the per-run loop.\n")
         dk = mc.get("dask", {})
         L.append("## 4. Beyond one machine: dask.distributed\n")
         if "error" in dk:
