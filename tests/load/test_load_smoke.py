@@ -44,3 +44,19 @@ def test_smoke_load_no_errors(server):
     assert report["errors"] == 0, report["error_kinds"]
     assert {k for k, _, _ in results} == set(dashload.KINDS)
     assert dashload.server_memory(proc.pid)["n_workers"] == 2
+
+
+def test_oversized_upload_answered_under_gunicorn(server):
+    """A body beyond MAX_CONTENT_LENGTH gets the upload message, not a reset or a 500."""
+    from app import ids
+    from app.server import MAX_REQUEST_BYTES
+
+    _, base = server
+    body = b'{"output": "x", "inputs": [{"id": "upload", "property": "contents", "value": "' \
+        + b"A" * (MAX_REQUEST_BYTES + 1) + b'"}]}'
+    req = urllib.request.Request(base + "/_dash-update-component", data=body, method="POST",
+                                 headers={"Content-Type": "application/json"})
+    with urllib.request.urlopen(req, timeout=30) as r:
+        assert r.status == 200
+        answer = json.loads(r.read())["response"]
+    assert set(answer) == {ids.UPLOAD_MSG} and "5 MB" in json.dumps(answer)
