@@ -167,29 +167,38 @@ class Diagnostics:
 
     # ------------------------------------------------------------ structure
     @cached_property
-    def _digraph(self) -> nx.DiGraph:
-        """Information-flow digraph: edge j -> i when agent i listens to j."""
-        coo = sp.coo_matrix(self.graph.adjacency)
-        g = nx.DiGraph()
-        g.add_nodes_from(range(self.graph.n_agents))
-        mask = coo.data != 0
-        g.add_edges_from(zip(coo.col[mask].tolist(), coo.row[mask].tolist()))
-        return g
+    def _scc_labels(self) -> np.ndarray:
+        """SCC label of each agent (scipy's csgraph: linear time, no Python loop)."""
+        from scipy.sparse.csgraph import connected_components
+
+        _, labels = connected_components(sp.csr_matrix(self.graph.adjacency), directed=True,
+                                         connection="strong")
+        return labels
 
     @cached_property
-    def _condensation(self):
-        return nx.condensation(self._digraph)
+    def _condensation(self) -> nx.DiGraph:
+        """Condensation DAG (networkx): node = SCC label, edge c -> d when d listens to c."""
+        labels = self._scc_labels
+        coo = sp.coo_matrix(self.graph.adjacency)
+        mask = (coo.data != 0) & (labels[coo.row] != labels[coo.col])
+        pairs = np.unique(np.column_stack([labels[coo.col[mask]], labels[coo.row[mask]]]), axis=0)
+        cond = nx.DiGraph()
+        order = np.argsort(labels, kind="stable")
+        bounds = np.flatnonzero(np.diff(labels[order])) + 1
+        for group in np.split(order, bounds):
+            cond.add_node(int(labels[group[0]]), members=group)
+        cond.add_edges_from(pairs.tolist())
+        return cond
 
     @cached_property
     def sccs(self) -> tuple[np.ndarray, ...]:
         """SCCs in PF order (eq. PF): each listens only to later ones; roots last."""
         cond = self._condensation
-        members = {c: sorted(cond.nodes[c]["members"]) for c in cond.nodes}
+        first = {c: int(cond.nodes[c]["members"][0]) for c in cond.nodes}
         # Followers before the SCCs they listen to: a topological order of the
         # reversed condensation, lowest agent index first among the free ones.
-        order = nx.lexicographical_topological_sort(cond.reverse(copy=False),
-                                                    key=lambda c: members[c][0])
-        return tuple(np.array(members[c], dtype=int) for c in order)
+        order = nx.lexicographical_topological_sort(cond.reverse(copy=False), key=first.__getitem__)
+        return tuple(np.asarray(cond.nodes[c]["members"], dtype=int) for c in order)
 
     @cached_property
     def permutation(self) -> np.ndarray:
@@ -206,10 +215,7 @@ class Diagnostics:
         """PF indices of the SCCs that no link enters (sources of the condensation)."""
         cond = self._condensation
         index = {int(self.sccs[k][0]): k for k in range(self.n_scc)}
-        roots = []
-        for c in cond.nodes:
-            if cond.in_degree(c) == 0:
-                roots.append(index[min(cond.nodes[c]["members"])])
+        roots = [index[int(cond.nodes[c]["members"][0])] for c in cond.nodes if cond.in_degree(c) == 0]
         return tuple(sorted(roots))
 
     @property

@@ -35,7 +35,7 @@ _RTOL = 1e-9
 def _as_float_matrix(matrix, what: str):
     """Return ``matrix`` as a float ndarray or CSR matrix, with shape checks."""
     if sp.issparse(matrix):
-        mat = sp.csr_matrix(matrix, dtype=float)
+        mat = sp.csr_matrix(matrix, dtype=float, copy=True)  # the source may be read-only
         data = mat.data
     else:
         try:

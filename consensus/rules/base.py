@@ -87,15 +87,16 @@ class RuleState:
     active_blocks: np.ndarray
     params: np.ndarray | None = None
     scalar: float = float("nan")
+    by_block: np.ndarray | None = None
+    block_starts: np.ndarray | None = None
 
     # Per-SCC sums of agent-wise terms (numpy across SCCs, no Python loop).
     def block_sum(self, values: np.ndarray) -> np.ndarray:
         return np.bincount(self.block_of, weights=values, minlength=self.n_blocks)
 
     def block_max_abs(self, values: np.ndarray) -> np.ndarray:
-        out = np.zeros(self.n_blocks)
-        np.maximum.at(out, self.block_of, np.abs(values))
-        return out
+        """``max_{i in SCC k} |values_i|`` per SCC (agents grouped by SCC, one reduceat)."""
+        return np.maximum.reduceat(np.abs(values[self.by_block]), self.block_starts)
 
     def settled(self, e: np.ndarray) -> np.ndarray:
         """SCCs whose disagreement ``x^k - nu 1`` is below the round-off floor."""
@@ -217,8 +218,10 @@ def base_state(graph, d, x0, params=None, scalar=float("nan")) -> RuleState:
     scale = max(float(np.max(np.abs(x0))) if len(x0) else 0.0, abs(nu) if np.isfinite(nu) else 0.0)
     floor = DISAGREEMENT_FLOOR * max(scale, np.finfo(float).tiny)
     active = np.array([not b.trivial for b in d.blocks], dtype=bool)
+    by_block = np.concatenate([b.agents for b in d.blocks])  # PF order: blocks contiguous
+    starts = np.cumsum([0] + [b.size for b in d.blocks[:-1]])
     return RuleState(graph, d, nu, block_of, xi_local, L_block, floor, len(d.blocks),
-                     active, params, scalar)
+                     active, params, scalar, by_block, starts)
 
 
 def block_forms(state: RuleState, x: np.ndarray, u: np.ndarray):
