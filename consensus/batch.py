@@ -45,16 +45,18 @@ from .rules.monitor import quadratic_through
 
 __all__ = ["simulate_batch", "BatchResult", "BATCHED_FAMILIES", "is_batched"]
 
-#: Rule families whose event loop runs vectorised across runs.
-BATCHED_FAMILIES = ("error_norm", "lyapunov", "simple", "periodic", "band", "dimarogonas")
+#: Rule families whose event loop runs vectorised across runs (continuous control,
+#: which has no events, is propagated for all runs at once by ``_continuous_batch``).
+BATCHED_FAMILIES = ("error_norm", "lyapunov", "simple", "periodic", "band", "dimarogonas",
+                    "continuous")
 
 _METRIC_COLUMNS = ("n_events", "min_interval", "mean_interval", "max_interval", "T1",
                    "status", "consensus_value")
 
 
 def is_batched(rule) -> bool:
-    """Whether :func:`simulate_batch` advances ``rule`` vectorised (every rule but continuous)."""
-    return rule.family in BATCHED_FAMILIES and rule.mode != "continuous"
+    """Whether :func:`simulate_batch` advances ``rule`` vectorised across runs."""
+    return rule.family in BATCHED_FAMILIES
 
 
 @dataclass(frozen=True, eq=False)
@@ -419,6 +421,8 @@ def simulate_batch(
         return _empty(uniq, X0, start)
     states = [r.prepare(graph, X0[0]) for r in uniq]
     rule0 = uniq[0]
+    if rule0.mode == "continuous":
+        return _continuous_batch(graph, rules, X0, start, keep_final, t_end, tol, margin)
     if not is_batched(rule0):
         return _scalar_batch(graph, rules, X0, start, keep_final, simulate,
                              dict(t_end=t_end, tol=tol, max_events=max_events, margin=margin,
@@ -574,6 +578,27 @@ def _empty(rules, X0, start):
     z = np.zeros(0)
     return BatchResult(tuple(rules), X0, z, np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64),
                        z, z, z, z, np.zeros(0, dtype=str), z, X0.copy(), time.perf_counter() - start)
+
+
+def _continuous_batch(graph, rules, X0, start, keep_final, t_end, tol, margin):
+    """Continuous control (no events): every run propagated at once, ``T1`` per run."""
+    from .simulate import continuous_T1
+
+    d = graph.diagnostics
+    nu = X0 @ d.xi if d.has_spanning_tree else np.full(len(X0), np.nan)
+    T1 = continuous_T1(graph.laplacian, X0, nu, tol, t_end)
+    reached = np.isfinite(T1)
+    t_final = np.where(reached, np.minimum(t_end, T1 + margin), t_end)
+    x_final = None
+    if keep_final:
+        from .simulate import _expm_apply
+
+        x_final = np.array([_expm_apply(graph.laplacian, tf, x0) for tf, x0 in zip(t_final, X0)])
+    nan = np.full(len(X0), np.nan)
+    zeros = np.zeros(len(X0), dtype=np.int64)
+    return BatchResult(tuple(rules), X0, nu, zeros, zeros.copy(), nan, nan.copy(), nan.copy(), T1,
+                       np.where(reached, "converged", "t_end"), t_final, x_final,
+                       time.perf_counter() - start, 0)
 
 
 def _scalar_batch(graph, rules, X0, start, keep_final, simulate, kwargs):

@@ -6,8 +6,7 @@ all initial states at once), so every number here is reproducible.
 
 Runs of one rule advance together as one vectorised batch
 (:func:`consensus.batch.simulate_batch`); a gamma sweep is one batch over
-every (gamma, run) pair. Continuous control has no events and runs through
-the scalar :func:`consensus.simulate`.
+every (gamma, run) pair; continuous control propagates all its runs at once.
 
 Work can be spread over any :class:`concurrent.futures.Executor`
 (``executor.map`` over chunks of runs, each chunk one batch); without one it

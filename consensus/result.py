@@ -112,7 +112,8 @@ class SimulationResult:
 
     @property
     def n_events_total(self) -> int:
-        return len(self.event_times)
+        """Every triggering instant of the run (0 for continuous control)."""
+        return 0 if self.is_continuous else len(self.event_times)
 
     @property
     def metrics(self) -> Metrics:
@@ -203,7 +204,7 @@ class SimulationResult:
             "tol": self.tol,
             "T1": _py(self.T1),
             "n_events": m.n_events,
-            "n_events_total": 0 if self.is_continuous else self.n_events_total,
+            "n_events_total": self.n_events_total,
             "min_interval": _py(m.min_interval),
             "mean_interval": _py(m.mean_interval),
             "max_interval": _py(m.max_interval),
@@ -223,7 +224,9 @@ class SimulationResult:
 
 
 def continuous_states(lap, x0, t) -> np.ndarray:
-    """``x(t_j) = expm(L t_j) x0`` for continuous control (eq. mg4), shape ``(len(t), m)``.
+    """``x(t_j) = expm(L t_j) x0`` for continuous control (eq. mg4), shape ``(len(t),) + x0.shape``.
+
+    ``x0`` may be a matrix ``(m, R)``: all its columns are propagated at once.
 
     The instants are visited in increasing order and propagated with
     ``expm(L (t_j - t_{j-1}))``; the propagator of each distinct step is
@@ -231,7 +234,7 @@ def continuous_states(lap, x0, t) -> np.ndarray:
     """
     t = np.asarray(t, dtype=float)
     order = np.argsort(t, kind="stable")
-    out = np.empty((len(t), len(x0)))
+    out = np.empty((len(t),) + np.shape(x0))
     cache = {}
     prev_t, x = 0.0, x0
     for k in order:

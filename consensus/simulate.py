@@ -290,24 +290,10 @@ def _simulate_continuous(graph, rule, x0, state, t_end, tol, margin, agents, n_s
     """
     lap = graph.laplacian
     nu = state.nu
-    T1 = np.nan
+    T1 = float(continuous_T1(lap, x0[None, :], np.array([nu]), tol, t_end)[0])
     t_hi = t_end
-    if np.isfinite(nu):
-        def gap(t):
-            return float(np.linalg.norm(_expm_apply(lap, t, x0) - nu)) - tol
-
-        if gap(0.0) <= 0:
-            T1 = 0.0
-        else:
-            grid = np.linspace(0.0, t_end, 4001)
-            xs = continuous_states(lap, x0, grid)
-            below = np.flatnonzero(np.linalg.norm(xs - nu, axis=1) <= tol)
-            if len(below):
-                j = int(below[0])
-                T1 = brentq(gap, grid[j - 1], grid[j], xtol=1e-14, rtol=4 * np.finfo(float).eps)
-        if np.isfinite(T1):
-            t_hi = min(t_end, T1 + margin) if margin > 0 else T1
-            t_hi = max(t_hi, 1e-12)
+    if np.isfinite(T1):
+        t_hi = max(min(t_end, T1 + margin) if margin > 0 else T1, 1e-12)
     times = np.linspace(0.0, t_hi, n_samples)
     xs = continuous_states(lap, x0, times)
     status = "converged" if np.isfinite(T1) else "t_end"
@@ -320,6 +306,36 @@ def _simulate_continuous(graph, rule, x0, state, t_end, tol, margin, agents, n_s
         T1=float(T1), tol=tol, exact_record=True, wall_time=time.perf_counter() - start,
         extras=extras,
     )
+
+
+def continuous_T1(lap, X0, nu, tol, t_end, samples: int = 4001) -> np.ndarray:
+    """``T1`` of continuous control for each initial state in ``X0`` (shape ``(R, m)``).
+
+    All runs are propagated together on ``samples`` uniform instants of
+    ``[0, t_end]`` with one exact propagator ``expm(L dt)``; the first sample
+    inside the tolerance ball brackets ``T1``, which Brent's method then pins
+    down on the exact ``||expm(L t) x0 - nu 1|| - tol``. NaN where ``nu`` is
+    undefined or the ball is not reached by ``t_end``.
+    """
+    X0 = np.atleast_2d(np.asarray(X0, dtype=float))
+    nu = np.broadcast_to(np.asarray(nu, dtype=float), (len(X0),))
+    out = np.full(len(X0), np.nan)
+    ok = np.isfinite(nu)
+    if not ok.any():
+        return out
+    grid = np.linspace(0.0, t_end, samples)
+    xs = continuous_states(lap, X0[ok].T, grid)  # (samples, m, R)
+    dist = np.linalg.norm(xs - nu[ok][None, None, :], axis=1)  # (samples, R)
+    inside = dist <= tol
+    first = np.where(inside.any(axis=0), inside.argmax(axis=0), -1)
+    for r, j in zip(np.flatnonzero(ok), first):
+        if j == 0:
+            out[r] = 0.0
+        elif j > 0:
+            x0, target = X0[r], nu[r]
+            out[r] = brentq(lambda t: float(np.linalg.norm(_expm_apply(lap, t, x0) - target)) - tol,
+                            grid[j - 1], grid[j], xtol=1e-14, rtol=4 * np.finfo(float).eps)
+    return out
 
 
 def _expm_apply(lap, t, x0):

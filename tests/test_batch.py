@@ -108,13 +108,17 @@ def test_thm6_ten_thousand_runs_shape_and_agreement():
         _assert_same(batch, i, simulate(g, "thm6", X0[i], gamma=0.9), 1e-9)
 
 
-def test_continuous_falls_back_to_the_scalar_engine():
+def test_continuous_batch_matches_the_scalar_engine():
+    # All runs propagate together; T1 is a root of ||expm(L t) x0 - nu 1|| = tol, whose
+    # own precision is ~ eps |x| / |d/dt ||x - nu 1|| | ~ 1e-12 here.
     g = example1()
-    X0 = initial_states(4, 2, seed=0)
+    X0 = initial_states(4, 5, seed=0)
     batch = simulate_batch(g, "continuous", X0)
     for i, x0 in enumerate(X0):
-        assert batch.T1[i] == simulate(g, "continuous", x0).T1
-    assert list(batch.n_events) == [0, 0]
+        res = simulate(g, "continuous", x0)
+        assert batch.T1[i] == pytest.approx(res.T1, rel=1e-10)
+        assert np.allclose(batch.x_final[i], res.x_final, rtol=0, atol=1e-10)
+    assert list(batch.n_events) == [0] * 5 and set(batch.status) == {"converged"}
 
 
 def test_validation():
