@@ -73,6 +73,28 @@ def security_headers(csp: str) -> tuple[tuple[str, str], ...]:
     )
 
 
+#: A refused body up to this size is read and discarded before answering, so the
+#: browser (which sends the whole body before reading) gets the answer instead of
+#: a connection reset; larger ones are simply cut off.
+DRAIN_BYTES = 32 * 2**20
+
+
+def _drain(environ, limit: int = DRAIN_BYTES) -> None:
+    """Read and discard a refused request body of known length (at most ``limit`` bytes)."""
+    try:
+        n = int(environ.get("CONTENT_LENGTH") or 0)
+    except ValueError:
+        return
+    if not 0 < n <= limit:
+        return
+    stream = environ.get("wsgi.input")
+    while stream is not None and n > 0:
+        chunk = stream.read(min(n, 1 << 16))
+        if not chunk:
+            break
+        n -= len(chunk)
+
+
 def _too_large_response():
     """What a refused (413) callback request gets: the message beside the upload.
 
@@ -86,6 +108,7 @@ def _too_large_response():
     from . import ids
 
     limit = f"{MAX_UPLOAD_BYTES / 2**20:g} MB"
+    _drain(flask.request.environ)
     if flask.request.path.endswith("_dash-update-component"):
         text = f"upload: the file is larger than the server's limit of {limit}"
         span = {"type": "Span", "namespace": "dash_html_components",

@@ -89,7 +89,7 @@ def start_server(workers: int, port: int | None = None, timeout_s: float = 60.0)
 def stop_server(proc) -> str:
     """Stop the gunicorn master we started (by its pid) and return its log."""
     if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)      # gunicorn's quick shutdown
+        proc.send_signal(signal.SIGTERM)     # graceful: in-flight requests finish first
         try:
             proc.wait(timeout=20)
         except subprocess.TimeoutExpired:
