@@ -288,7 +288,7 @@ def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, r
         ev_batch = sum(tb.values()) - cont
         rows.append(["Tables 1-5, event-based rows (1,750 runs)", ev_batch, sum(ts.values()),
                      sum(ts.values()) / ev_batch])
-        rows.append(["continuous rows of Tables 4-5 (100 runs, scalar path)", cont, cont, 1.0])
+        rows.append(["continuous rows of Tables 4-5 (100 runs, one batch)", cont, cont, 1.0])
         rows.append(["**Tables 1-5, all 1,850 runs**", sum(tb.values()), sum(ts.values()) + cont,
                      (sum(ts.values()) + cont) / sum(tb.values())])
         L.append("`reproduce_table(n)` with 50 runs (the paper's protocol) on the batch engine, against "
@@ -305,14 +305,9 @@ def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, r
         target = sum(tb.values())
         L.append(f"Target 'all of Tables 1-5, 50 runs each, under 1 s': **{'met' if target < 1 else 'missed'}** "
                  f"({target:.2f} s). The event-based rows take {ev_batch:.2f} s; the 100 continuous-control "
-                 f"runs take {cont:.2f} s through the scalar path in `consensus/simulate.py` "
-                 "(`_simulate_continuous` with `consensus.result.continuous_states`): per run it walks a "
-                 "4,001-sample grid and then 400 trajectory samples in a Python loop (one `round`, "
-                 "one `issparse`, one dict look-up and one small mat-vec per sample, ~440,000 "
-                 "iterations for the 100 runs), and refines T1 with `brentq`, each evaluation a fresh "
-                 "`scipy.linalg.expm` (~1,500 `expm` calls in all). Continuous control was left "
-                 "unbatched as agreed; the same grid advanced for all runs at once (one `(R, m)` "
-                 "product per sample) would remove the per-run loop.\n")
+                 f"runs take {cont:.2f} s: they have no events, so the batch propagates all of them "
+                 "together on one 4,001-sample grid with a single propagator `expm(L dt)` and refines "
+                 "each run's T1 with Brent's method (`consensus.simulate.continuous_T1`).\n")
         dk = mc.get("dask", {})
         L.append("## 4. Beyond one machine: dask.distributed\n")
         if "error" in dk:
