@@ -51,7 +51,7 @@ def tables_scalar(runs=50, tables=(1, 2, 3, 4, 5), skip_continuous=False):
 
 
 def continuous_seconds(runs=50):
-    """Seconds of the continuous rows of Tables 4 and 5 alone (scalar; not batched)."""
+    """Seconds of the continuous rows of Tables 4 and 5 alone (monte_carlo: one batch per table)."""
     t = time.perf_counter()
     for gname in ("example1", "example2"):
         g = preset(gname)
