@@ -1,7 +1,7 @@
 /* Linked time axes: zooming or panning t in one Simulate panel applies it to the others.
    Runs entirely in the browser (Plotly.relayout on the sibling graphs). */
-window.dash_clientside = Object.assign({}, window.dash_clientside, {
-  etc: {
+window.dash_clientside = Object.assign({}, window.dash_clientside);
+window.dash_clientside.etc = Object.assign({}, window.dash_clientside.etc, {
     linkTime: function (r1, r2, r3) {
       var ids = ["fig-traj", "fig-lyap", "fig-int"];
       var ctx = window.dash_clientside.callback_context;
@@ -28,5 +28,4 @@ window.dash_clientside = Object.assign({}, window.dash_clientside, {
       });
       return window.dash_clientside.no_update;
     }
-  }
 });

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from dash import Input, Output, State, ctx, no_update
+from dash import ClientsideFunction, Input, Output, State, ctx, no_update
 
 from consensus import RULES, ConsensusError
 
 from .. import ids
 from ..components.diagnostics import render_diagnostics
-from ..compute import (budget_note, make_x0, parse_a, parse_gamma, playback_payload, run_simulation,
+from ..compute import (budget_note, make_x0, parse_a, playback_payload, run_simulation,
                        simulation_outputs)
 from ..messages import error, info
 from ..rule_options import applicability, best_rule, checklist_options, rule_options
@@ -39,7 +39,9 @@ def route_error(exc) -> str:
 
 
 def register(app) -> None:
-    @app.callback(
+    # gamma slider <-> field, in the browser (assets/gamma_sync.js): saves a round trip
+    app.clientside_callback(
+        ClientsideFunction(namespace="etc", function_name="syncGamma"),
         Output(ids.GAMMA_SLIDER, "value"),
         Output(ids.GAMMA_INPUT, "value"),
         Output(ids.GAMMA_MSG, "children"),
@@ -47,14 +49,6 @@ def register(app) -> None:
         Input(ids.GAMMA_INPUT, "value"),
         prevent_initial_call=True,
     )
-    def sync_gamma(slider, typed):
-        if ctx.triggered_id == ids.GAMMA_INPUT:
-            try:
-                g = parse_gamma(typed)
-            except ConsensusError as exc:
-                return no_update, no_update, error(exc)
-            return g, no_update, ""
-        return no_update, slider, ""
 
     @app.callback(
         Output(ids.RULE, "options"),

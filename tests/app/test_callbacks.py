@@ -105,11 +105,6 @@ def test_bad_value_keeps_last_state_and_reports_beside_control(call):
     assert "t_end" in out[7].children
 
 
-def test_gamma_field_validation(call):
-    slider, field, msg = call("gamma-slider.value", "gamma-input.value", 0.9, 1.5)
-    assert slider is no_update and "gamma" in msg.children
-
-
 def test_rule_switches_on_reducible_graph(call):
     out = call("rule.options", "graph-store.data", graph_to_store(example2()), "thm5", 0.9,
                ["thm5", "cor3", "thm6", "thm9", "continuous"], "cor3")

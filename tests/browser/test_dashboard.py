@@ -57,6 +57,13 @@ def test_loads_four_plots_and_gamma_changes_stats(dash_duo, shot):
     _set_input(dash_duo, f"#{ids.GAMMA_INPUT}", 0.3)
     after = _wait_change(lambda: _stats(dash_duo), before)
     assert after != before
+    # the slider follows the typed gamma (synchronised in the browser, assets/gamma_sync.js)
+    handle = dash_duo.find_element(f"#{ids.GAMMA_SLIDER} [role=slider]")
+    assert handle.get_attribute("aria-valuenow") == "0.3"
+    # an out-of-range gamma gets a message beside the field; the last run stays
+    _set_input(dash_duo, f"#{ids.GAMMA_INPUT}", 1.5)
+    dash_duo.wait_for_contains_text(f"#{ids.GAMMA_MSG}", "open interval (0, 1)", timeout=5)
+    assert _stats(dash_duo) == after
     assert dash_duo.get_logs() == [] or all(e["level"] != "SEVERE" for e in dash_duo.get_logs())
 
 
