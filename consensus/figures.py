@@ -38,6 +38,14 @@ SCC_PALETTE = ("#8ecae6", "#ffb703", "#90be6d", "#f4a3c0", "#bdb2ff", "#ffd6a5",
                "#caffbf", "#a0c4ff")
 ROOT_COLOUR = "#e63946"
 
+# Axis labels in LaTeX-style math, in plotly's HTML subset (no MathJax, so static
+# export needs no CDN): italic variables, upright digits and operators.
+_T = "<i>t</i>"
+_XI_T = "<i>x</i><sub><i>i</i></sub>(<i>t</i>)"
+_V_T = "<i>V</i>(<i>t</i>)"
+_GAP = "<i>t</i><sub><i>k</i>+1</sub> − <i>t</i><sub><i>k</i></sub>"
+_DIS = "‖<i>x</i>(<i>t</i>) − <i>ν</i><b>1</b>‖"
+
 _FONT = "Inter, 'Segoe UI', Helvetica, Arial, sans-serif"
 
 TEMPLATE = go.layout.Template(
@@ -120,7 +128,7 @@ def trajectories_figure(res, *, title: str | None = None, markers: bool = True,
     t_range : (float, float), optional
         Shared time-axis range (defaults to ``[0, t_final]``).
     """
-    fig = _base(title or "States x<sub>i</sub>(t)")
+    fig = _base(title or f"States {_XI_T}")
     labels = [res.graph.labels[i] for i in res.recorded_agents]
     t = np.asarray(res.times)
     mask = _event_mask(res)
@@ -150,8 +158,8 @@ def trajectories_figure(res, *, title: str | None = None, markers: bool = True,
         fig.add_hline(y=res.consensus_value, line=dict(color="#7b8794", dash="dot", width=1),
                       annotation_text=f"ν = {res.consensus_value:.4f}",
                       annotation_position="top right", annotation_font_size=11)
-    fig.update_xaxes(title_text="t", range=list(t_range) if t_range else [0, float(res.t_final)])
-    fig.update_yaxes(title_text="x<sub>i</sub>(t)")
+    fig.update_xaxes(title_text=_T, range=list(t_range) if t_range else [0, float(res.t_final)])
+    fig.update_yaxes(title_text=_XI_T)
     return fig
 
 
@@ -179,11 +187,11 @@ def lyapunov_figure(res, rate: float | None = None, *, title: str | None = None,
         Decay rate of the bound ``V(t) <= V(0) exp(-rate t)`` on the root SCC
         (:func:`consensus.bounds.lyapunov_rate`); drawn dashed when given.
     """
-    fig = _base(title or "Lyapunov function V(t)")
+    fig = _base(title or f"Lyapunov function {_V_T}")
     d = res.graph.diagnostics
     if not d.has_spanning_tree:
         return empty_figure("V(t) is undefined: the graph has no spanning tree",
-                            title or "Lyapunov function V(t)")
+                            title or f"Lyapunov function {_V_T}")
     t = lyapunov_grid(res)
     V = res.lyapunov(t)
     K = V.shape[1]
@@ -215,12 +223,12 @@ def lyapunov_figure(res, rate: float | None = None, *, title: str | None = None,
                 keep = vb >= floor * 1e-2
                 tb, vb = tb[keep], vb[keep]
             fig.add_trace(go.Scatter(
-                x=tb, y=vb, mode="lines", name=f"bound V(0)e<sup>-{rate:.3g}t</sup>",
+                x=tb, y=vb, mode="lines", name=f"bound <i>V</i>(0) e<sup>−{rate:.3g}<i>t</i></sup>",
                 line=dict(color="#52606d", dash="dash", width=1.5),
                 hovertemplate="t = %{x:.4f}<br>bound = %{y:.3e}<extra></extra>",
             ))
-    fig.update_yaxes(type="log", title_text="V(t)", exponentformat="power")
-    fig.update_xaxes(title_text="t", range=list(t_range) if t_range else [0, float(res.t_final)])
+    fig.update_yaxes(type="log", title_text=_V_T, exponentformat="power")
+    fig.update_xaxes(title_text=_T, range=list(t_range) if t_range else [0, float(res.t_final)])
     return fig
 
 
@@ -246,7 +254,7 @@ def intervals_figure(res, tau0: float | None = None, *, title: str | None = None
                         horizontal_spacing=0.02)
     fig.update_layout(template=TEMPLATE, title_text=title, bargap=0.05)
     fig.add_trace(go.Scatter(
-        x=ev[:-1], y=gaps, mode="lines+markers", name="t<sub>k+1</sub> − t<sub>k</sub>",
+        x=ev[:-1], y=gaps, mode="lines+markers", name=_GAP,
         line=dict(color=PALETTE[0], width=1, shape="hv"),
         marker=dict(size=5, color=PALETTE[0]),
         hovertemplate="t<sub>k</sub> = %{x:.4f}<br>interval = %{y:.4f}<extra></extra>",
@@ -263,10 +271,10 @@ def intervals_figure(res, tau0: float | None = None, *, title: str | None = None
         fig.add_annotation(text=f"τ<sub>0</sub> = {tau0:.4f}", x=0.0, y=tau0, xref="x",
                            yref="y", xanchor="left", yanchor="bottom", showarrow=False,
                            font=dict(color=ROOT_COLOUR, size=11))
-    fig.update_xaxes(title_text="t", row=1, col=1,
+    fig.update_xaxes(title_text=_T, row=1, col=1,
                      range=list(t_range) if t_range else [0, float(res.t_final)])
     fig.update_xaxes(title_text="count", row=1, col=2, showgrid=False)
-    fig.update_yaxes(title_text="interval", row=1, col=1, rangemode="tozero")
+    fig.update_yaxes(title_text=_GAP, row=1, col=1, rangemode="tozero")
     return fig
 
 
@@ -333,7 +341,7 @@ def compare_figure(results, *, mode: str = "grid", title: str | None = None) -> 
     if not results:
         return empty_figure("choose at least one rule", title)
     if mode == "overlay":
-        fig = _base(title or "Disagreement ‖x(t) − ν1‖ per rule")
+        fig = _base(title or f"Disagreement {_DIS} per rule")
         for k, res in enumerate(results):
             col = PALETTE[k % len(PALETTE)]
             if res.is_continuous:
@@ -354,8 +362,8 @@ def compare_figure(results, *, mode: str = "grid", title: str | None = None) -> 
                     legendgroup=res.rule.id, marker=dict(color=col, size=4),
                     hovertemplate=f"{res.rule.id} event<br>t = %{{x:.4f}}<extra></extra>",
                 ))
-        fig.update_yaxes(type="log", title_text="‖x(t) − ν1‖", exponentformat="power")
-        fig.update_xaxes(title_text="t")
+        fig.update_yaxes(type="log", title_text=_DIS, exponentformat="power")
+        fig.update_xaxes(title_text=_T)
         return fig
     n = len(results)
     cols = min(3, n)
@@ -395,9 +403,9 @@ def compare_figure(results, *, mode: str = "grid", title: str | None = None) -> 
         fig.update_yaxes(range=[lo - pad, hi + pad], row=r + 1, col=c + 1)
         # the bottom panel of each column carries the time axis title
         if k + cols >= n:
-            fig.update_xaxes(title_text="t", showticklabels=True, row=r + 1, col=c + 1)
+            fig.update_xaxes(title_text=_T, showticklabels=True, row=r + 1, col=c + 1)
     for r in range(rows):
-        fig.update_yaxes(title_text="x<sub>i</sub>", row=r + 1, col=1)
+        fig.update_yaxes(title_text=_XI_T, row=r + 1, col=1)
     fig.update_annotations(font_size=12)
     return fig
 
@@ -415,7 +423,8 @@ def sweep_figure(df: pd.DataFrame, *, title: str | None = None, paper: pd.DataFr
         Published values with the same columns, drawn as open markers.
     """
     fig = make_subplots(rows=1, cols=3, subplot_titles=(
-        "number of events", "minimum interval vs τ<sub>0</sub>", "T1"), horizontal_spacing=0.08)
+        "number of events", "minimum interval vs <i>τ</i><sub>0</sub>", "<i>T</i><sub>1</sub>"),
+        horizontal_spacing=0.08)
     fig.update_layout(template=TEMPLATE, title_text=title or "γ sweep", margin=dict(t=70, b=90),
                       legend=dict(orientation="h", yanchor="top", y=-0.2, xanchor="center", x=0.5))
     if df is None or len(df) == 0:
@@ -428,7 +437,7 @@ def sweep_figure(df: pd.DataFrame, *, title: str | None = None, paper: pd.DataFr
     fig.add_trace(go.Scatter(x=g, y=df["min_interval"], mode="lines+markers", name="min interval",
                              line=dict(color=PALETTE[1], **line)), row=1, col=2)
     if "tau0" in df and df["tau0"].notna().any():
-        fig.add_trace(go.Scatter(x=g, y=df["tau0"], mode="lines+markers", name="τ<sub>0</sub> (Thm 2)",
+        fig.add_trace(go.Scatter(x=g, y=df["tau0"], mode="lines+markers", name="<i>τ</i><sub>0</sub> (Thm 2)",
                                  line=dict(color=ROOT_COLOUR, dash="dash", width=1.5)), row=1, col=2)
     fig.add_trace(go.Scatter(x=g, y=df["T1"], mode="lines+markers", name="T1",
                              line=dict(color=PALETTE[2], **line)), row=1, col=3)
@@ -439,6 +448,6 @@ def sweep_figure(df: pd.DataFrame, *, title: str | None = None, paper: pd.DataFr
                                      marker=dict(symbol="diamond-open", size=8, color="#52606d")),
                           row=1, col=col)
     for c in (1, 2, 3):
-        fig.update_xaxes(title_text="γ", row=1, col=c)
+        fig.update_xaxes(title_text="<i>γ</i>", row=1, col=c)
     fig.update_annotations(font_size=12)
     return fig

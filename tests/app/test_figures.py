@@ -85,7 +85,7 @@ def test_sweep_figure_panels():
                        "min_interval": [0.01, 0.02, 0.03], "n_events": [100, 50, 40], "T1": [2, 2, 2]})
     fig = F.sweep_figure(df)
     names = [t.name for t in fig.data]
-    assert names == ["events", "min interval", "τ<sub>0</sub> (Thm 2)", "T1"]
+    assert names == ["events", "min interval", "<i>τ</i><sub>0</sub> (Thm 2)", "T1"]
 
 
 def test_builders_do_not_import_dash():
