@@ -266,7 +266,10 @@ def test_scenario_url_round_trip_gives_identical_event_times(call, case):
     pkg = Scenario.from_query(url.split("?", 1)[1]).run()
     assert np.array_equal(pkg.event_times, before.event_times)
     if case == "edited":
-        assert graph_from_store(out[0]).positions == pytest.approx(graph.positions, abs=1e-4)
+        got = graph_from_store(out[0]).positions
+        assert set(got) == set(graph.positions)
+        for lab, xy in graph.positions.items():
+            assert got[lab] == pytest.approx(xy, abs=1e-4)
 
 
 def test_scenario_file_round_trip(call):
