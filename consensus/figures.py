@@ -132,20 +132,18 @@ def trajectories_figure(res, *, title: str | None = None, markers: bool = True,
     labels = [res.graph.labels[i] for i in res.recorded_agents]
     t = np.asarray(res.times)
     mask = _event_mask(res)
+    # one trace per agent: the polyline through the event states, marked at the events
+    # (a zero-size marker at a trailing final state), so the browser draws half the traces
+    sizes = np.where(mask, 5, 0)
+    show = markers and mask.any()
     for j, lab in enumerate(labels):
         col = agent_colour(int(res.recorded_agents[j]))
         fig.add_trace(go.Scatter(
-            x=t, y=res.states[:, j], mode="lines", name=f"agent {lab}",
+            x=t, y=res.states[:, j], mode="lines+markers" if show else "lines", name=f"agent {lab}",
             line=dict(color=col, width=2), legendgroup=lab,
+            marker=dict(color=col, size=sizes, symbol="circle-open", line=dict(width=1.2)) if show else None,
             hovertemplate=f"t = %{{x:.4f}}<br>agent {lab}<br>x = %{{y:.4f}}<extra></extra>",
         ))
-        if markers and mask.any():
-            fig.add_trace(go.Scatter(
-                x=t[mask], y=res.states[mask, j], mode="markers", name=f"events {lab}",
-                marker=dict(color=col, size=5, symbol="circle-open", line=dict(width=1.2)),
-                legendgroup=lab, showlegend=False,
-                hovertemplate=f"event t = %{{x:.4f}}<br>agent {lab}<br>x = %{{y:.4f}}<extra></extra>",
-            ))
     if markers and not res.is_continuous and len(res.event_times):
         ev = np.asarray(res.event_times)
         fig.add_trace(go.Scatter(
@@ -250,31 +248,30 @@ def intervals_figure(res, tau0: float | None = None, *, title: str | None = None
     if len(ev) < 2:
         return empty_figure("fewer than two triggering instants", title)
     gaps = np.diff(ev)
-    fig = make_subplots(rows=1, cols=2, column_widths=[0.72, 0.28], shared_yaxes=True,
-                        horizontal_spacing=0.02)
-    fig.update_layout(template=TEMPLATE, title_text=title, bargap=0.05)
+    # two x-axes side by side on one y-axis, laid out directly (make_subplots costs ~15 ms)
+    t_rng = list(t_range) if t_range else [0, float(res.t_final)]
+    fig = _base(title, bargap=0.05,
+                xaxis=dict(domain=[0.0, 0.71], title_text=_T, range=t_rng),
+                xaxis2=dict(domain=[0.73, 1.0], anchor="y", title_text="count", showgrid=False),
+                yaxis=dict(title_text=_GAP, rangemode="tozero"))
     fig.add_trace(go.Scatter(
         x=ev[:-1], y=gaps, mode="lines+markers", name=_GAP,
         line=dict(color=PALETTE[0], width=1, shape="hv"),
         marker=dict(size=5, color=PALETTE[0]),
         hovertemplate="t<sub>k</sub> = %{x:.4f}<br>interval = %{y:.4f}<extra></extra>",
-    ), row=1, col=1)
+    ))
     fig.add_trace(go.Histogram(
         y=gaps, name="histogram", marker=dict(color=PALETTE[5], line=dict(color="white", width=0.5)),
-        nbinsy=min(30, max(5, len(gaps) // 3)), showlegend=False,
+        nbinsy=min(30, max(5, len(gaps) // 3)), showlegend=False, xaxis="x2",
         hovertemplate="interval ∈ %{y}<br>count = %{x}<extra></extra>",
-    ), row=1, col=2)
+    ))
     if tau0 is not None and np.isfinite(tau0) and tau0 > 0:
-        for col in (1, 2):
-            fig.add_hline(y=tau0, line=dict(color=ROOT_COLOUR, dash="dash", width=1.5),
-                          row=1, col=col)
-        fig.add_annotation(text=f"τ<sub>0</sub> = {tau0:.4f}", x=0.0, y=tau0, xref="x",
+        fig.update_layout(shapes=[dict(type="line", xref="paper", x0=0, x1=1, yref="y",
+                                       y0=tau0, y1=tau0,
+                                       line=dict(color=ROOT_COLOUR, dash="dash", width=1.5))])
+        fig.add_annotation(text=f"<i>τ</i><sub>0</sub> = {tau0:.4f}", x=0.0, y=tau0, xref="x",
                            yref="y", xanchor="left", yanchor="bottom", showarrow=False,
                            font=dict(color=ROOT_COLOUR, size=11))
-    fig.update_xaxes(title_text=_T, row=1, col=1,
-                     range=list(t_range) if t_range else [0, float(res.t_final)])
-    fig.update_xaxes(title_text="count", row=1, col=2, showgrid=False)
-    fig.update_yaxes(title_text=_GAP, row=1, col=1, rangemode="tozero")
     return fig
 
 
