@@ -23,14 +23,15 @@ import pandas as pd
 from dash import Input, Output, Patch, State, ctx, dcc, no_update
 
 from consensus import RULES, ConsensusError, ParameterError
+from consensus import figures as F
 from consensus.io import dumps_graph
 from consensus.presets import PRESETS, preset
 from consensus.scenario import MAX_SCENARIO_BYTES, Scenario
 
 from .. import ids
 from ..components.export import DEFAULT_NAME, DEFAULT_SIZE, FIGURE_CHOICES, FIGURE_FORMATS
-from ..compute import (COMPARE_WALL_TIME, MAX_EDGES, MAX_EVENTS, MAX_NODES, check_size, make_x0, parse_a,
-                       parse_positive, run_simulation)
+from ..compute import (COMPARE_WALL_TIME, MAX_EDGES, MAX_EVENTS, MAX_NODES, check_size, make_x0,
+                       parse_a, parse_positive, run_simulation, simulation_outputs)
 from ..messages import describe, error, ok
 from ..rule_options import applicability
 from ..state import ensure_positions, graph_from_store, graph_to_store, paper_x0
@@ -91,17 +92,37 @@ def _config(opts: dict) -> dict:
 
 
 # ------------------------------------------------------------------ figures
-def current_figure(kind: str, fig_json):
-    """The plot ``kind`` as shown (its ``figure`` prop) as a plotly Figure."""
-    import plotly.graph_objects as go
+def current_figure(kind: str, fig_json, store=None, rule_id=None, x0=None, gamma=None, a=None,
+                   t_end=None, tol=None, rules=None, mode=None, job=None):
+    """The plot ``kind`` rebuilt on the server from the inputs it was drawn from.
 
+    The browser's copy (``fig_json``) only says whether the plot is showing
+    anything; it is never rendered. Rendering a client-supplied figure in the
+    server's Chromium would let a crafted request read local files or reach
+    internal addresses (``layout.images`` sources, tile layers, ...).
+    """
     if not fig_json or not fig_json.get("data"):
         what = {"compare": "run the comparison", "sweep": "run a γ sweep"}.get(kind, "run a simulation")
         raise ParameterError(f"export: the {kind} plot is empty: {what} first")
+    if kind in ("traj", "lyap", "int"):
+        res = run_simulation(graph_from_store(store), rule_id, gamma, a, x0, t_end, tol)
+        return simulation_outputs(res)[kind]
+    if kind == "compare":
+        from .compare import compare_runs
+
+        results, _ = compare_runs(check_size(graph_from_store(store)), rules, gamma, x0, t_end, tol)
+        return F.compare_figure(results, mode=mode or "grid")
+    from .sweep import job_frame, paper_frame
+
+    if not isinstance(job, dict) or not job.get("rows"):
+        raise ParameterError("export: the sweep plot is empty: run a γ sweep first")
     try:
-        return go.Figure(fig_json)
-    except ValueError:
-        return go.Figure(fig_json, skip_invalid=True)
+        df = job_frame(job).astype(float)
+    except (TypeError, ValueError, KeyError):
+        raise ParameterError("export: the sweep's stored results are malformed") from None
+    name = str((job.get("graph") or {}).get("name") or "")
+    return F.sweep_figure(df, title=f"γ sweep of {job.get('rule')} on {name or 'the current graph'}",
+                          paper=paper_frame(name, str(job.get("rule"))))
 
 
 def composite_figure(store, rules, x0, gamma, a, mode, t_end, tol):
@@ -377,17 +398,20 @@ def register(app) -> None:
         State(ids.GAMMA_SLIDER, "value"), State(ids.A_INPUT, "value"),
         State(ids.COMPARE_RULES, "value"), State(ids.COMPARE_MODE, "value"),
         State(ids.T_END, "value"), State(ids.TOL, "value"),
+        State(ids.RULE, "value"), State(ids.SWEEP_STORE, "data"),
         prevent_initial_call=True,
     )
     def download_figure(_n, kind, fmt, width, height, scale, name, f_traj, f_lyap, f_int, f_cmp,
-                        f_sweep, store, x0, gamma, a, rules, mode, t_end, tol):
+                        f_sweep, store, x0, gamma, a, rules, mode, t_end, tol, rule_id, job):
         shown = dict(zip(PLOTS, (f_traj, f_lyap, f_int, f_cmp, f_sweep)))
         try:
             if kind not in _KINDS:
                 raise ParameterError(f"figure: choose one of {', '.join(_KINDS)}")
             figure_size(width, height, scale)          # fail fast, before any rendering
             fig = (composite_figure(store, rules, x0, gamma, a, mode, t_end, tol)
-                   if kind == "composite" else current_figure(kind, shown[kind]))
+                   if kind == "composite" else
+                   current_figure(kind, shown[kind], store, rule_id, x0, gamma, a, t_end, tol,
+                                  rules, mode, job))
             data = figure_file(fig, fmt, width, height, scale, name, kind)
         except ConsensusError as exc:
             return no_update, error(exc)

@@ -66,11 +66,12 @@ def shown():
     return {k: out[k].to_plotly_json() for k in ("traj", "lyap", "int")}, res
 
 
-def _figure(call, shown, kind, fmt, width=500, height=300, scale=2, compare=None, sweep=None):
+def _figure(call, shown, kind, fmt, width=500, height=300, scale=2, compare=None, sweep=None,
+            sweep_job=None):
     figs, _ = shown
     return call("export-fig-download.data", "export-fig-btn.n_clicks", 1, kind, fmt, width, height,
                 scale, "my fig", figs["traj"], figs["lyap"], figs["int"], compare or {}, sweep or {},
-                graph_to_store(example1()), X0, 0.9, "auto", RULES5, "grid", 20, 1e-4)
+                graph_to_store(example1()), X0, 0.9, "auto", RULES5, "grid", 20, 1e-4, "thm5", sweep_job)
 
 
 def _array(v) -> np.ndarray:
@@ -324,3 +325,19 @@ def test_scenario_from_query_is_the_package_decoder():
     s = Scenario(graph="example1", rule="thm5", gamma=0.9, x0=tuple(X0), t_end=20)
     assert scenario_from_query("?" + s.to_query()) == s
     assert restore_values(s)["x0_mode"] == "paper"
+
+
+def test_export_never_renders_the_browsers_figure(call, shown):
+    """A crafted figure (a local file as a layout image) is not what gets exported:
+    the plot is rebuilt on the server from the simulation inputs."""
+    figs, _ = shown
+    evil = dict(figs["traj"])
+    evil["layout"] = dict(evil["layout"], images=[{"source": "file:///etc/passwd", "x": 0, "y": 0,
+                                                    "sizex": 1, "sizey": 1, "xref": "paper",
+                                                    "yref": "paper"}])
+    evil["data"] = [dict(evil["data"][0], name="injected")]
+    data, _ = call("export-fig-download.data", "export-fig-btn.n_clicks", 1, "traj", "html", 500, 300,
+                   2, "x", evil, figs["lyap"], figs["int"], {}, {}, graph_to_store(example1()), X0,
+                   0.9, "auto", RULES5, "grid", 20, 1e-4, "thm5", None)
+    html = _bytes(data).decode()
+    assert "/etc/passwd" not in html and "injected" not in html and "agent 1" in html
