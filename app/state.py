@@ -54,10 +54,28 @@ def graph_to_store(graph: Graph) -> dict:
     return {"json": dumps_graph(ensure_positions(graph), "json"), "name": graph.name}
 
 
+#: The store's JSON text is a browser's copy, so it is checked like an upload; a graph
+#: within the dashboard's caps (200 agents, 2,000 links) takes ~100 kB.
+MAX_STORE_CHARS = 1_000_000
+
+
 def graph_from_store(data: dict) -> Graph:
-    """Inverse of :func:`graph_to_store` (raises ``ConsensusError`` on bad data)."""
-    g = load_graph(data["json"], filename="graph store", format="json")
-    return g.with_(name=data.get("name") or "")
+    """Inverse of :func:`graph_to_store` (raises ``ConsensusError`` on bad data).
+
+    The store lives in the browser, so what comes back is untrusted: it must be
+    well formed and within the dashboard's size caps before any work is done on it.
+    """
+    from consensus import GraphFormatError, LimitExceededError
+
+    from .compute import check_size
+
+    if not isinstance(data, dict) or not isinstance(data.get("json"), str):
+        raise GraphFormatError("graph store: malformed (no graph JSON)")
+    if len(data["json"]) > MAX_STORE_CHARS:
+        raise LimitExceededError(f"graph store: {len(data['json'])} characters is beyond the "
+                                 f"dashboard's cap of {MAX_STORE_CHARS}")
+    g = check_size(load_graph(data["json"], filename="graph store", format="json"))
+    return g.with_(name=str(data.get("name") or ""))
 
 
 def paper_x0(name: str, n_agents: int):

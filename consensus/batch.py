@@ -23,8 +23,10 @@ their constants (:meth:`Rule.prepare`), never edited.
 ``rule`` may also be a sequence of rules with one id, one per run (for
 example one ``gamma`` per run): a whole gamma sweep is then one batch.
 
-Continuous control has no events; it is not batched, and
-:func:`simulate_batch` runs it through the scalar :func:`consensus.simulate`.
+Continuous control has no events: :func:`simulate_batch` propagates all its
+runs together on one grid (``_continuous_batch``). A rule of a family with no
+batched form (a rule registered later, say) runs through the scalar
+:func:`consensus.simulate`, run by run (``_scalar_batch``).
 """
 
 from __future__ import annotations
@@ -202,9 +204,9 @@ class _Kernel:
             self.psi = psi[run_of_rule]
         elif self.family in ("periodic", "band"):
             # the fixed interval each rule's prepare validated and computed
-            self.scalar = np.array([st.scalar for st in states], dtype=float)[run_of_rule]
+            self.constant = np.array([st.constant for st in states], dtype=float)[run_of_rule]
         elif self.family == "dimarogonas":
-            self.norm_L = float(state.scalar)
+            self.norm_L = float(state.constant)
 
     # -- shared forms, as consensus.rules.base.block_forms
     def _forms(self, X, U, nu, floor):
@@ -281,7 +283,7 @@ class _Kernel:
             tau = np.where(settled, np.inf, tau)
             return g * np.min(tau, axis=1)
         if fam in ("periodic", "band"):
-            return self.scalar[cols].copy()
+            return self.constant[cols].copy()
         if fam == "dimarogonas":
             settled_all = self.blocks.settled(X - nu[:, None], floor).all(axis=1)
             sig = self.gamma[cols]
@@ -387,7 +389,7 @@ def simulate_batch(
     >>> b.status.tolist(), round(float(b.consensus_value[0]), 4)
     (['converged', 'converged'], 1.6304)
     """
-    from .simulate import _positive, check_x0, simulate
+    from .simulate import check_run_params, check_x0, simulate
 
     if not isinstance(graph, Graph):
         raise ParameterError(f"graph: expected a consensus Graph, got {type(graph).__name__}")
@@ -401,13 +403,8 @@ def simulate_batch(
         check_x0(row, m)
     R = len(X0)
     rules = _as_rules(rule, R, rule_params)
-    t_end = _positive("t_end", t_end)
-    tol = _positive("tol", tol)
-    if margin < 0 or not np.isfinite(margin):
-        raise ParameterError(f"margin: must be >= 0, got {margin!r}")
-    if int(max_events) < 1:
-        raise ParameterError(f"max_events: must be >= 1, got {max_events!r}")
-    max_events = int(max_events)
+    t_end, tol, margin, max_events, zeno_patience, max_wall_time = check_run_params(
+        t_end, tol, margin, max_events, zeno_patience, max_wall_time)
     start = time.perf_counter()
     # distinct rule objects, each prepared once (validation and constants)
     uniq, run_of_rule, seen = [], np.empty(R, dtype=int), {}
@@ -588,7 +585,8 @@ def _continuous_batch(graph, rules, X0, start, keep_final, t_end, tol, margin):
     nu = X0 @ d.xi if d.has_spanning_tree else np.full(len(X0), np.nan)
     T1 = continuous_T1(graph.laplacian, X0, nu, tol, t_end)
     reached = np.isfinite(T1)
-    t_final = np.where(reached, np.minimum(t_end, T1 + margin), t_end)
+    # as the scalar path: stop at T1 (+ margin), never at exactly 0
+    t_final = np.where(reached, np.maximum(np.minimum(t_end, T1 + margin), 1e-12), t_end)
     x_final = None
     if keep_final:
         from .simulate import _expm_apply
@@ -602,7 +600,7 @@ def _continuous_batch(graph, rules, X0, start, keep_final, t_end, tol, margin):
 
 
 def _scalar_batch(graph, rules, X0, start, keep_final, simulate, kwargs):
-    """Rules without events (continuous control): the scalar engine, run by run."""
+    """Rules of a family with no batched form: the scalar engine, run by run."""
     res = [simulate(graph, r, x0, **kwargs) for r, x0 in zip(rules, X0)]
     ms = [r.metrics for r in res]
     return BatchResult(

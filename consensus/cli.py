@@ -17,11 +17,6 @@ from .rules import make_rule
 
 __all__ = ["main", "parse_graph_spec", "parse_vector"]
 
-_GENERATORS = {
-    "ring": "directed_ring", "star": "star", "tree": "random_spanning_tree_digraph",
-    "scc": "random_strongly_connected", "sym": "random_symmetric", "path": "path_graph",
-    "complete": "complete_graph",
-}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -37,16 +32,16 @@ def parse_graph_spec(spec: str):
     if spec in presets.PRESETS:
         return presets.preset(spec)
     head, _, rest = spec.partition(":")
-    if head in _GENERATORS and rest:
+    if head in presets.GENERATORS and rest:
         parts = rest.split(":")
         try:
             args = [int(p) for p in parts]
         except ValueError:
             raise ParameterError(f"--graph: generator arguments must be integers, got {rest!r}") from None
-        fn = getattr(presets, _GENERATORS[head])
+        fn = presets.GENERATORS[head]
         if len(args) == 1:
             return fn(args[0])
-        if len(args) == 2 and head in ("tree", "scc", "sym"):
+        if len(args) == 2 and head in presets.SEEDED:
             return fn(args[0], seed=args[1])
         raise ParameterError(f"--graph: {head} takes N or N:SEED")
     return read_graph(spec)

@@ -351,9 +351,15 @@ class Diagnostics:
     def mus(self) -> np.ndarray:
         """Eigenvalues of ``U = Xi - xi xi^T`` (root SCC)."""
         xi = self.root_block.xi
-        if len(xi) > 3000:
-            # U is diagonal plus rank one; its largest eigenvalues suffice.
-            return np.array([0.0, float(np.max(xi))])
+        n = len(xi)
+        if n > 3000:
+            # U = diag(xi) - xi xi^T applied matrix-free; only mu_m is needed by the paper,
+            # so mu_2 is left out (NaN) at this size.
+            import scipy.sparse.linalg as spla
+
+            op = spla.LinearOperator((n, n), matvec=lambda v: xi * v - xi * (xi @ v), dtype=float)
+            mu_m = float(spla.eigsh(op, k=1, which="LA", return_eigenvectors=False, tol=1e-10)[0])
+            return np.array([0.0, np.nan, mu_m])
         return sym_eigvals(np.diag(xi) - np.outer(xi, xi))
 
     @property
@@ -439,7 +445,7 @@ class Diagnostics:
                 "lambda_m": self.lambda_m,
                 "beta2": self.beta2,
                 "beta_m": self.beta_m,
-                "mu2": float(self.mus[1]) if len(self.mus) > 1 else None,
+                "mu2": float(self.mus[1]) if len(self.mus) > 1 and np.isfinite(self.mus[1]) else None,
                 "mu_m": self.mu_m,
                 "norm_L": self.norm_L,
                 "a_default": self.a_default,

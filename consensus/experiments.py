@@ -51,8 +51,12 @@ class MonteCarloResult:
 
     @property
     def mean(self) -> dict:
+        """Means over the runs; NaN cells (e.g. ``T1`` of a run that never converged) are
+        left out, and ``n_converged`` says how many runs reached the tolerance."""
         cols = ["min_interval", "n_events", "T1", "mean_interval", "max_interval"]
-        return {c: float(self.runs[c].mean()) for c in cols}
+        out = {c: float(self.runs[c].mean()) for c in cols}
+        out["n_converged"] = int((self.runs["status"] == "converged").sum())
+        return out
 
     def to_pandas(self) -> pd.DataFrame:
         return self.runs.copy()
@@ -162,9 +166,12 @@ def gamma_sweep(graph: Graph, rule: str, gammas=GAMMAS, runs: int = 50, seed=0,
     out = []
     for k, g in enumerate(gammas):
         part = df.iloc[k * n:(k + 1) * n]
-        row = {"gamma": g, "tau0": d.tau0(g, params.get("a"))}
+        a = params.get("a")
+        a_root = None if a is None else float(np.atleast_1d(a)[-1])  # tau0 is the root SCC's bound
+        row = {"gamma": g, "tau0": d.tau0(g, a_root)}
         row.update({c: float(part[c].mean()) for c in ("min_interval", "n_events", "T1")})
         row["min_interval_min"] = float(part["min_interval"].min())
+        row["n_converged"] = int((part["status"] == "converged").sum())
         out.append(row)
     return pd.DataFrame(out)
 

@@ -138,6 +138,8 @@ def load_graph(data: bytes | str, filename: str | None = None, format: str | Non
         raise type(exc)(msg) from None
     except RecursionError:
         raise GraphFormatError(f"{where}: nesting is too deep") from None
+    except (TypeError, AttributeError, KeyError) as exc:  # a structure of the wrong shape
+        raise GraphFormatError(f"{where}: malformed graph ({type(exc).__name__}: {exc})") from None
 
 
 # ---------------------------------------------------------------- CSV
@@ -335,6 +337,8 @@ def _read_json(text, where, kind):
             except (TypeError, ValueError):
                 raise GraphFormatError(f"{where}: {key!r} has cells that are not numbers") from None
             labels = data.get("labels") or ()
+            if not isinstance(labels, (list, tuple)) or not all(isinstance(v, (str, int)) for v in labels):
+                raise GraphFormatError(f"{where}: 'labels' must be a list of strings")
             g = _from_matrix(arr, where, kind or key)
             return g.with_(labels=labels) if labels else g
     if "nodes" not in data:
@@ -343,12 +347,16 @@ def _read_json(text, where, kind):
     nodes, links = data.get("nodes"), data.get(edges_key, [])
     if not isinstance(nodes, list) or not isinstance(links, list):
         raise GraphFormatError(f"{where}: 'nodes' and '{edges_key}' must be lists")
-    ids = {n.get("id") if isinstance(n, dict) else None for n in nodes}
+    for k, node in enumerate(nodes):
+        if not isinstance(node, dict) or not isinstance(node.get("id"), (str, int, float)) \
+                or isinstance(node.get("id"), bool):
+            raise GraphFormatError(f"{where}: nodes[{k}] needs an 'id' that is a string or a number")
+    ids = {n["id"] for n in nodes}
     for k, link in enumerate(links):
         if not isinstance(link, dict):
             raise GraphFormatError(f"{where}: {edges_key}[{k}] is not an object")
         for end in ("source", "target"):
-            if link.get(end) not in ids:
+            if not isinstance(link.get(end), (str, int, float)) or link.get(end) not in ids:
                 raise GraphFormatError(f"{where}: {edges_key}[{k}]: unknown node id {link.get(end)!r}")
     try:
         g = nx.node_link_graph(data, directed=bool(data.get("directed", True)),

@@ -13,7 +13,7 @@ from .errors import GraphError, ParameterError
 from .graph import Graph
 
 __all__ = [
-    "example1", "example2", "EXAMPLE1_X0", "EXAMPLE2_X0", "PRESETS", "preset",
+    "example1", "example2", "EXAMPLE1_X0", "EXAMPLE2_X0", "PRESETS", "GENERATORS", "SEEDED", "preset",
     "directed_ring", "star", "random_spanning_tree_digraph",
     "random_strongly_connected", "random_symmetric", "path_graph", "complete_graph",
 ]
@@ -203,6 +203,13 @@ def complete_graph(n: int = 5, weight: float = 1.0) -> Graph:
 
 #: Name -> zero-argument factory of the built-in graphs.
 PRESETS = {"example1": example1, "example2": example2}
+
+#: Short name -> generator, as written in a graph spec ``NAME:N[:SEED]`` (CLI, scenarios,
+#: the dashboard); ``SEEDED`` take a seed.
+GENERATORS = {"ring": directed_ring, "star": star, "tree": random_spanning_tree_digraph,
+              "scc": random_strongly_connected, "sym": random_symmetric, "path": path_graph,
+              "complete": complete_graph}
+SEEDED = frozenset({"tree", "scc", "sym"})
 
 
 def preset(name: str) -> Graph:

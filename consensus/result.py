@@ -16,6 +16,8 @@ import scipy.sparse as sp
 from scipy.linalg import expm
 from scipy.sparse.linalg import expm_multiply
 
+from .errors import ParameterError
+
 __all__ = ["SimulationResult", "Metrics", "STATUSES"]
 
 #: Why a run stopped.
@@ -139,12 +141,12 @@ class SimulationResult:
         """Exact ``x(t)`` of the recorded agents, shape ``(len(t), n_recorded)``."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         if np.any((t < 0) | (t > self.t_final * (1 + 1e-12))):
-            raise ValueError(f"t: must lie in [0, {self.t_final:g}]")
+            raise ParameterError(f"t: must lie in [0, {self.t_final:g}]")
         if self.is_continuous:
             out = continuous_states(self.graph.laplacian, np.asarray(self.x0, dtype=float), t)
             return out[:, self.recorded_agents]
         if not self.exact_record:
-            raise ValueError("state_at: the run recorded only every n-th event; "
+            raise ParameterError("state_at: the run recorded only every n-th event; "
                              "rerun with record_every=1 for the exact trajectory")
         return np.column_stack([np.interp(t, self.times, self.states[:, j])
                                 for j in range(self.states.shape[1])])
@@ -156,7 +158,7 @@ class SimulationResult:
         paper's ``V`` of eq. (V). ``t`` defaults to the recorded times.
         """
         if len(self.recorded_agents) != self.graph.n_agents:
-            raise ValueError("lyapunov: needs every agent recorded")
+            raise ParameterError("lyapunov: needs every agent recorded")
         t = self.times if t is None else np.atleast_1d(np.asarray(t, dtype=float))
         x = self.state_at(t) if (t is not self.times) else self.states
         d = self.graph.diagnostics

@@ -71,7 +71,8 @@ def first_crossing(A, B, C):
 def first_entry(A, B, C):
     """Smallest ``s >= 0`` where ``A s^2 + B s + C <= 0``; ``inf`` if never.
 
-    Used for ``T1``: the first time ``||x(t) - nu 1||^2 - tol^2`` reaches 0.
+    (The simulator finds ``T1`` around the closest point instead, which loses no
+    digits to ``||e||^2 - tol^2``; this general form is kept for other conditions.)
 
     >>> float(first_entry(1.0, -4.0, 3.0))   # (s-1)(s-3): enters at 1
     1.0

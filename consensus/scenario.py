@@ -33,11 +33,10 @@ _KEYS = ("graph", "rule", "gamma", "a", "x0", "seed", "t_end", "tol")
 
 
 def _is_builtin_spec(spec: str) -> bool:
-    from .cli import _GENERATORS
-    from .presets import PRESETS
+    from .presets import GENERATORS, PRESETS
 
     head, _, rest = spec.partition(":")
-    return spec in PRESETS or (head in _GENERATORS and bool(rest))
+    return spec in PRESETS or (head in GENERATORS and bool(rest))
 
 
 def _graph_payload(graph) -> dict:
@@ -85,13 +84,26 @@ class Scenario:
             object.__setattr__(self, "x0", x0)
         if self.seed is not None:
             try:
-                object.__setattr__(self, "seed", int(self.seed))
+                seed = int(self.seed)
             except (TypeError, ValueError):
                 raise ParameterError(f"scenario seed: must be an integer, got {self.seed!r}") from None
+            if seed < 0:
+                raise ParameterError(f"scenario seed: must be >= 0, got {seed}")
+            object.__setattr__(self, "seed", seed)
         if isinstance(self.a, list):
-            object.__setattr__(self, "a", tuple(float(v) for v in self.a))
-        object.__setattr__(self, "t_end", float(self.t_end))
-        object.__setattr__(self, "tol", float(self.tol))
+            try:
+                object.__setattr__(self, "a", tuple(float(v) for v in self.a))
+            except (TypeError, ValueError):
+                raise ParameterError("scenario a: values must be numbers") from None
+        for key in ("t_end", "tol"):
+            value = getattr(self, key)
+            try:
+                v = float(value)
+            except (TypeError, ValueError):
+                raise ParameterError(f"scenario {key}: must be a number, got {value!r}") from None
+            if not (v > 0 and np.isfinite(v)):
+                raise ParameterError(f"scenario {key}: must be positive and finite, got {value!r}")
+            object.__setattr__(self, key, v)
 
     # ------------------------------------------------------------ building
     @classmethod

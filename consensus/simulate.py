@@ -72,6 +72,34 @@ def _positive(name, v, allow_inf=False):
     return f
 
 
+def check_run_params(t_end, tol, margin, max_events, zeno_patience, max_wall_time):
+    """Validate the stop parameters shared by :func:`simulate` and ``simulate_batch``.
+
+    Returns ``(t_end, tol, margin, max_events, zeno_patience, max_wall_time)`` as numbers.
+    """
+    t_end = _positive("t_end", t_end)
+    tol = _positive("tol", tol)
+    try:
+        margin = float(margin)
+    except (TypeError, ValueError):
+        raise ParameterError(f"margin: must be a number >= 0, got {margin!r}") from None
+    if margin < 0 or not np.isfinite(margin):
+        raise ParameterError(f"margin: must be >= 0, got {margin!r}")
+    max_events = _count("max_events", max_events)
+    zeno_patience = _count("zeno_patience", zeno_patience)
+    if max_wall_time is not None:
+        max_wall_time = _positive("max_wall_time", max_wall_time)
+    return t_end, tol, margin, max_events, zeno_patience, max_wall_time
+
+
+def _count(name, v, minimum=1):
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer, float)) or v != int(v):
+        raise ParameterError(f"{name}: must be an integer >= {minimum}, got {v!r}")
+    if int(v) < minimum:
+        raise ParameterError(f"{name}: must be >= {minimum}, got {v!r}")
+    return int(v)
+
+
 def simulate(
     graph: Graph,
     rule: Rule | str,
@@ -139,17 +167,17 @@ def simulate(
         raise ParameterError(f"{next(iter(rule_params))}: give parameters to the rule object, not to simulate()")
     m = graph.n_agents
     x0 = random_x0(m, seed) if x0 is None else check_x0(x0, m)
-    t_end = _positive("t_end", t_end)
-    tol = _positive("tol", tol)
-    if margin < 0 or not np.isfinite(margin):
-        raise ParameterError(f"margin: must be >= 0, got {margin!r}")
-    if int(max_events) < 1:
-        raise ParameterError(f"max_events: must be >= 1, got {max_events!r}")
-    if int(record_every) < 1:
-        raise ParameterError(f"record_every: must be >= 1, got {record_every!r}")
-    agents = np.arange(m) if record_agents is None else np.asarray(record_agents, dtype=int)
-    if agents.ndim != 1 or np.any((agents < 0) | (agents >= m)):
-        raise ParameterError(f"record_agents: indices must lie in 0..{m - 1}")
+    t_end, tol, margin, max_events, zeno_patience, max_wall_time = check_run_params(
+        t_end, tol, margin, max_events, zeno_patience, max_wall_time)
+    record_every = _count("record_every", record_every)
+    continuous_samples = _count("continuous_samples", continuous_samples, minimum=2)
+    if record_agents is None:
+        agents = np.arange(m)
+    else:
+        raw = np.asarray(record_agents)
+        if raw.ndim != 1 or raw.dtype.kind not in "iu" or np.any((raw < 0) | (raw >= m)):
+            raise ParameterError(f"record_agents: a list of integer indices in 0..{m - 1}")
+        agents = raw.astype(int)
     state = rule.prepare(graph, x0)
     extras = {"a": _a_values(rule, state)}
     start = time.perf_counter()
@@ -216,7 +244,7 @@ def simulate(
         if len(events) >= max_events:
             status, t_fin, x_fin = "max_events", t, x
             break
-        if max_wall_time is not None and (len(events) & 63) == 0 and \
+        if max_wall_time is not None and (len(events) & 15) == 0 and \
                 time.perf_counter() - start > max_wall_time:
             status, t_fin, x_fin = "budget", t, x
             break
@@ -333,13 +361,19 @@ def continuous_T1(lap, X0, nu, tol, t_end, samples: int = 4001) -> np.ndarray:
             out[r] = 0.0
         elif j > 0:
             x0, target = X0[r], nu[r]
-            out[r] = brentq(lambda t: float(np.linalg.norm(_expm_apply(lap, t, x0) - target)) - tol,
-                            grid[j - 1], grid[j], xtol=1e-14, rtol=4 * np.finfo(float).eps)
+
+            def gap(t, x0=x0, target=target):
+                return float(np.linalg.norm(_expm_apply(lap, t, x0) - target)) - tol
+
+            try:
+                out[r] = brentq(gap, grid[j - 1], grid[j], xtol=1e-14, rtol=4 * np.finfo(float).eps)
+            except ValueError:  # the sample sits on the tolerance to round-off: take it
+                out[r] = grid[j]
     return out
 
 
 def _expm_apply(lap, t, x0):
-    """``expm(L t) x0``: dense ``scipy.linalg.expm`` for small graphs, else expm_multiply."""
+    """``expm(L t) x0``: dense ``scipy.linalg.expm`` for a dense ``L``, else expm_multiply."""
     if sp.issparse(lap):
         return expm_multiply(lap * t, x0)
     return expm(lap * t) @ x0

@@ -144,3 +144,24 @@ def test_monte_carlo_uses_the_batch_and_keeps_its_table():
         m = simulate(g, "thm8", x0, gamma=0.9).metrics
         assert mc.runs["n_events"][i] == m.n_events
         assert mc.runs["T1"][i] == pytest.approx(m.T1, rel=1e-6)
+
+
+def test_a_rule_without_a_batched_form_runs_through_the_scalar_engine():
+    """A rule registered later (its family unknown to the batch kernels) still works in
+    simulate_batch and monte_carlo, run by run, with the scalar engine's results."""
+    from dataclasses import dataclass
+    from typing import ClassVar
+
+    from consensus.rules.simple import Theorem6
+
+    @dataclass(frozen=True)
+    class Custom(Theorem6):
+        family: ClassVar[str] = "custom"
+
+    g = example1()
+    rule = Custom(gamma=0.7)
+    assert not is_batched(rule)
+    X0 = initial_states(4, 3, seed=5)
+    batch = simulate_batch(g, rule, X0)
+    for i, x0 in enumerate(X0):
+        _assert_same(batch, i, simulate(g, make_rule("thm6", gamma=0.7), x0), 1e-12)

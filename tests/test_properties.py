@@ -68,3 +68,23 @@ def test_simulator_never_raises_hangs_or_returns_nonfinite_times(case, rule_id, 
     assert res.status in STATUSES
     assert np.all(np.isfinite(res.event_times)) and np.all(np.diff(res.event_times) >= 0)
     assert np.all(np.isfinite(res.x_final)) and res.t_final <= 20.0 + 1e-9
+
+
+_json_value = st.recursive(
+    st.none() | st.booleans() | st.integers(-3, 9) | st.text(max_size=3) | st.floats(allow_nan=True),
+    lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.sampled_from(
+        ["nodes", "links", "edges", "id", "source", "target", "weight", "adjacency", "labels",
+         "directed"]), inner, max_size=4),
+    max_leaves=12)
+
+
+@FAST
+@given(doc=st.dictionaries(st.sampled_from(["nodes", "links", "adjacency", "labels", "directed"]),
+                           _json_value, max_size=4))
+def test_json_shaped_input_gives_a_graph_or_our_error(doc):
+    import json
+
+    try:
+        load_graph(json.dumps(doc), filename="g.json")
+    except ConsensusError:
+        pass

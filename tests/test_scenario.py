@@ -73,3 +73,13 @@ def test_positions_travel_with_a_custom_graph():
     g = example2()
     h = Scenario.from_query(Scenario.from_graph(g, rule="thm8").to_query()).build_graph()
     assert h.positions == {k: tuple(v) for k, v in g.positions.items()}
+
+
+@pytest.mark.parametrize("data, fragment", [
+    ({"rule": "thm5", "t_end": "abc"}, "t_end"), ({"rule": "thm5", "t_end": None}, "t_end"),
+    ({"rule": "thm5", "tol": [1]}, "tol"), ({"rule": "thm5", "tol": -1}, "tol"),
+    ({"rule": "thm5", "seed": -1}, "seed"), ({"rule": "thm5", "a": ["x"]}, "a"),
+])
+def test_malformed_scenario_values_are_our_errors(data, fragment):
+    with pytest.raises(ParameterError, match=fragment):
+        Scenario.from_dict(data)

@@ -189,3 +189,23 @@ def test_symmetric_cor5_band_interval():
     al = g.diagnostics.alphas
     res = simulate(g, "cor5", seed=2, gamma=0.95)
     assert np.allclose(np.diff(res.event_times), (1 + 0.95) / al[-1])
+
+
+@pytest.mark.parametrize("kwargs, fragment", [
+    (dict(margin="x"), "margin"), (dict(max_events="abc"), "max_events"),
+    (dict(max_events=2.5), "max_events"), (dict(zeno_patience=0), "zeno_patience"),
+    (dict(max_wall_time=-1), "max_wall_time"), (dict(record_every=2.5), "record_every"),
+    (dict(record_agents=[0.7]), "record_agents"), (dict(continuous_samples=0), "continuous_samples"),
+])
+def test_every_run_parameter_is_validated(kwargs, fragment):
+    with pytest.raises(ParameterError, match=fragment):
+        simulate(example1(), "thm5", EXAMPLE1_X0, **kwargs)
+
+
+def test_single_agent_symmetric_rules_are_refused_not_crashing():
+    from consensus import RuleNotApplicableError
+
+    g = Graph.from_adjacency([[0.0]])
+    for rid in ("cor4", "cor5", "dimarogonas"):
+        with pytest.raises(RuleNotApplicableError, match="single agent"):
+            simulate(g, rid, [1.0])

@@ -25,7 +25,7 @@ from dash import Input, Output, Patch, State, ctx, dcc, no_update
 from consensus import RULES, ConsensusError, ParameterError
 from consensus import figures as F
 from consensus.io import dumps_graph
-from consensus.presets import PRESETS, preset
+from consensus.presets import GENERATORS, PRESETS, preset
 from consensus.scenario import MAX_SCENARIO_BYTES, Scenario
 
 from .. import ids
@@ -49,7 +49,7 @@ MAX_LINKS = MAX_EDGES
 PLOTS = MappingProxyType({"traj": ids.FIG_TRAJ, "lyap": ids.FIG_LYAP, "int": ids.FIG_INT,
          "compare": ids.FIG_COMPARE, "sweep": ids.FIG_SWEEP})
 _KINDS = tuple(k for k, _ in FIGURE_CHOICES)
-_SPEC = re.compile(r"^(ring|star|tree|scc|sym|path|complete):(\d{1,4})(?::(\d{1,9}))?$")
+_SPEC = re.compile(r"^(" + "|".join(GENERATORS) + r"):(\d{1,4})(?::(\d{1,9}))?$")
 _MIME = MappingProxyType({"png": "image/png", "svg": "image/svg+xml", "pdf": "application/pdf", "html": "text/html"})
 
 
@@ -156,9 +156,6 @@ def figure_file(fig, fmt: str, width, height, scale, name: str, kind: str) -> di
 def events_file(res, name) -> dict:
     """Event times and states of one run (``SimulationResult.to_dataframe``), as CSV."""
     df = res.to_dataframe()
-    if not res.is_continuous:
-        # exact membership: to_dataframe's 15-digit rounding misses some instants (package bug)
-        df["kind"] = np.where(np.isin(df["t"].to_numpy(), np.asarray(res.event_times)), "event", "final")
     text = df.to_csv(index=False)
     return dcc.send_string(text, f"{safe_stem(name)}-events.csv", type="text/csv")
 

@@ -50,7 +50,10 @@ class BandRule(Rule):
 
     def __post_init__(self):
         super().__post_init__()
-        p = float(self.position)
+        try:
+            p = float(self.position)
+        except (TypeError, ValueError):
+            raise ParameterError(f"position: must be a number in [0, 1], got {self.position!r}") from None
         if not 0.0 <= p <= 1.0:
             raise ParameterError(f"position: must lie in [0, 1] (0 = lower end of the band), got {p:g}")
         object.__setattr__(self, "position", p)
@@ -64,7 +67,7 @@ class BandRule(Rule):
                 f"= {gmin:.6g} on this graph (so that the band is not empty), got {self.gamma:g}"
             )
         lo, hi = band(d, self.gamma)
-        return base_state(graph, d, x0, scalar=lo + self.position * (hi - lo))
+        return base_state(graph, d, x0, constant=lo + self.position * (hi - lo))
 
     def next_interval(self, x, u, state):
-        return state.scalar
+        return state.constant

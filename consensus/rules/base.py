@@ -72,8 +72,18 @@ class RuleState:
         Block-diagonal part of ``L``: ``L_ij`` when i and j share an SCC.
     floor : float
         Disagreement below this (absolute) is round-off; such an SCC imposes no trigger.
+    n_blocks : int
+        Number ``K`` of SCCs.
+    active_blocks : ndarray of bool
+        SCCs that can disagree at all (not a lone agent with no input).
     params : ndarray
         Per-SCC rule constants (``psi^k`` for the error-norm rule, ...).
+    constant : float
+        One rule constant: the period (Theorem 9), the band interval
+        (Corollary 5) or ``||L||`` (Dimarogonas et al.).
+    by_block, block_starts : ndarray of int
+        Agents grouped SCC by SCC (PF order) and where each group starts, for
+        one-call per-SCC reductions.
     """
 
     graph: object
@@ -86,7 +96,7 @@ class RuleState:
     n_blocks: int
     active_blocks: np.ndarray
     params: np.ndarray | None = None
-    scalar: float = float("nan")
+    constant: float = float("nan")
     by_block: np.ndarray | None = None
     block_starts: np.ndarray | None = None
 
@@ -138,6 +148,8 @@ class Rule(ABC):
         if req == GraphClass.ANY:
             return None
         if req == GraphClass.SYMMETRIC:
+            if d.graph.n_agents < 2:
+                return "the graph has a single agent (no spectrum to build the rule on)"
             if not d.is_symmetric:
                 return "the graph is not symmetric"
             if not d.strongly_connected:
@@ -199,7 +211,7 @@ class Rule(ABC):
         }
 
 
-def base_state(graph, d, x0, params=None, scalar=float("nan")) -> RuleState:
+def base_state(graph, d, x0, params=None, constant=float("nan")) -> RuleState:
     """The PF-block bookkeeping every per-SCC rule shares."""
     m = graph.n_agents
     block_of = np.empty(m, dtype=int)
@@ -221,7 +233,7 @@ def base_state(graph, d, x0, params=None, scalar=float("nan")) -> RuleState:
     by_block = np.concatenate([b.agents for b in d.blocks])  # PF order: blocks contiguous
     starts = np.cumsum([0] + [b.size for b in d.blocks[:-1]])
     return RuleState(graph, d, nu, block_of, xi_local, L_block, floor, len(d.blocks),
-                     active, params, scalar, by_block, starts)
+                     active, params, constant, by_block, starts)
 
 
 def block_forms(state: RuleState, x: np.ndarray, u: np.ndarray):
@@ -229,7 +241,7 @@ def block_forms(state: RuleState, x: np.ndarray, u: np.ndarray):
 
     With ``e = x - nu 1`` and ``G^k = Xi^k L^{k,k}`` (so ``v^T Q^k v = v^T G^k v``):
     returns ``uu = ||u^k||^2``, ``uQu``, ``uQe``, ``eQe``, ``eGu = e^T G^k u`` and
-    the mask of SCCs settled below the round-off floor.
+    the mask of SCCs settled below the round-off floor (six arrays, one entry per SCC).
     """
     e = x - state.nu
     Le = state.L_block @ e
@@ -241,4 +253,4 @@ def block_forms(state: RuleState, x: np.ndarray, u: np.ndarray):
     eGu = bs(e * xi * Lu)
     uGe = bs(u * xi * Le)
     uu = bs(u * u)
-    return uu, uQu, 0.5 * (eGu + uGe), eQe, eGu, state.settled(e), e, Le
+    return uu, uQu, 0.5 * (eGu + uGe), eQe, eGu, state.settled(e)

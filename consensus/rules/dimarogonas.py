@@ -44,14 +44,14 @@ class DimarogonasRule(Rule):
     condition_tex: ClassVar[str] = r"\|x(t_i)-x(t)\| \le \sigma\,\frac{\|L x(t)\|}{\|L\|}"
 
     def _prepare(self, graph, d, x0):
-        return base_state(graph, d, x0, scalar=d.norm_L)
+        return base_state(graph, d, x0, constant=d.norm_L)
 
     def next_interval(self, x, u, state):
         if state.settled(x - state.nu).all():
             return float("inf")
         from .monitor import quadratic_through
 
-        lap, nl, sig = state.graph.laplacian, state.scalar, self.gamma
+        lap, nl, sig = state.graph.laplacian, state.constant, self.gamma
         h = 1.0 / max(state.diagnostics.max_in_degree, 1e-300)
         p = []
         for s in (0.0, h, 2 * h):
@@ -77,7 +77,7 @@ class DimarogonasSelfTriggered(DimarogonasRule):
             return float("inf")
         Lu = state.graph.laplacian @ u
         uu, uLu, LuLu = float(u @ u), float(u @ Lu), float(Lu @ Lu)
-        s2, nl2 = self.gamma ** 2, state.scalar ** 2
+        s2, nl2 = self.gamma ** 2, state.constant ** 2
         den = uu * nl2 - s2 * LuLu
         delta = 4 * s2 * s2 * uLu * uLu + 4 * s2 * uu * den
         if den <= 0:

@@ -105,7 +105,7 @@ class ErrorNormRule(Rule):
             coeffs = monitored_interval(_violation, x, u, state)
             settled = state.settled(x - state.nu)
         else:
-            uu, uQu, uQe, eQe, _, settled, _, _ = block_forms(state, x, u)
+            uu, uQu, uQe, eQe, _, settled = block_forms(state, x, u)
             psi = state.params
             coeffs = (uu + psi * uQu, 2.0 * psi * uQe, psi * eQe)
         return min_first_crossing(*coeffs, skip=settled)

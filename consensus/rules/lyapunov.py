@@ -49,7 +49,7 @@ class LyapunovRule(Rule):
             coeffs = monitored_interval(self._violation, x, u, state)
             settled = state.settled(x - state.nu)
         else:
-            _, uQu, uQe, eQe, eGu, settled, _, _ = block_forms(state, x, u)
+            _, uQu, uQe, eQe, eGu, settled = block_forms(state, x, u)
             # rows: the two signs of the absolute value
             coeffs = (np.vstack([(g - 1.0) * uQu, (g + 1.0) * uQu]),
                       np.vstack([-eGu + 2 * g * uQe, eGu + 2 * g * uQe]),

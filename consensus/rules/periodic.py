@@ -37,7 +37,10 @@ class PeriodicRule(Rule):
     def __post_init__(self):
         super().__post_init__()
         if self.period is not None:
-            p = float(self.period)
+            try:
+                p = float(self.period)
+            except (TypeError, ValueError):
+                raise ParameterError(f"period: must be a positive number, got {self.period!r}") from None
             if not np.isfinite(p) or p <= 0:
                 raise ParameterError(f"period: must be a positive number, got {self.period!r}")
             object.__setattr__(self, "period", p)
@@ -50,7 +53,7 @@ class PeriodicRule(Rule):
                 f"period: {period:g} exceeds the bound of Theorem 9, "
                 f"gamma / max_i(-L_ii) = {bound:.6g}"
             )
-        return base_state(graph, d, x0, scalar=period)
+        return base_state(graph, d, x0, constant=period)
 
     def next_interval(self, x, u, state):
-        return state.scalar
+        return state.constant

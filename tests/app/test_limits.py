@@ -142,3 +142,23 @@ def test_sweep_rejects_graph_beyond_cap():
                            labels=[str(i) for i in range(MAX_NODES + 1)])
     with pytest.raises(LimitExceededError):
         sweep.new_job(graph_to_store(big), "thm5", 0.5, 0.9, 3, 10, 0)
+
+
+@pytest.mark.parametrize("data", [None, {}, {"json": 5}, {"json": "x" * 1_000_001}])
+def test_a_forged_graph_store_is_refused_before_any_work(data):
+    from consensus import ConsensusError
+
+    from app.state import graph_from_store
+
+    with pytest.raises(ConsensusError):
+        graph_from_store(data)
+
+
+def test_an_oversized_graph_in_the_store_hits_the_dashboard_cap():
+    from consensus import LimitExceededError
+    from consensus.presets import directed_ring
+
+    from app.state import graph_from_store, graph_to_store
+
+    with pytest.raises(LimitExceededError, match="dashboard's cap"):
+        graph_from_store(graph_to_store(directed_ring(250)))
