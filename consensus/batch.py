@@ -43,6 +43,7 @@ from .graph import Graph
 from .roots import first_crossing
 from .rules import Rule, make_rule
 from .rules.base import DISAGREEMENT_FLOOR
+from .rules import dimarogonas, error_norm, lyapunov
 from .rules.monitor import quadratic_through
 
 __all__ = ["simulate_batch", "BatchResult", "BATCHED_FAMILIES", "is_batched"]
@@ -249,8 +250,7 @@ class _Kernel:
                 settled = self.blocks.settled(X - nu[:, None], floor)
             else:
                 uu, uQu, uQe, eQe, _, settled = self._forms(X, U, nu, floor)
-                psi = self.psi[cols]
-                A, B, C = uu + psi * uQu, 2.0 * psi * uQe, psi * eQe
+                A, B, C = error_norm.quadratic(uu, uQu, uQe, eQe, self.psi[cols])
             return _min_crossing(A, B, C, settled)
         if fam == "lyapunov":
             g = self.gamma[cols][:, None]
@@ -259,9 +259,7 @@ class _Kernel:
                 settled = self.blocks.settled(X - nu[:, None], floor)
             else:
                 _, uQu, uQe, eQe, eGu, settled = self._forms(X, U, nu, floor)
-                A = np.stack([(g - 1.0) * uQu, (g + 1.0) * uQu], axis=1)
-                B = np.stack([-eGu + 2 * g * uQe, eGu + 2 * g * uQe], axis=1)
-                C = np.stack([g * eQe, g * eQe], axis=1)
+                A, B, C = lyapunov.quadratics(uQu, uQe, eQe, eGu, g, axis=1)
             return _min_crossing(A, B, C, np.broadcast_to(settled[:, None, :], A.shape))
         if fam == "simple":
             e = X - nu[:, None]
@@ -299,13 +297,8 @@ class _Kernel:
                 tau = first_crossing(*quadratic_through(*p, h))
             else:
                 Lu = _times(self.lap, U)
-                uu, uLu, LuLu = _rowdot(U, U), _rowdot(U, Lu), _rowdot(Lu, Lu)
-                s2, nl2 = sig ** 2, nl ** 2
-                den = uu * nl2 - s2 * LuLu
-                delta = 4 * s2 * s2 * uLu * uLu + 4 * s2 * uu * den
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    closed = (2 * s2 * uLu + np.sqrt(delta)) / (2 * den)
-                tau = np.where(den <= 0, first_crossing(den, -2 * s2 * uLu, -s2 * uu), closed)
+                tau = dimarogonas.self_triggered_time(_rowdot(U, U), _rowdot(U, Lu), _rowdot(Lu, Lu),
+                                                      sig ** 2, nl ** 2)
             return np.where(settled_all, np.inf, np.asarray(tau, dtype=float).reshape(r))
         raise ParameterError(f"rule: {self.id} ({fam}) has no batched form")
 

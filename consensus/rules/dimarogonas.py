@@ -26,7 +26,18 @@ import numpy as np
 from ..roots import first_crossing
 from .base import GraphClass, Rule, base_state
 
-__all__ = ["DimarogonasRule", "DimarogonasSelfTriggered"]
+__all__ = ["DimarogonasRule", "DimarogonasSelfTriggered", "self_triggered_time"]
+
+
+def self_triggered_time(uu, uLu, LuLu, sigma2, normL2):
+    """Eq. (13): the positive root of condition (6), from ``||u||^2``, ``u^T L u``,
+    ``||L u||^2``, ``sigma^2`` and ``||L||^2``; broadcasts over runs."""
+    den = uu * normL2 - sigma2 * LuLu
+    delta = 4 * sigma2 * sigma2 * uLu * uLu + 4 * sigma2 * uu * den
+    with np.errstate(divide="ignore", invalid="ignore"):
+        closed = (2 * sigma2 * uLu + np.sqrt(np.maximum(delta, 0.0))) / (2 * den)
+    # den <= 0: the quadratic opens downwards (or is linear): its first crossing
+    return np.where(den <= 0, first_crossing(den, -2 * sigma2 * uLu, -sigma2 * uu), closed)
 
 
 @dataclass(frozen=True)
@@ -76,10 +87,5 @@ class DimarogonasSelfTriggered(DimarogonasRule):
         if state.settled(x - state.nu).all():
             return float("inf")
         Lu = state.graph.laplacian @ u
-        uu, uLu, LuLu = float(u @ u), float(u @ Lu), float(Lu @ Lu)
-        s2, nl2 = self.gamma ** 2, state.constant ** 2
-        den = uu * nl2 - s2 * LuLu
-        delta = 4 * s2 * s2 * uLu * uLu + 4 * s2 * uu * den
-        if den <= 0:
-            return float(first_crossing(den, -2 * s2 * uLu, -s2 * uu))
-        return (2 * s2 * uLu + np.sqrt(delta)) / (2 * den)
+        return float(self_triggered_time(float(u @ u), float(u @ Lu), float(Lu @ Lu),
+                                         self.gamma ** 2, state.constant ** 2))

@@ -28,7 +28,12 @@ from ..roots import min_first_crossing
 from .base import GraphClass, Rule, base_state, block_forms
 from .monitor import monitored_interval
 
-__all__ = ["ErrorNormRule", "Theorem1", "Theorem4", "Theorem5", "Theorem7", "resolve_a"]
+__all__ = ["ErrorNormRule", "Theorem1", "Theorem4", "Theorem5", "Theorem7", "resolve_a", "quadratic"]
+
+
+def quadratic(uu, uQu, uQe, eQe, psi):
+    """Coefficients ``(A, B, C)`` of eq. (event0.21) per SCC; broadcasts over runs."""
+    return uu + psi * uQu, 2.0 * psi * uQe, psi * eQe
 
 
 def resolve_a(a, diagnostics) -> np.ndarray:
@@ -106,8 +111,7 @@ class ErrorNormRule(Rule):
             settled = state.settled(x - state.nu)
         else:
             uu, uQu, uQe, eQe, _, settled = block_forms(state, x, u)
-            psi = state.params
-            coeffs = (uu + psi * uQu, 2.0 * psi * uQe, psi * eQe)
+            coeffs = quadratic(uu, uQu, uQe, eQe, state.params)
         return min_first_crossing(*coeffs, skip=settled)
 
 

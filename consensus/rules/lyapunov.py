@@ -29,7 +29,19 @@ from ..roots import min_first_crossing
 from .base import GraphClass, Rule, block_forms
 from .monitor import monitored_interval
 
-__all__ = ["LyapunovRule", "Corollary1", "Corollary2", "Corollary3", "Corollary6"]
+__all__ = ["quadratics", "LyapunovRule", "Corollary1", "Corollary2", "Corollary3", "Corollary6"]
+
+
+def quadratics(uQu, uQe, eQe, eGu, gamma, axis=0):
+    """The two quadratics of the absolute value (``-`` branch, then ``+``), stacked on ``axis``.
+
+    Works on per-SCC vectors (``axis=0``) and on ``(runs, K)`` arrays (``axis=1``).
+    """
+    g = gamma
+    A = np.stack([(g - 1.0) * uQu, (g + 1.0) * uQu], axis=axis)
+    B = np.stack([-eGu + 2 * g * uQe, eGu + 2 * g * uQe], axis=axis)
+    C = np.stack([g * eQe, g * eQe], axis=axis)
+    return A, B, C
 
 
 @dataclass(frozen=True)
@@ -50,10 +62,7 @@ class LyapunovRule(Rule):
             settled = state.settled(x - state.nu)
         else:
             _, uQu, uQe, eQe, eGu, settled = block_forms(state, x, u)
-            # rows: the two signs of the absolute value
-            coeffs = (np.vstack([(g - 1.0) * uQu, (g + 1.0) * uQu]),
-                      np.vstack([-eGu + 2 * g * uQe, eGu + 2 * g * uQe]),
-                      np.vstack([g * eQe, g * eQe]))
+            coeffs = quadratics(uQu, uQe, eQe, eGu, g)  # rows: the two signs of |.|
         return min_first_crossing(*coeffs, skip=np.broadcast_to(settled, coeffs[0].shape))
 
     def _violation(self, xt, xk, state):
