@@ -486,6 +486,7 @@ def register(app) -> None:
         Output(ids.X0_TEXT, "value", allow_duplicate=True),
         Output(ids.T_END, "value"),
         Output(ids.TOL, "value"),
+        Output(ids.PRESET, "value"),
         Output(ids.SHARE_MSG, "children", allow_duplicate=True),
         Input(ids.LOCATION, "search"),
         Input(ids.SCENARIO_UPLOAD, "contents"),
@@ -495,7 +496,7 @@ def register(app) -> None:
     def restore(search, contents, filename):
         from_file = ctx.triggered_id == ids.SCENARIO_UPLOAD
         if (from_file and not contents) or (not from_file and not is_scenario_query(search)):
-            return (no_update,) * 11
+            return (no_update,) * 12
         try:
             s = scenario_from_upload(contents, filename) if from_file else scenario_from_query(search)
             v = restore_values(s)
@@ -503,7 +504,10 @@ def register(app) -> None:
             text = describe(exc)
             if not from_file and not text.startswith("scenario"):
                 text = f"scenario link: {text}"
-            return (no_update,) * 10 + (error(text),)
+            return (no_update,) * 11 + (error(text),)
         what = f"loaded {filename}" if from_file else "scenario restored from the link"
+        g = graph_from_store(v["store"])
+        # the preset dropdown names the paper's example when that is what was restored
+        shown_preset = g.name if g.name in PRESETS and _same_graph(g, preset(g.name)) else no_update
         return (v["store"], v["rule"], v["gamma"], v["gamma"], v["a"], v["x0_mode"], v["seed"],
-                v["x0_text"], v["t_end"], v["tol"], ok(f"{what}: {s.rule}, γ = {s.gamma:g}"))
+                v["x0_text"], v["t_end"], v["tol"], shown_preset, ok(f"{what}: {s.rule}, γ = {s.gamma:g}"))

@@ -232,7 +232,7 @@ def _restore(call, search=None, contents=None, filename=None):
 
 
 def _run_restored(out):
-    store, rule, gamma, _, a, mode, seed, text, t_end, tol, _msg = out
+    store, rule, gamma, _, a, mode, seed, text, t_end, tol, _preset, _msg = out
     graph = graph_from_store(store)
     x0, _ = make_x0(graph, mode, seed, None if text is no_update else text)
     return run_simulation(graph, rule, gamma, a, x0, t_end, tol), x0
@@ -259,6 +259,8 @@ def test_scenario_url_round_trip_gives_identical_event_times(call, case):
     out = _restore(call, search="?" + url.split("?", 1)[1])
     assert "restored" in out[-1].children
     assert out[5] == mode                             # shown as the paper's / random draw / typed
+    # the preset dropdown names the restored paper example; an edited graph leaves it alone
+    assert out[10] == {"paper": "example2", "random": "example1", "edited": no_update}[case]
     after, x0_after = _run_restored(out)
     assert x0_after == x0
     assert np.array_equal(after.event_times, before.event_times)
@@ -317,8 +319,8 @@ def test_bad_scenario_file_and_unrelated_query(call):
     assert out[:10] == (no_update,) * 10 and "s.json" in out[-1].children and "unknown key" in out[-1].children
     out = _restore(call, contents="data:application/json;base64,bm90IGpzb24=", filename="t.json")
     assert "invalid JSON" in out[-1].children
-    assert _restore(call, search="?utm_source=mail") == (no_update,) * 11
-    assert _restore(call, search="") == (no_update,) * 11
+    assert _restore(call, search="?utm_source=mail") == (no_update,) * 12
+    assert _restore(call, search="") == (no_update,) * 12
 
 
 def test_scenario_from_query_is_the_package_decoder():
