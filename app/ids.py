@@ -5,6 +5,10 @@ X0_STORE = "x0-store"
 SIM_STORE = "sim-store"
 PENDING_SOURCE = "edge-source-store"
 SWEEP_STORE = "sweep-store"
+#: a sweep in progress, as published by its background job (app/callbacks/sweep.py)
+SWEEP_LIVE = "sweep-live"
+#: the result of a sweep's background job, relayed into SWEEP_STORE
+SWEEP_RESULT = "sweep-result"
 
 CYTO = "cyto"
 PRESET, PRESET_N, PRESET_SEED, PRESET_LOAD, PRESET_MSG = (
@@ -34,8 +38,8 @@ COMPARE_RULES, COMPARE_MODE, COMPARE_RUN, FIG_COMPARE, COMPARE_TABLE, COMPARE_MS
 
 SWEEP_RULE, SWEEP_GMIN, SWEEP_GMAX, SWEEP_STEPS, SWEEP_RUNS, SWEEP_SEED = (
     "sweep-rule", "sweep-gmin", "sweep-gmax", "sweep-steps", "sweep-runs", "sweep-seed")
-SWEEP_START, SWEEP_CANCEL, SWEEP_INTERVAL, SWEEP_PROGRESS, SWEEP_LABEL = (
-    "sweep-start", "sweep-cancel", "sweep-interval", "sweep-progress", "sweep-label")
+SWEEP_START, SWEEP_CANCEL, SWEEP_PROGRESS, SWEEP_LABEL = (
+    "sweep-start", "sweep-cancel", "sweep-progress", "sweep-label")
 FIG_SWEEP, SWEEP_TABLE, SWEEP_MSG = "fig-sweep", "sweep-table", "sweep-msg"
 
 # Export panel and shareable scenarios (app/components/export.py, app/callbacks/export.py)

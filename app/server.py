@@ -144,9 +144,11 @@ def _harden(app: dash.Dash) -> None:
 
 def create_app(**kwargs) -> dash.Dash:
     """A new, fully wired Dash app; each call is independent (no shared state)."""
+    from .background import manager
     from .callbacks import register_all
     from .layout import build_layout
 
+    kwargs.setdefault("background_callback_manager", manager())
     app = dash.Dash(
         __name__, title="Event-triggered consensus", serve_locally=True,
         assets_folder=str(ASSETS), external_stylesheets=[], external_scripts=[],

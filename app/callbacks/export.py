@@ -120,7 +120,7 @@ def current_figure(kind: str, fig_json, store=None, rule_id=None, x0=None, gamma
         df = job_frame(job).astype(float)
     except (TypeError, ValueError, KeyError):
         raise ParameterError("export: the sweep's stored results are malformed") from None
-    name = str((job.get("graph") or {}).get("name") or "")
+    name = str(job.get("name") or "")
     return F.sweep_figure(df, title=f"γ sweep of {job.get('rule')} on {name or 'the current graph'}",
                           paper=paper_frame(name, str(job.get("rule"))))
 

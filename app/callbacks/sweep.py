@@ -1,9 +1,12 @@
-"""Sweep mode: gamma sweep with Monte Carlo runs, computed in chunks.
+"""Sweep mode: a gamma sweep with Monte Carlo runs, as a Dash background callback.
 
-Progress without a background-callback manager: the job lives in a
-``dcc.Store``; each ``dcc.Interval`` tick computes the next gamma values
-(as many as fit in :data:`CHUNK_SECONDS`) and writes them back, so the
-progress bar moves, Cancel stops it, and any worker can serve any tick.
+The sweep runs in a background job (``background=True``, with the manager of
+:mod:`app.background`), so no web worker is held while it computes. The job
+advances in chunks of :data:`CHUNK_SECONDS` and publishes its rows after each
+chunk through ``set_progress`` into ``sweep-live``; one small callback draws
+the progress bar, the figure and the table from whichever of ``sweep-live``
+(in progress) and ``sweep-store`` (finished, failed or cancelled) changed last.
+Cancel kills the job (Dash's ``cancel=``) and keeps the rows done so far.
 """
 
 from __future__ import annotations
@@ -24,7 +27,8 @@ from ..compute import MAX_EVENTS, check_size
 from ..messages import error, info, ok
 from ..state import graph_from_store
 
-__all__ = ["register", "new_job", "step_job", "progress", "job_frame", "paper_frame", "CHUNK_SECONDS"]
+__all__ = ["register", "new_job", "step_job", "run_job", "published", "progress", "job_frame",
+           "paper_frame", "CHUNK_SECONDS", "SWEEP_SECONDS"]
 
 CHUNK_SECONDS = 0.25
 #: Monte Carlo runs per batch inside one tick.
@@ -34,10 +38,17 @@ MAX_RUNS = 500
 #: Wall-clock budget of one batch (all its runs together), so that one tick holds a
 #: worker for at most about CHUNK_SECONDS + BATCH_SECONDS.
 BATCH_SECONDS = 2.0
+#: Wall-clock budget of one whole sweep: a background job never runs longer than
+#: about this (plus one chunk), whatever the steps and runs asked for.
+SWEEP_SECONDS = 120.0
 
 
-def new_job(store, rule_id, gmin, gmax, steps, runs, seed) -> dict:
-    """Validate the sweep parameters and describe the job (JSON-ready)."""
+def new_job(store, rule_id, gmin, gmax, steps, runs, seed, job_id=0) -> dict:
+    """Validate the sweep parameters and describe the job (JSON-ready).
+
+    ``job_id`` tells one sweep of a page from the next (the Start button's
+    click count, which every callback of the sweep sees).
+    """
     try:
         gmin, gmax, steps, runs, seed = float(gmin), float(gmax), int(steps), int(runs), int(seed or 0)
     except (TypeError, ValueError):
@@ -51,7 +62,7 @@ def new_job(store, rule_id, gmin, gmax, steps, runs, seed) -> dict:
     make_rule(rule_id, gamma=gmin).check_applicable(check_size(graph_from_store(store)).diagnostics)
     gammas = np.linspace(gmin, gmax, steps).round(6).tolist() if steps > 1 else [gmin]
     return {"graph": store, "rule": rule_id, "gammas": gammas, "runs": runs, "seed": seed,
-            "rows": [], "partial": [], "stopped": 0, "state": "running"}
+            "rows": [], "partial": [], "stopped": 0, "state": "running", "id": job_id}
 
 
 def step_job(job: dict, budget: float = CHUNK_SECONDS) -> dict:
@@ -89,9 +100,37 @@ def step_job(job: dict, budget: float = CHUNK_SECONDS) -> dict:
             "state": "done" if done else "running"}
 
 
+def run_job(job: dict, set_progress=None, chunk: float = CHUNK_SECONDS,
+            budget: float = SWEEP_SECONDS) -> dict:
+    """Run ``job`` to the end in chunks, publishing after each one.
+
+    ``set_progress(published(job))`` is called after every chunk (Dash's
+    progress hook in the dashboard). The sweep stops with state ``"budget"``
+    once ``budget`` seconds are spent; the rows done so far are kept.
+    """
+    start = time.perf_counter()
+    while job["state"] == "running":
+        job = step_job(job, budget=chunk)
+        if job["state"] == "running" and time.perf_counter() - start > budget:
+            job = {**job, "state": "budget"}
+        if set_progress is not None:
+            set_progress(published(job))
+    return job
+
+
+def published(job: dict) -> dict:
+    """What the browser is sent of a job: its rows and counts, not the graph."""
+    keep = ("id", "rule", "gammas", "runs", "seed", "rows", "stopped", "state")
+    return {**{k: job[k] for k in keep}, "name": job["graph"].get("name") or "",
+            "done_runs": progress(job)[0]}
+
+
 def progress(job) -> tuple[int, int]:
     """Runs done and runs in total."""
-    return len(job["rows"]) * job["runs"] + len(job.get("partial", [])), len(job["gammas"]) * job["runs"]
+    done = job.get("done_runs")
+    if done is None:
+        done = len(job["rows"]) * job["runs"] + len(job.get("partial", []))
+    return int(done), len(job["gammas"]) * job["runs"]
 
 
 def job_frame(job) -> pd.DataFrame:
@@ -106,61 +145,118 @@ def paper_frame(graph_name: str, rule_id: str):
     return None
 
 
-def _outputs(job, msg):
+def final_message(job):
+    """The message beside the sweep controls once a job has ended."""
+    n_rows, n_gammas = len(job["rows"]), len(job["gammas"])
+    text = {"done": "done",
+            "cancelled": f"cancelled after {n_rows} of {n_gammas} γ values",
+            "budget": (f"stopped after {n_rows} of {n_gammas} γ values: a sweep may run "
+                       f"{SWEEP_SECONDS:g} s at most (fewer steps or runs fit)")}[job["state"]]
+    if job.get("stopped"):
+        text += (f" · {job['stopped']} run(s) stopped early by the per-run budget "
+                 f"(their means use the partial runs)")
+    return (ok if job["state"] == "done" else info)(text)
+
+
+def _drawn(job):
     df = job_frame(job)
     n, total = progress(job)
-    name = job["graph"].get("name") or ""
+    name = job.get("name") or ""
     title = f"γ sweep of {job['rule']} on {name or 'the current graph'} ({job['runs']} runs per γ)"
     fig = F.sweep_figure(df, title=title, paper=paper_frame(name, job["rule"]))
-    table = df.round(4).to_dict("records")
-    return (job, job["state"] != "running", str(n), str(total), f"{len(df)} / {len(job['gammas'])} γ", fig, table, msg,
-            job["state"] != "running")
+    state = "" if job["state"] == "done" else f" · {job['state']}"
+    return fig, df.round(4).to_dict("records"), str(n), str(total), f"{len(df)} / {len(job['gammas'])} γ{state}"
+
+
+_PARAMS = (State(ids.GRAPH_STORE, "data"), State(ids.SWEEP_RULE, "value"),
+           State(ids.SWEEP_GMIN, "value"), State(ids.SWEEP_GMAX, "value"),
+           State(ids.SWEEP_STEPS, "value"), State(ids.SWEEP_RUNS, "value"),
+           State(ids.SWEEP_SEED, "value"))
 
 
 def register(app) -> None:
     @app.callback(
-        Output(ids.SWEEP_STORE, "data"),
-        Output(ids.SWEEP_INTERVAL, "disabled"),
+        Output(ids.SWEEP_RESULT, "data"),
+        Output(ids.SWEEP_MSG, "children"),
+        Input(ids.SWEEP_START, "n_clicks"),
+        *_PARAMS,
+        background=True,
+        progress=[Output(ids.SWEEP_LIVE, "data")],
+        running=[(Output(ids.SWEEP_START, "disabled"), True, False),
+                 (Output(ids.SWEEP_CANCEL, "disabled"), False, True)],
+        cancel=[Input(ids.SWEEP_CANCEL, "n_clicks")],
+        interval=500,
+        prevent_initial_call=True,
+    )
+    def sweep(set_progress, n_start, store, rule_id, gmin, gmax, steps, runs, seed):
+        """The background job: validate, then run the whole sweep, publishing as it goes."""
+        try:
+            job = run_job(new_job(store, rule_id, gmin, gmax, steps, runs, seed, n_start), set_progress)
+        except ConsensusError as exc:
+            return no_update, error(exc)
+        return published(job), final_message(job)
+
+    @app.callback(
+        Output(ids.SWEEP_STORE, "data", allow_duplicate=True),
+        Input(ids.SWEEP_RESULT, "data"),
+        prevent_initial_call=True,
+    )
+    def finished(result):
+        """Relay the job's result into ``sweep-store`` (a callback that reads an output of
+        the background job would wait for the job to end, so ``draw`` reads this one)."""
+        return result if _is_job(result) else no_update
+
+    @app.callback(
+        Output(ids.SWEEP_STORE, "data", allow_duplicate=True),
+        Output(ids.SWEEP_MSG, "children", allow_duplicate=True),
+        Input(ids.SWEEP_START, "n_clicks"),
+        *_PARAMS,
+        prevent_initial_call=True,
+    )
+    def started(n_start, store, rule_id, gmin, gmax, steps, runs, seed):
+        """At once, beside the background job: clear the plot and say it is running."""
+        try:
+            job = new_job(store, rule_id, gmin, gmax, steps, runs, seed, n_start)
+        except ConsensusError as exc:
+            return no_update, error(exc)
+        return published(job), info("running…")
+
+    @app.callback(
+        Output(ids.FIG_SWEEP, "figure"),
+        Output(ids.SWEEP_TABLE, "data"),
         Output(ids.SWEEP_PROGRESS, "value"),
         Output(ids.SWEEP_PROGRESS, "max"),
         Output(ids.SWEEP_LABEL, "children"),
-        Output(ids.FIG_SWEEP, "figure"),
-        Output(ids.SWEEP_TABLE, "data"),
-        Output(ids.SWEEP_MSG, "children"),
-        Output(ids.SWEEP_CANCEL, "disabled"),
-        Input(ids.SWEEP_START, "n_clicks"),
-        Input(ids.SWEEP_CANCEL, "n_clicks"),
-        Input(ids.SWEEP_INTERVAL, "n_intervals"),
-        State(ids.SWEEP_STORE, "data"),
-        State(ids.GRAPH_STORE, "data"),
-        State(ids.SWEEP_RULE, "value"),
-        State(ids.SWEEP_GMIN, "value"), State(ids.SWEEP_GMAX, "value"),
-        State(ids.SWEEP_STEPS, "value"), State(ids.SWEEP_RUNS, "value"),
-        State(ids.SWEEP_SEED, "value"),
+        Input(ids.SWEEP_LIVE, "data"),
+        Input(ids.SWEEP_STORE, "data"),
+        State(ids.SWEEP_START, "n_clicks"),
         prevent_initial_call=True,
     )
-    def sweep(_start, _cancel, _tick, job, store, rule_id, gmin, gmax, steps, runs, seed):
-        trigger = ctx.triggered_id
-        if trigger == ids.SWEEP_START:
-            try:
-                job = new_job(store, rule_id, gmin, gmax, steps, runs, seed)
-            except ConsensusError as exc:
-                return (no_update,) * 7 + (error(exc), no_update)
-            return _outputs(job, info("running…"))
-        if not job:
-            return (no_update,) * 9
-        if trigger == ids.SWEEP_CANCEL:
-            job = {**job, "state": "cancelled"}
-            return _outputs(job, info(f"cancelled after {len(job['rows'])} of {len(job['gammas'])} γ values"))
-        if job.get("state") != "running":
-            return (no_update, True) + (no_update,) * 7
-        try:
-            job = step_job(job)
-        except ConsensusError as exc:
-            job = {**job, "state": "failed"}
-            return _outputs(job, error(exc))
-        msg = ok("done") if job["state"] == "done" else info("running…")
-        if job.get("stopped"):
-            msg = info(f"{'done' if job['state'] == 'done' else 'running…'} · {job['stopped']} run(s) "
-                       f"stopped early by the per-request budget (their means use the partial runs)")
-        return _outputs(job, msg)
+    def draw(live, final, n_start):
+        """Draw the sweep that changed last (in progress, or ended)."""
+        job = live if ctx.triggered_id == ids.SWEEP_LIVE else final
+        if not _is_job(job) or job.get("id") != n_start:
+            return (no_update,) * 5
+        return _drawn(job)
+
+    @app.callback(
+        Output(ids.SWEEP_STORE, "data", allow_duplicate=True),
+        Output(ids.SWEEP_MSG, "children", allow_duplicate=True),
+        Input(ids.SWEEP_CANCEL, "n_clicks"),
+        State(ids.SWEEP_LIVE, "data"),
+        State(ids.SWEEP_STORE, "data"),
+        State(ids.SWEEP_START, "n_clicks"),
+        prevent_initial_call=True,
+    )
+    def cancelled(_n, live, final, n_start):
+        """Cancel (Dash kills the job itself): keep the rows done so far."""
+        job = next((j for j in (live, final) if _is_job(j) and j.get("id") == n_start), None)
+        if job is None or job["state"] != "running":
+            return no_update, no_update
+        job = {**job, "state": "cancelled"}
+        return job, final_message(job)
+
+
+def _is_job(job) -> bool:
+    keys = ("rule", "gammas", "runs", "rows", "state")
+    return isinstance(job, dict) and all(k in job for k in keys) and isinstance(job["rows"], list)

@@ -34,7 +34,6 @@ def sweep_panel(rule_opts, rule="thm5"):
             html.Span("", id=ids.SWEEP_LABEL, className="play-label"),
             msg_slot(ids.SWEEP_MSG),
         ], className="row tight"),
-        dcc.Interval(id=ids.SWEEP_INTERVAL, interval=700, disabled=True),
         dcc.Graph(id=ids.FIG_SWEEP, figure={}, config={"displaylogo": False}, className="plot",
                   style={"height": "380px"}),
         dash_table.DataTable(id=ids.SWEEP_TABLE, data=[], columns=[

@@ -8,14 +8,16 @@ import pkgutil
 import types
 from contextvars import copy_context
 
+import numpy as np
 import pytest
-from dash import no_update
+from dash import DiskcacheManager, no_update
 
 import app
 from app import ids
 from app.callbacks.graph_editor import apply_edit, drawn_positions
 from app.callbacks.io import decode_upload
 from app.callbacks.simulation import formula_markdown
+from app.callbacks import sweep as sweep_cb
 from app.callbacks.sweep import new_job, step_job
 from app.compute import make_x0, parse_a, run_simulation, simulation_outputs
 from app.state import graph_from_store, graph_to_store
@@ -203,6 +205,144 @@ def test_sweep_job_in_chunks():
     assert [r["gamma"] for r in job["rows"]] == [0.3, 0.6, 0.9]
     with pytest.raises(ConsensusError):
         new_job(graph_to_store(example2()), "thm5", 0.1, 0.9, 3, 2, 0)
+
+
+def test_sweep_job_runs_to_the_end_publishing_each_chunk():
+    """What the background job does (app/callbacks/sweep.py::run_job): every chunk is
+    published without the graph, and the rows equal the package's gamma sweep."""
+    from consensus.experiments import gamma_sweep
+
+    seen = []
+    job = sweep_cb.run_job(new_job(graph_to_store(example1()), "thm6", 0.3, 0.9, 3, 4, 2, job_id=7),
+                           seen.append, chunk=0.0)
+    assert job["state"] == "done" and len(seen) >= 3
+    assert all("graph" not in p and p["id"] == 7 for p in seen)
+    assert [len(p["rows"]) for p in seen] == sorted(len(p["rows"]) for p in seen)   # never goes back
+    assert seen[-1]["done_runs"] == 12 and seen[-1]["state"] == "done"
+    ref = gamma_sweep(example1(), "thm6", gammas=(0.3, 0.6, 0.9), runs=4, seed=2)
+    np.testing.assert_allclose(sweep_cb.job_frame(job)[["n_events", "T1", "min_interval"]].to_numpy(),
+                               ref[["n_events", "T1", "min_interval"]].to_numpy())
+    assert "done" in sweep_cb.final_message(sweep_cb.published(job)).children
+
+
+def test_sweep_job_stops_at_its_wall_clock_budget():
+    seen = []
+    job = sweep_cb.run_job(new_job(graph_to_store(example1()), "thm5", 0.1, 0.9, 9, 20, 0),
+                           seen.append, chunk=0.0, budget=0.0)
+    assert job["state"] == "budget" and len(job["rows"]) < 9 and seen[-1]["done_runs"] >= 1
+    assert seen[-1]["state"] == "budget"
+    assert "120 s at most" in sweep_cb.final_message(job).children
+
+
+def _sweep_callback(dash_app, first_input):
+    (key,) = [k for k, v in dash_app.callback_map.items()
+              if "sweep" in k and v["inputs"][0]["id"] == first_input]
+    return dash_app.callback_map[key]["callback"].__wrapped__
+
+
+def test_sweep_is_a_background_callback_with_progress_and_cancel(dash_app):
+    (key,) = [k for k in dash_app.callback_map if k.startswith(f"..{ids.SWEEP_RESULT}.data")]
+    bg = dash_app.callback_map[key]["background"]
+    assert [str(o) for o in bg["progress"]] == [f"{ids.SWEEP_LIVE}.data"]
+    assert bg["cancel"] == [{"id": ids.SWEEP_CANCEL, "property": "n_clicks"}]
+    assert isinstance(dash_app._background_manager, DiskcacheManager)
+
+
+def test_sweep_draw_and_cancel_callbacks(dash_app):
+    job = sweep_cb.published(step_job(new_job(graph_to_store(example1()), "thm6", 0.3, 0.9, 3, 2, 0, 2),
+                                      budget=0.0))
+    assert job["state"] == "running" and len(job["rows"]) == 1
+    draw = _sweep_callback(dash_app, ids.SWEEP_LIVE)
+    cancel = _sweep_callback(dash_app, ids.SWEEP_CANCEL)
+
+    def run(fn, trigger, *args):
+        from dash._callback_context import context_value
+        from dash._utils import AttributeDict
+
+        def inner():
+            context_value.set(AttributeDict(triggered_inputs=[{"prop_id": trigger, "value": None}]))
+            return fn(*args)
+        return copy_context().run(inner)
+
+    fig, table, value, top, label = run(draw, "sweep-live.data", job, None, 2)
+    assert len(table) == 1 and (value, top) == ("2", "6") and label == "1 / 3 γ · running"
+    # a stale publication of an earlier sweep (another Start click) is not drawn
+    assert run(draw, "sweep-live.data", job, None, 3) == (no_update,) * 5
+    # Cancel keeps the rows done so far, and says how many
+    stored, msg = run(cancel, "sweep-cancel.n_clicks", 1, job, None, 2)
+    assert stored["state"] == "cancelled" and stored["rows"] == job["rows"]
+    assert "cancelled after 1 of 3" in msg.children
+    # a click that arrives after the job ended changes nothing
+    assert run(cancel, "sweep-cancel.n_clicks", 1, {**job, "state": "done"}, None, 2) == (no_update,) * 2
+
+
+def test_background_cache_dir_is_private(tmp_path, monkeypatch):
+    from app import background
+
+    monkeypatch.setenv("ETC_CONSENSUS_CACHE_DIR", str(tmp_path / "cache"))
+    d = background.cache_dir()
+    assert d.is_dir() and (d.stat().st_mode & 0o077) == 0
+    d.chmod(0o777)                                 # diskcache unpickles: others must not write
+    with pytest.raises(PermissionError, match="not writable by group or others"):
+        background.cache_dir()
+
+
+def test_sweep_job_starts_even_while_another_thread_holds_a_lock(dash_app):
+    """Regression: forked from a threaded web process, a job inherited a lock held by
+    another request's thread and hung forever (Python 3.11's class-wide
+    ``cached_property`` lock, taken by ``Diagnostics.has_spanning_tree``). Jobs now
+    start from a single-threaded fork server (app/background.py)."""
+    import threading
+    import time
+    import uuid
+
+    import multiprocess
+    import psutil
+
+    from consensus.diagnostics import Diagnostics
+
+    from functools import cached_property
+
+    locks = [v.lock for v in vars(Diagnostics).values()
+             if isinstance(v, cached_property) and hasattr(v, "lock")]
+    if not locks:
+        pytest.skip("this Python's cached_property has no lock")
+    assert multiprocess.get_start_method() == "forkserver"
+    mgr = dash_app._background_manager
+    (job_fn,) = mgr.func_registry.values()
+    held, release = threading.Event(), threading.Event()
+
+    def hold():
+        for lock in locks:          # what a concurrent request computing diagnostics holds
+            lock.acquire()
+        held.set()
+        release.wait(30)
+        for lock in locks:
+            lock.release()
+
+    t = threading.Thread(target=hold)
+    t.start()
+    held.wait(5)
+    key = uuid.uuid4().hex
+    ctx_value = {"args_grouping": None, "using_args_grouping": False, "outputs_grouping": None,
+                 "using_outputs_grouping": False, "inputs_list": [], "states_list": [],
+                 "outputs_list": [], "input_values": {}, "state_values": {},
+                 "triggered_inputs": [], "ignore_register_page": True}
+    try:
+        pid = mgr.call_job_fn(key, job_fn, [1, graph_to_store(example1()), "thm6", 0.3, 0.9, 2, 2, 0],
+                              ctx_value)
+        end = time.monotonic() + 30
+        while not mgr.result_ready(key) and time.monotonic() < end:
+            time.sleep(0.05)
+        ready = mgr.result_ready(key)
+        if not ready and psutil.pid_exists(pid):
+            psutil.Process(pid).kill()
+        assert ready, "the sweep job hung"
+        stored, msg = mgr.get_result(key, pid)
+        assert stored["state"] == "done" and len(stored["rows"]) == 2
+    finally:
+        release.set()
+        t.join()
 
 
 def test_compare_callback(call):

@@ -1,0 +1,68 @@
+"""The manager of the dashboard's background callbacks (the gamma sweep).
+
+Dash runs a ``background=True`` callback in a child process and hands its
+progress and result to the browser's polls through a cache that every web
+worker can read (https://dash.plotly.com/background-callbacks). Here that
+cache is a diskcache directory on the local disk: all gunicorn workers of one
+machine share it, and no external service (Redis, Celery) is needed.
+
+The directory is ``$ETC_CONSENSUS_CACHE_DIR`` if set, else
+``<tempdir>/etc-consensus-cache-<uid>``. diskcache stores values with pickle,
+so the directory must hold only what this server wrote: it is created with
+mode 0700, and one owned by another user, or writable by group or others, is
+refused. Nothing from the browser is ever unpickled: the browser's values
+arrive as JSON, the server itself pickles the job and its arguments for the
+child process, and only the server's own results go into the cache. Entries
+expire after :data:`EXPIRE_SECONDS`.
+
+Job processes start from a ``forkserver``, not by forking the web process.
+A web process may run several threads (Flask's threaded development server
+behind ``etc-consensus serve``), and a child forked while another thread
+holds a lock inherits it locked: we measured exactly that deadlock, a sweep
+job stuck forever on the class-wide lock of Python 3.11's
+``functools.cached_property`` that a concurrent request was holding. The
+fork server is single-threaded and preloads the sweep's modules
+(:data:`PRELOAD`), so a job starts in about 50 ms after the first (≈ 1 s,
+which starts the fork server).
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+import tempfile
+from pathlib import Path
+
+__all__ = ["cache_dir", "manager", "EXPIRE_SECONDS", "START_METHOD", "PRELOAD"]
+
+#: A finished job's result is dropped from the cache after this long unread.
+EXPIRE_SECONDS = 600
+#: How ``multiprocess`` (the library Dash's manager starts jobs with) starts them.
+START_METHOD = "forkserver"
+#: Imported once by the fork server, so that each job starts warm.
+PRELOAD = ("app.callbacks.sweep",)
+
+
+def cache_dir() -> Path:
+    """The cache directory, created private to this user (see the module docstring)."""
+    path = Path(os.environ.get("ETC_CONSENSUS_CACHE_DIR")
+                or Path(tempfile.gettempdir()) / f"etc-consensus-cache-{os.getuid()}")
+    path.mkdir(mode=0o700, parents=True, exist_ok=True)
+    st = path.stat()
+    if st.st_uid != os.getuid() or st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+        raise PermissionError(f"background cache {path}: must be owned by this user and not "
+                              f"writable by group or others (set ETC_CONSENSUS_CACHE_DIR)")
+    return path
+
+
+def manager():
+    """A Dash ``DiskcacheManager`` on :func:`cache_dir`, its jobs started by a fork server."""
+    import diskcache
+    import multiprocess
+    from dash import DiskcacheManager
+
+    if multiprocess.get_start_method(allow_none=True) != START_METHOD:
+        multiprocess.set_start_method(START_METHOD, force=True)
+        multiprocess.set_forkserver_preload(list(PRELOAD))
+
+    return DiskcacheManager(diskcache.Cache(str(cache_dir())), expire=EXPIRE_SECONDS)
