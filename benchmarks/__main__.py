@@ -235,8 +235,28 @@ def bench_dashboard(quick, reps):
     return rows, None
 
 
+def bench_browser(n=10):
+    """End to end in headless Chromium (benchmarks/browser_latency.py), if a browser is here."""
+    import shutil
+
+    from . import browser_latency
+
+    if not Path(browser_latency.CHROMIUM).exists() or shutil.which("chromedriver") is None:
+        return None, "no /usr/bin/chromium + chromedriver on this machine"
+    rows = []
+    for graph, server in (("example1", "gunicorn"), ("example2", "gunicorn"), ("example1", "serve")):
+        try:
+            lat = browser_latency.measure(n, graph, server)
+        except Exception as exc:  # noqa: BLE001 -- report, don't abort the whole run
+            return rows or None, f"{type(exc).__name__}: {exc}"
+        rows.append((graph, server, lat))
+        print(f"  browser {graph} ({server}): plots {lat['plots']['median']:.0f} ms", flush=True)
+    return rows, None
+
+
 # --------------------------------------------------------------------------- report
-def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, reps, wall):
+def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, reps, wall,
+           browser_rows=None, browser_why="not measured"):
     L = []
     L.append("# Performance\n")
     L.append(f"Written by `python -m benchmarks{' --quick' if quick else ''}` "
@@ -381,6 +401,25 @@ def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, r
                 for label, rid, lat in dash_rows]
         L.append(_table(["graph, rule"] + [f"{n} [ms]" for n in names] + ["sum [ms]"], rows))
         L.append("\nTarget: < 100 ms at the median for the paper's examples.\n")
+    L.append("### End to end, in headless Chromium\n")
+    if not browser_rows:
+        L.append(f"Not measured in this run ({browser_why}).\n")
+    else:
+        L.append("`benchmarks/browser_latency.py`: Debian's Chromium (headless, software rendering, "
+                 "`--disable-gpu`) on the same machine as the server, loopback. A new gamma is typed "
+                 "in the numeric field and Enter pressed; times are from that keydown, measured in "
+                 "the page (`performance.now()`): until the statistics table shows the new run, until "
+                 "all three Simulate plots have fired `plotly_afterplot`, and until the last callback "
+                 "response of the change (chained callbacks included) has arrived. Ten changes "
+                 "after one warm-up; gunicorn with 2 workers (the Dockerfile's command) or "
+                 "`etc-consensus serve` (Flask's threaded server).\n")
+        rows = [[g.replace("example", "Example "), srv, lat["stats"]["median"], lat["stats"]["max"],
+                 lat["plots"]["median"], lat["plots"]["max"], lat["request"]["median"]]
+                for g, srv, lat in browser_rows]
+        L.append(_table(["graph", "server", "table, median [ms]", "table, max [ms]",
+                         "all plots, median [ms]", "all plots, max [ms]", "last response, median [ms]"],
+                        rows))
+        L.append("\nIssue 3's target: a control change redraws in well under half a second.\n")
     L.append("## How to reproduce\n")
     L.append("`python -m benchmarks` (full, a few minutes; writes this file) or "
              "`python -m benchmarks --quick` (smoke, seconds; prints only). OPENBLAS_CORETYPE was "
@@ -396,7 +435,7 @@ def main(argv=None) -> int:
     ap.add_argument("--reps", type=int, default=None, help="repetitions per case (default 5; quick 1)")
     ap.add_argument("--out", default=None, help="write the report here (default docs/PERFORMANCE.md "
                                                   "in full mode, nothing in quick mode)")
-    ap.add_argument("--skip", default="", help="comma list of sections to skip: peers,mc,sparse,dashboard")
+    ap.add_argument("--skip", default="", help="comma list of sections to skip: peers,mc,sparse,dashboard,browser")
     args = ap.parse_args(argv)
     reps = args.reps or (1 if args.quick else 5)
     skip = {s.strip() for s in args.skip.split(",") if s.strip()}
@@ -411,9 +450,10 @@ def main(argv=None) -> int:
         dash_rows, why = None, "skipped in this run" if not args.quick else "skipped in quick mode"
     else:
         dash_rows, why = bench_dashboard(args.quick, min(reps, 3))
+    browser_rows, browser_why = (None, "skipped") if args.quick or "browser" in skip else bench_browser()
     info = machine_info()
     text = render(info, peer_rows, mc, sparse_rows, diag, dash_rows, why, args.quick, reps,
-                  time.perf_counter() - start)
+                  time.perf_counter() - start, browser_rows, browser_why)
     print()
     print(text)
     out = args.out or (None if args.quick else str(DEFAULT_OUT))

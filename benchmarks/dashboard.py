@@ -56,8 +56,10 @@ def gamma_change_latency(graph, x0, rule_id, gammas=(0.5, 0.6, 0.7, 0.8, 0.9), r
         f"{ids.TOL}.value": 1e-4, f"{ids.GAMMA_INPUT}.value": None,
     }
     changed = f"{ids.GAMMA_SLIDER}.value"
+    # server-side callbacks only: the slider <-> field sync runs in the browser
+    # (assets/gamma_sync.js) and has no Python function to call
     targets = {k: v for k, v in app.callback_map.items()
-               if any(i["id"] == ids.GAMMA_SLIDER for i in v["inputs"])
+               if "callback" in v and any(i["id"] == ids.GAMMA_SLIDER for i in v["inputs"])
                and not any(i["property"] == "n_clicks" for i in v["inputs"])}
     out = {}
     for key, spec in targets.items():

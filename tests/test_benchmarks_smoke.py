@@ -32,3 +32,15 @@ def test_main_is_importable_and_rejects_bad_flags():
         assert exc.code == 2
     else:  # pragma: no cover
         raise AssertionError("argparse accepted an unknown flag")
+
+
+def test_dashboard_latency_probe_calls_every_server_side_gamma_callback():
+    """The full run's section 5 (quick mode skips it): every server-side callback that
+    listens to the gamma slider answers through the real dispatch (it once POSTed the
+    slider sync after that had moved to the browser, and the full run died on a 500)."""
+    from benchmarks import dashboard
+    from consensus.presets import EXAMPLE1_X0, example1
+
+    lat = dashboard.gamma_change_latency(example1(), EXAMPLE1_X0, "thm5", gammas=(0.9,), reps=1)
+    assert {"fig-traj.figure", "diagnostics.children", "total"} <= set(lat)
+    assert lat["total"] == sum(v for k, v in lat.items() if k != "total")

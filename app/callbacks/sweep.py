@@ -70,7 +70,7 @@ def step_job(job: dict, budget: float = CHUNK_SECONDS) -> dict:
 
     Every gamma uses the same initial states (common random numbers, as in
     :func:`consensus.experiments.gamma_sweep`); the runs of the gamma in
-    progress are kept in ``job["partial"]`` so one tick never blocks for long.
+    progress are kept in ``job["partial"]``, so a chunk may end inside a gamma.
     """
     graph = check_size(graph_from_store(job["graph"]))
     d = graph.diagnostics
