@@ -390,7 +390,7 @@ def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, r
     L.append("")
     L.append("## 5. Dashboard latency (server side)\n")
     if dash_rows is None:
-        L.append(f"TODO: not measured ({dash_why}).\n")
+        L.append(f"Not measured in this run ({dash_why}).\n")
     else:
         L.append("Each callback with the gamma slider as an Input, POSTed to `/_dash-update-component` "
                  "through Flask's test client (Dash dispatch and JSON serialisation included; no "

@@ -160,6 +160,7 @@ def final_message(job):
 
 def _drawn(job):
     df = job_frame(job)
+    df.astype(float)                              # raises on rows the server did not write
     n, total = progress(job)
     name = job.get("name") or ""
     title = f"γ sweep of {job['rule']} on {name or 'the current graph'} ({job['runs']} runs per γ)"
@@ -237,7 +238,10 @@ def register(app) -> None:
         job = live if ctx.triggered_id == ids.SWEEP_LIVE else final
         if not _is_job(job) or job.get("id") != n_start:
             return (no_update,) * 5
-        return _drawn(job)
+        try:
+            return _drawn(job)
+        except (TypeError, ValueError, KeyError):      # a store the server did not write
+            return (no_update,) * 5
 
     @app.callback(
         Output(ids.SWEEP_STORE, "data", allow_duplicate=True),
@@ -258,5 +262,9 @@ def register(app) -> None:
 
 
 def _is_job(job) -> bool:
+    """Whether ``job`` has the shape :func:`published` gives (stores come from the browser)."""
     keys = ("rule", "gammas", "runs", "rows", "state")
-    return isinstance(job, dict) and all(k in job for k in keys) and isinstance(job["rows"], list)
+    return (isinstance(job, dict) and all(k in job for k in keys) and isinstance(job["rows"], list)
+            and isinstance(job["gammas"], list) and isinstance(job["runs"], int)
+            and job["state"] in ("running", "done", "cancelled", "budget")
+            and all(isinstance(r, dict) for r in job["rows"]))

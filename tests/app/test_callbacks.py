@@ -272,6 +272,10 @@ def test_sweep_draw_and_cancel_callbacks(dash_app):
     stored, msg = run(cancel, "sweep-cancel.n_clicks", 1, job, None, 2)
     assert stored["state"] == "cancelled" and stored["rows"] == job["rows"]
     assert "cancelled after 1 of 3" in msg.children
+    # stores the server did not write are ignored, not a 500
+    for forged in ({**job, "rows": [{"gamma": "x", "T1": []}]}, {**job, "state": "weird"},
+                   {**job, "runs": "5"}, {"rule": "thm6"}, [1, 2], None):
+        assert run(draw, "sweep-live.data", forged, None, 2) == (no_update,) * 5
     # a click that arrives after the job ended changes nothing
     assert run(cancel, "sweep-cancel.n_clicks", 1, {**job, "state": "done"}, None, 2) == (no_update,) * 2
 
