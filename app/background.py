@@ -31,9 +31,14 @@ from __future__ import annotations
 import os
 import stat
 import tempfile
+import time
+from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["cache_dir", "manager", "EXPIRE_SECONDS", "START_METHOD", "PRELOAD"]
+from consensus import LimitExceededError
+
+__all__ = ["cache_dir", "manager", "job_slot", "max_jobs", "EXPIRE_SECONDS", "START_METHOD",
+           "PRELOAD", "LEASE_SECONDS"]
 
 #: A finished job's result is dropped from the cache after this long unread.
 EXPIRE_SECONDS = 600
@@ -41,6 +46,70 @@ EXPIRE_SECONDS = 600
 START_METHOD = "forkserver"
 #: Imported once by the fork server, so that each job starts warm.
 PRELOAD = ("app.callbacks.sweep",)
+#: A slot whose job is older than this is free whatever its process does (a
+#: sweep's own budget is 120 s); guards against a recycled process id.
+LEASE_SECONDS = 180
+_SLOTS_KEY = "etc-consensus:job-slots"
+
+
+def max_jobs() -> int:
+    """Background jobs that may run at once on this machine.
+
+    ``$ETC_CONSENSUS_MAX_JOBS``, else the number of cores (at least 2). Every
+    job is CPU-bound, so more than that would only slow every user down,
+    the Simulate tab included.
+    """
+    env = os.environ.get("ETC_CONSENSUS_MAX_JOBS", "").strip()
+    if env:
+        try:
+            value = int(env)
+        except ValueError:
+            raise LimitExceededError(f"ETC_CONSENSUS_MAX_JOBS: must be a whole number, got {env!r}") from None
+        if value < 1:
+            raise LimitExceededError(f"ETC_CONSENSUS_MAX_JOBS: must be at least 1, got {value}")
+        return value
+    return max(2, os.cpu_count() or 2)
+
+
+@contextmanager
+def job_slot(limit: int | None = None):
+    """Hold one of the machine's :func:`max_jobs` job slots while the block runs.
+
+    The slots live in the shared cache (one dict, changed inside a diskcache
+    transaction, so every worker and job process sees one count). A slot is
+    free again when its job ends, or when its process is gone (Cancel kills
+    the job, which never reaches its ``finally``), or after
+    :data:`LEASE_SECONDS`. Raises :class:`~consensus.LimitExceededError` when
+    all slots are taken.
+    """
+    import diskcache
+    import psutil
+
+    limit = max_jobs() if limit is None else limit
+    cache = diskcache.Cache(str(cache_dir()))
+    me = os.getpid()
+    try:
+        with cache.transact():
+            now = time.time()
+            slots = {int(pid): float(t) for pid, t in cache.get(_SLOTS_KEY, {}).items()
+                     if now - float(t) < LEASE_SECONDS and psutil.pid_exists(int(pid))}
+            busy = len(slots) >= limit
+            if not busy:
+                slots[me] = now
+            cache.set(_SLOTS_KEY, slots)
+        if busy:
+            raise LimitExceededError(f"sweep: the server is already running {limit} "
+                                     f"sweep{'s' if limit != 1 else ''}, its limit; try again "
+                                     f"in a moment")
+        try:
+            yield
+        finally:
+            with cache.transact():
+                slots = dict(cache.get(_SLOTS_KEY, {}))
+                slots.pop(me, None)
+                cache.set(_SLOTS_KEY, slots)
+    finally:
+        cache.close()
 
 
 def cache_dir() -> Path:

@@ -24,6 +24,7 @@ from consensus.paper import TABLES
 
 from .. import ids
 from ..compute import MAX_EVENTS, check_size
+from ..background import job_slot
 from ..messages import error, info, ok
 from ..state import graph_from_store
 
@@ -192,9 +193,14 @@ def register(app) -> None:
     def sweep(set_progress, n_start, store, rule_id, gmin, gmax, steps, runs, seed):
         """The background job: validate, then run the whole sweep, publishing as it goes."""
         try:
-            job = run_job(new_job(store, rule_id, gmin, gmax, steps, runs, seed, n_start), set_progress)
+            job = new_job(store, rule_id, gmin, gmax, steps, runs, seed, n_start)
         except ConsensusError as exc:
-            return no_update, error(exc)
+            return no_update, error(exc)                  # `started` has said the same
+        try:
+            with job_slot():                    # at most max_jobs() sweeps at once per machine
+                job = run_job(job, set_progress)
+        except ConsensusError as exc:
+            return {**published(job), "state": "failed"}, error(exc)
         return published(job), final_message(job)
 
     @app.callback(
@@ -266,5 +272,5 @@ def _is_job(job) -> bool:
     keys = ("rule", "gammas", "runs", "rows", "state")
     return (isinstance(job, dict) and all(k in job for k in keys) and isinstance(job["rows"], list)
             and isinstance(job["gammas"], list) and isinstance(job["runs"], int)
-            and job["state"] in ("running", "done", "cancelled", "budget")
+            and job["state"] in ("running", "done", "cancelled", "budget", "failed")
             and all(isinstance(r, dict) for r in job["rows"]))

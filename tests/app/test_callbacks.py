@@ -364,3 +364,58 @@ def test_layout_builds_fresh_each_time():
     a, b = build_layout(), build_layout()
     assert a is not b
     assert isinstance(app.create_app, types.FunctionType)
+
+
+def test_background_job_slots_are_bounded_and_freed(tmp_path, monkeypatch):
+    """At most max_jobs() sweeps run at once per machine; a finished job frees its slot,
+    and so does a killed one (Cancel kills the process before its `finally`)."""
+    import subprocess
+    import sys
+
+    from app import background
+    from consensus import LimitExceededError
+
+    monkeypatch.setenv("ETC_CONSENSUS_CACHE_DIR", str(tmp_path / "cache"))
+    # a slot held by another live process, the way a running job holds it
+    holder = subprocess.Popen([sys.executable, "-c", (
+        "import time; from app.background import job_slot\n"
+        "with job_slot(limit=2):\n    print('held', flush=True); time.sleep(60)")],
+        stdout=subprocess.PIPE, text=True, env={**__import__("os").environ})
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with background.job_slot(limit=2):                       # the second slot
+            with pytest.raises(LimitExceededError, match="already running 2 sweeps, its limit"):
+                with background.job_slot(limit=2):
+                    pass
+        with background.job_slot(limit=2):                       # freed by the block's end
+            pass
+        with pytest.raises(LimitExceededError):
+            with background.job_slot(limit=1):
+                pass
+        holder.kill()                                            # killed, never released
+        holder.wait()
+        with background.job_slot(limit=1):                       # its slot is free again
+            pass
+    finally:
+        holder.kill()
+    monkeypatch.setenv("ETC_CONSENSUS_MAX_JOBS", "0")
+    with pytest.raises(LimitExceededError, match="at least 1"):
+        background.max_jobs()
+    monkeypatch.setenv("ETC_CONSENSUS_MAX_JOBS", "3")
+    assert background.max_jobs() == 3
+
+
+def test_sweep_beyond_the_job_limit_says_the_server_is_busy(dash_app, tmp_path, monkeypatch):
+    from app import background
+
+    monkeypatch.setenv("ETC_CONSENSUS_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("ETC_CONSENSUS_MAX_JOBS", "1")
+    (key,) = [k for k in dash_app.callback_map if k.startswith(f"..{ids.SWEEP_RESULT}.data")]
+    sweep_fn = dash_app.callback_map[key]["callback"].__wrapped__
+    seen = []
+    with background.job_slot():                     # the one slot, taken
+        result, msg = sweep_fn(seen.append, 4, graph_to_store(example1()), "thm6", 0.3, 0.9, 3, 2, 0)
+    assert result["state"] == "failed" and result["id"] == 4 and result["rows"] == []
+    assert "already running 1 sweep, its limit" in msg.children and seen == []
+    result, msg = sweep_fn(seen.append, 5, graph_to_store(example1()), "thm6", 0.3, 0.9, 3, 2, 0)
+    assert result["state"] == "done" and len(result["rows"]) == 3 and seen
