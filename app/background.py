@@ -8,26 +8,37 @@ machine share it, and no external service (Redis, Celery) is needed.
 
 The directory is ``$ETC_CONSENSUS_CACHE_DIR`` if set, else
 ``<tempdir>/etc-consensus-cache-<uid>``. diskcache stores values with pickle,
-so the directory must hold only what this server wrote: it is created with
-mode 0700, and one owned by another user, or writable by group or others, is
-refused. Nothing from the browser is ever unpickled: the browser's values
+and Dash keeps there the secret it signs job handles with, so the directory
+must be this user's alone: it is created with mode 0700, and a symbolic link,
+or a directory owned by another user or open to group or others in any way,
+is refused. Nothing from the browser is ever unpickled: the browser's values
 arrive as JSON, the server itself pickles the job and its arguments for the
 child process, and only the server's own results go into the cache. Entries
 expire after :data:`EXPIRE_SECONDS`.
 
-Job processes start from a ``forkserver``, not by forking the web process.
-A web process may run several threads (Flask's threaded development server
-behind ``etc-consensus serve``), and a child forked while another thread
-holds a lock inherits it locked: we measured exactly that deadlock, a sweep
-job stuck forever on the class-wide lock of Python 3.11's
-``functools.cached_property`` that a concurrent request was holding. The
-fork server is single-threaded and preloads the sweep's modules
-(:data:`PRELOAD`), so a job starts in about 50 ms after the first (≈ 1 s,
+Job processes start from a ``forkserver`` (:class:`JobManager` uses its own
+``multiprocess`` context; the library's default is left alone), not by
+forking the web process. A web process may run several threads (Flask's
+threaded development server behind ``etc-consensus serve``), and a child
+forked while another thread holds a lock inherits it locked: we measured
+exactly that deadlock, a sweep job stuck forever on the class-wide lock of
+Python 3.11's ``functools.cached_property`` that a concurrent request was
+holding. The fork server is single-threaded and preloads the sweep's modules
+(:data:`PRELOAD`), so a job starts in about 50 ms after the first (about 1 s,
 which starts the fork server).
+
+:class:`JobManager` also kills only job processes: a signed handle names a
+process id, which the system may have handed to another process by the time
+a Cancel arrives. And it lets a job ask whether anyone still reads its
+progress (:func:`progress_unread`): a page that was closed or reloaded stops
+polling, and its sweep stops instead of running on to its budget.
+
+At most :func:`max_jobs` jobs run at once per machine (:func:`job_slot`).
 """
 
 from __future__ import annotations
 
+import contextvars
 import os
 import stat
 import tempfile
@@ -37,12 +48,12 @@ from pathlib import Path
 
 from consensus import LimitExceededError
 
-__all__ = ["cache_dir", "manager", "job_slot", "max_jobs", "EXPIRE_SECONDS", "START_METHOD",
-           "PRELOAD", "LEASE_SECONDS"]
+__all__ = ["cache_dir", "manager", "job_manager_class", "job_slot", "max_jobs",
+           "progress_unread", "EXPIRE_SECONDS", "START_METHOD", "PRELOAD", "LEASE_SECONDS"]
 
 #: A finished job's result is dropped from the cache after this long unread.
 EXPIRE_SECONDS = 600
-#: How ``multiprocess`` (the library Dash's manager starts jobs with) starts them.
+#: How ``multiprocess`` (the library Dash's manager starts jobs with) starts ours.
 START_METHOD = "forkserver"
 #: Imported once by the fork server, so that each job starts warm.
 PRELOAD = ("app.callbacks.sweep",)
@@ -50,6 +61,87 @@ PRELOAD = ("app.callbacks.sweep",)
 #: sweep's own budget is 120 s); guards against a recycled process id.
 LEASE_SECONDS = 180
 _SLOTS_KEY = "etc-consensus:job-slots"
+#: In a job process: (cache directory, progress key) of the job, set by _run_job.
+_JOB = contextvars.ContextVar("etc_consensus_job", default=None)
+
+
+def cache_dir() -> Path:
+    """The cache directory, created private to this user (see the module docstring)."""
+    path = Path(os.environ.get("ETC_CONSENSUS_CACHE_DIR")
+                or Path(tempfile.gettempdir()) / f"etc-consensus-cache-{os.getuid()}")
+    if not path.is_symlink():
+        path.mkdir(mode=0o700, parents=True, exist_ok=True)
+    st = path.lstat()
+    if (not stat.S_ISDIR(st.st_mode) or st.st_uid != os.getuid()
+            or st.st_mode & (stat.S_IRWXG | stat.S_IRWXO)):
+        raise PermissionError(f"background cache {path}: must be a directory (not a link) owned "
+                              f"by this user, with no access for group or others (chmod 700 it, "
+                              f"or set ETC_CONSENSUS_CACHE_DIR)")
+    return path
+
+
+def manager():
+    """A :func:`job_manager_class` instance on :func:`cache_dir`."""
+    import diskcache
+    import multiprocess
+
+    multiprocess.get_context(START_METHOD).set_forkserver_preload(list(PRELOAD))
+    return job_manager_class()(diskcache.Cache(str(cache_dir())), expire=EXPIRE_SECONDS)
+
+
+def job_manager_class():
+    """``JobManager``: Dash's ``DiskcacheManager``, jobs from a fork server, guarded kills."""
+    from dash import DiskcacheManager
+
+    class JobManager(DiskcacheManager):
+        def call_job_fn(self, key, job_fn, args, context):
+            import multiprocess
+
+            proc = multiprocess.get_context(START_METHOD).Process(
+                target=_run_job, args=(job_fn, self.handle.directory, key,
+                                       self._make_progress_key(key), args, context))
+            proc.start()
+            return proc.pid
+
+        def terminate_job(self, job):
+            if job is not None and _is_job_process(int(job)):
+                super().terminate_job(job)
+
+    return JobManager
+
+
+def _run_job(job_fn, directory, key, progress_key, args, context):
+    """A job process's entry point: note where its progress goes, then run Dash's job."""
+    _JOB.set((directory, progress_key))
+    job_fn(key, progress_key, args, context)
+
+
+def _is_job_process(pid: int) -> bool:
+    """Whether ``pid`` is one of our jobs: this user's child of a ``multiprocess`` fork server."""
+    import psutil
+
+    try:
+        proc = psutil.Process(pid)
+        parent = proc.parent()
+        return (parent is not None and proc.uids().real == os.getuid()
+                and "multiprocess.forkserver" in " ".join(parent.cmdline()))
+    except (psutil.NoSuchProcess, psutil.AccessDenied, psutil.ZombieProcess):
+        return False
+
+
+def progress_unread():
+    """In a job: whether the progress it published last is still unread; None elsewhere.
+
+    Dash's poll (every ``interval`` of the callback) deletes the entry it reads.
+    """
+    job = _JOB.get()
+    if job is None:
+        return None
+    import diskcache
+
+    directory, progress_key = job
+    with diskcache.Cache(directory) as cache:
+        return progress_key in cache
 
 
 def max_jobs() -> int:
@@ -86,7 +178,8 @@ def job_slot(limit: int | None = None):
     import psutil
 
     limit = max_jobs() if limit is None else limit
-    cache = diskcache.Cache(str(cache_dir()))
+    job = _JOB.get()            # in a job: the manager's own directory, whatever the env says
+    cache = diskcache.Cache(job[0] if job else str(cache_dir()))
     me = os.getpid()
     try:
         with cache.transact():
@@ -110,28 +203,3 @@ def job_slot(limit: int | None = None):
                 cache.set(_SLOTS_KEY, slots)
     finally:
         cache.close()
-
-
-def cache_dir() -> Path:
-    """The cache directory, created private to this user (see the module docstring)."""
-    path = Path(os.environ.get("ETC_CONSENSUS_CACHE_DIR")
-                or Path(tempfile.gettempdir()) / f"etc-consensus-cache-{os.getuid()}")
-    path.mkdir(mode=0o700, parents=True, exist_ok=True)
-    st = path.stat()
-    if st.st_uid != os.getuid() or st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
-        raise PermissionError(f"background cache {path}: must be owned by this user and not "
-                              f"writable by group or others (set ETC_CONSENSUS_CACHE_DIR)")
-    return path
-
-
-def manager():
-    """A Dash ``DiskcacheManager`` on :func:`cache_dir`, its jobs started by a fork server."""
-    import diskcache
-    import multiprocess
-    from dash import DiskcacheManager
-
-    if multiprocess.get_start_method(allow_none=True) != START_METHOD:
-        multiprocess.set_start_method(START_METHOD, force=True)
-        multiprocess.set_forkserver_preload(list(PRELOAD))
-
-    return DiskcacheManager(diskcache.Cache(str(cache_dir())), expire=EXPIRE_SECONDS)

@@ -4,11 +4,13 @@ GRAPH_STORE = "graph-store"
 X0_STORE = "x0-store"
 SIM_STORE = "sim-store"
 PENDING_SOURCE = "edge-source-store"
+#: the gamma sweep on screen (what the export panel saves); the other four are the
+#: versions of it that reach the browser (app/callbacks/sweep.py)
 SWEEP_STORE = "sweep-store"
-#: a sweep in progress, as published by its background job (app/callbacks/sweep.py)
-SWEEP_LIVE = "sweep-live"
-#: the result of a sweep's background job, relayed into SWEEP_STORE
-SWEEP_RESULT = "sweep-result"
+SWEEP_PENDING = "sweep-pending"    # the placeholder, at Start
+SWEEP_LIVE = "sweep-live"          # the background job's progress
+SWEEP_RESULT = "sweep-result"      # the background job's result ...
+SWEEP_FINAL = "sweep-final"        # ... relayed, or the Cancel
 
 CYTO = "cyto"
 PRESET, PRESET_N, PRESET_SEED, PRESET_LOAD, PRESET_MSG = (

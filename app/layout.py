@@ -62,8 +62,8 @@ def build_layout():
         dcc.Store(id=ids.SIM_STORE, data=playback_payload(res)),
         dcc.Store(id=ids.PENDING_SOURCE, data=None),
         dcc.Store(id=ids.SWEEP_STORE, data=None),
-        dcc.Store(id=ids.SWEEP_LIVE, data=None),
-        dcc.Store(id=ids.SWEEP_RESULT, data=None),
+        *[dcc.Store(id=i, data=None)
+          for i in (ids.SWEEP_PENDING, ids.SWEEP_LIVE, ids.SWEEP_RESULT, ids.SWEEP_FINAL)],
         dcc.Location(id=ids.LOCATION, refresh=False),   # ?scenario query (app/callbacks/export.py)
     ]
     return html.Div([*stores, header,

@@ -74,18 +74,19 @@ def _start(server: str, workers: int):
     proc = subprocess.Popen([sys.executable, "-m", "consensus.cli", "serve", "--port", str(port)],
                             cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     base = f"http://127.0.0.1:{port}"
+    def stop():
+        proc.terminate()
+        proc.wait(10)
+
     end = time.time() + 60
     while time.time() < end:
         try:
             with urllib.request.urlopen(base + "/health", timeout=2):
-                break
+                return base, stop
         except OSError:
             time.sleep(0.2)
-
-    def stop():
-        proc.terminate()
-        proc.wait(10)
-    return base, stop
+    stop()
+    raise RuntimeError("etc-consensus serve did not answer /health within 60 s")
 
 
 def measure(n: int = 10, graph: str = "example1", server: str = "gunicorn", workers: int = 2) -> dict:
@@ -94,14 +95,15 @@ def measure(n: int = 10, graph: str = "example1", server: str = "gunicorn", work
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
 
-    base, stop = _start(server, workers)
     options = webdriver.ChromeOptions()
     options.binary_location = CHROMIUM
     for a in ARGS:
         options.add_argument(a)
-    driver = webdriver.Chrome(options=options)
+    base, stop = _start(server, workers)
+    driver = None
     rows = []
     try:
+        driver = webdriver.Chrome(options=options)
         if graph == "example2":               # a scenario link (app/callbacks/export.py)
             from consensus.presets import EXAMPLE2_X0
             from consensus.scenario import Scenario
@@ -128,7 +130,8 @@ def measure(n: int = 10, graph: str = "example1", server: str = "gunicorn", work
             rows.append({"request": (lat["resp"] or float("nan")) - t0, "stats": lat["stats"] - t0,
                          "plots": max(lat["drawn"].values()) - t0})
     finally:
-        driver.quit()
+        if driver is not None:
+            driver.quit()
         stop()
     rows = rows[1:]                                   # the first change warms caches
     return {k: {"median": statistics.median(r[k] for r in rows), "max": max(r[k] for r in rows)}

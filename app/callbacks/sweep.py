@@ -1,16 +1,27 @@
 """Sweep mode: a gamma sweep with Monte Carlo runs, as a Dash background callback.
 
 The sweep runs in a background job (``background=True``, with the manager of
-:mod:`app.background`), so no web worker is held while it computes. The job
-advances in chunks of :data:`CHUNK_SECONDS` and publishes its rows after each
-chunk through ``set_progress`` into ``sweep-live``; one small callback draws
-the progress bar, the figure and the table from whichever of ``sweep-live``
-(in progress) and ``sweep-store`` (finished, failed or cancelled) changed last.
-Cancel kills the job (Dash's ``cancel=``) and keeps the rows done so far.
+:mod:`app.background`), so no web worker is held while it computes. Versions
+of the job reach the browser by four routes, each into its own store:
+
+* ``sweep-pending``: the placeholder that ``started`` writes at once on Start;
+* ``sweep-live``: what the job publishes after each :data:`CHUNK_SECONDS` chunk
+  (Dash's ``progress=``);
+* ``sweep-result``, relayed by ``finished`` into ``sweep-final``: its result;
+* ``sweep-final`` again: ``cancelled``, when Cancel is pressed (Dash kills the
+  job; the rows done so far are kept).
+
+They can arrive in any order, so ``draw`` shows the most advanced version of
+the sweep of the latest Start click (:func:`current_job`: ended beats running,
+more rows beat fewer) and copies it to ``sweep-store`` for the export panel.
+A job stops at :data:`SWEEP_SECONDS`, or when nobody has read its progress
+for :data:`ABANDON_SECONDS` (the page is gone), and at most
+:func:`app.background.max_jobs` run at once per machine.
 """
 
 from __future__ import annotations
 
+import logging
 import time
 
 import numpy as np
@@ -24,12 +35,14 @@ from consensus.paper import TABLES
 
 from .. import ids
 from ..compute import MAX_EVENTS, check_size
-from ..background import job_slot
-from ..messages import error, info, ok
+from ..background import job_slot, progress_unread
+from ..messages import describe, error, info, ok
 from ..state import graph_from_store
 
 __all__ = ["register", "new_job", "step_job", "run_job", "published", "progress", "job_frame",
            "paper_frame", "CHUNK_SECONDS", "SWEEP_SECONDS"]
+
+logger = logging.getLogger(__name__)
 
 CHUNK_SECONDS = 0.25
 #: Monte Carlo runs per batch inside one tick.
@@ -42,6 +55,11 @@ BATCH_SECONDS = 2.0
 #: Wall-clock budget of one whole sweep: a background job never runs longer than
 #: about this (plus one chunk), whatever the steps and runs asked for.
 SWEEP_SECONDS = 120.0
+#: A sweep whose progress nobody has read for this long stops (its page was
+#: closed or reloaded; Dash polls every 0.5 s).
+ABANDON_SECONDS = 15.0
+#: The states a job can end in.
+FINAL_STATES = ("done", "cancelled", "budget", "failed", "abandoned")
 
 
 def new_job(store, rule_id, gmin, gmax, steps, runs, seed, job_id=0) -> dict:
@@ -60,6 +78,8 @@ def new_job(store, rule_id, gmin, gmax, steps, runs, seed, job_id=0) -> dict:
         raise ParameterError(f"steps: must be between 1 and {MAX_STEPS}")
     if not (1 <= runs <= MAX_RUNS):
         raise ParameterError(f"runs: must be between 1 and {MAX_RUNS}")
+    if not (0 <= seed < 2**63):
+        raise ParameterError(f"seed: must be a whole number from 0 to 2^63 - 1, got {seed}")
     make_rule(rule_id, gamma=gmin).check_applicable(check_size(graph_from_store(store)).diagnostics)
     gammas = np.linspace(gmin, gmax, steps).round(6).tolist() if steps > 1 else [gmin]
     return {"graph": store, "rule": rule_id, "gammas": gammas, "runs": runs, "seed": seed,
@@ -102,18 +122,27 @@ def step_job(job: dict, budget: float = CHUNK_SECONDS) -> dict:
 
 
 def run_job(job: dict, set_progress=None, chunk: float = CHUNK_SECONDS,
-            budget: float = SWEEP_SECONDS) -> dict:
+            budget: float = SWEEP_SECONDS, unread=None, patience: float = ABANDON_SECONDS) -> dict:
     """Run ``job`` to the end in chunks, publishing after each one.
 
     ``set_progress(published(job))`` is called after every chunk (Dash's
     progress hook in the dashboard). The sweep stops with state ``"budget"``
-    once ``budget`` seconds are spent; the rows done so far are kept.
+    once ``budget`` seconds are spent, and with state ``"abandoned"`` once
+    ``unread()`` (is the last publication still unread?) has said yes for
+    ``patience`` seconds: nobody polls, the page is gone. The rows done so
+    far are kept either way.
     """
     start = time.perf_counter()
+    unread_since = None
     while job["state"] == "running":
         job = step_job(job, budget=chunk)
-        if job["state"] == "running" and time.perf_counter() - start > budget:
+        now = time.perf_counter()
+        if job["state"] == "running" and now - start > budget:
             job = {**job, "state": "budget"}
+        if job["state"] == "running" and unread is not None:
+            unread_since = (unread_since or now) if unread() else None
+            if unread_since is not None and now - unread_since > patience:
+                job = {**job, "state": "abandoned"}
         if set_progress is not None:
             set_progress(published(job))
     return job
@@ -149,14 +178,31 @@ def paper_frame(graph_name: str, rule_id: str):
 def final_message(job):
     """The message beside the sweep controls once a job has ended."""
     n_rows, n_gammas = len(job["rows"]), len(job["gammas"])
+    if job["state"] == "failed":
+        return error(str(job.get("error") or "sweep: failed"))
     text = {"done": "done",
             "cancelled": f"cancelled after {n_rows} of {n_gammas} γ values",
+            "abandoned": f"stopped after {n_rows} of {n_gammas} γ values: nobody was watching",
+            "running": "running…",
             "budget": (f"stopped after {n_rows} of {n_gammas} γ values: a sweep may run "
                        f"{SWEEP_SECONDS:g} s at most (fewer steps or runs fit)")}[job["state"]]
     if job.get("stopped"):
         text += (f" · {job['stopped']} run(s) stopped early by the per-run budget "
                  f"(their means use the partial runs)")
     return (ok if job["state"] == "done" else info)(text)
+
+
+def _rank(job) -> tuple:
+    """Order of the versions of one sweep that reach the browser: an ended job beats one
+    still running (an in-flight poll may deliver progress after Cancel), more rows beat
+    fewer, and a placeholder (no runs done) comes last."""
+    return (job["state"] in FINAL_STATES, len(job["rows"]), int(job.get("done_runs") or 0))
+
+
+def current_job(n_start, *versions):
+    """The most advanced version of the sweep started by click ``n_start``, or None."""
+    mine = [j for j in versions if _is_job(j) and j.get("id") == n_start]
+    return max(mine, key=_rank) if mine else None
 
 
 def _drawn(job):
@@ -177,9 +223,10 @@ _PARAMS = (State(ids.GRAPH_STORE, "data"), State(ids.SWEEP_RULE, "value"),
 
 
 def register(app) -> None:
+    """Five small callbacks around one background job (module docstring)."""
+
     @app.callback(
         Output(ids.SWEEP_RESULT, "data"),
-        Output(ids.SWEEP_MSG, "children"),
         Input(ids.SWEEP_START, "n_clicks"),
         *_PARAMS,
         background=True,
@@ -191,42 +238,51 @@ def register(app) -> None:
         prevent_initial_call=True,
     )
     def sweep(set_progress, n_start, store, rule_id, gmin, gmax, steps, runs, seed):
-        """The background job: validate, then run the whole sweep, publishing as it goes."""
+        """The background job: run the whole sweep, publishing as it goes."""
         try:
             job = new_job(store, rule_id, gmin, gmax, steps, runs, seed, n_start)
-        except ConsensusError as exc:
-            return no_update, error(exc)                  # `started` has said the same
+        except ConsensusError:
+            return no_update                      # `started` shows the message
+        last = [published(job)]
+
+        def publish(p):
+            last[0] = p
+            set_progress(p)
+
         try:
-            with job_slot():                    # at most max_jobs() sweeps at once per machine
-                job = run_job(job, set_progress)
+            with job_slot():                      # at most max_jobs() sweeps at once per machine
+                return published(run_job(job, publish, unread=progress_unread))
         except ConsensusError as exc:
-            return {**published(job), "state": "failed"}, error(exc)
-        return published(job), final_message(job)
+            return {**last[0], "state": "failed", "error": describe(exc)}
+        except Exception as exc:                  # noqa: BLE001 -- a job must end with an answer
+            logger.exception("sweep job failed")
+            return {**last[0], "state": "failed",
+                    "error": f"sweep: stopped by an internal error ({type(exc).__name__}); "
+                             f"the rows done so far are kept"}
 
     @app.callback(
-        Output(ids.SWEEP_STORE, "data", allow_duplicate=True),
+        Output(ids.SWEEP_FINAL, "data", allow_duplicate=True),
         Input(ids.SWEEP_RESULT, "data"),
         prevent_initial_call=True,
     )
     def finished(result):
-        """Relay the job's result into ``sweep-store`` (a callback that reads an output of
-        the background job would wait for the job to end, so ``draw`` reads this one)."""
+        """Relay the job's result (a callback that reads an output of the background job
+        waits for the job to end, so ``draw`` reads this copy instead)."""
         return result if _is_job(result) else no_update
 
     @app.callback(
-        Output(ids.SWEEP_STORE, "data", allow_duplicate=True),
+        Output(ids.SWEEP_PENDING, "data"),
         Output(ids.SWEEP_MSG, "children", allow_duplicate=True),
         Input(ids.SWEEP_START, "n_clicks"),
         *_PARAMS,
         prevent_initial_call=True,
     )
     def started(n_start, store, rule_id, gmin, gmax, steps, runs, seed):
-        """At once, beside the background job: clear the plot and say it is running."""
+        """At once, beside the background job: validate, and clear the plot."""
         try:
-            job = new_job(store, rule_id, gmin, gmax, steps, runs, seed, n_start)
+            return published(new_job(store, rule_id, gmin, gmax, steps, runs, seed, n_start)), no_update
         except ConsensusError as exc:
             return no_update, error(exc)
-        return published(job), info("running…")
 
     @app.callback(
         Output(ids.FIG_SWEEP, "figure"),
@@ -234,37 +290,39 @@ def register(app) -> None:
         Output(ids.SWEEP_PROGRESS, "value"),
         Output(ids.SWEEP_PROGRESS, "max"),
         Output(ids.SWEEP_LABEL, "children"),
+        Output(ids.SWEEP_MSG, "children", allow_duplicate=True),
+        Output(ids.SWEEP_STORE, "data"),
+        Input(ids.SWEEP_PENDING, "data"),
         Input(ids.SWEEP_LIVE, "data"),
-        Input(ids.SWEEP_STORE, "data"),
+        Input(ids.SWEEP_FINAL, "data"),
         State(ids.SWEEP_START, "n_clicks"),
         prevent_initial_call=True,
     )
-    def draw(live, final, n_start):
-        """Draw the sweep that changed last (in progress, or ended)."""
-        job = live if ctx.triggered_id == ids.SWEEP_LIVE else final
-        if not _is_job(job) or job.get("id") != n_start:
-            return (no_update,) * 5
+    def draw(pending, live, final, n_start):
+        """Draw the most advanced version of the current sweep, whichever arrived last."""
+        job = current_job(n_start, pending, live, final)
+        if job is None:
+            return (no_update,) * 7
         try:
-            return _drawn(job)
+            return (*_drawn(job), final_message(job), job)
         except (TypeError, ValueError, KeyError):      # a store the server did not write
-            return (no_update,) * 5
+            return (no_update,) * 7
 
     @app.callback(
-        Output(ids.SWEEP_STORE, "data", allow_duplicate=True),
-        Output(ids.SWEEP_MSG, "children", allow_duplicate=True),
+        Output(ids.SWEEP_FINAL, "data", allow_duplicate=True),
         Input(ids.SWEEP_CANCEL, "n_clicks"),
+        State(ids.SWEEP_PENDING, "data"),
         State(ids.SWEEP_LIVE, "data"),
-        State(ids.SWEEP_STORE, "data"),
+        State(ids.SWEEP_FINAL, "data"),
         State(ids.SWEEP_START, "n_clicks"),
         prevent_initial_call=True,
     )
-    def cancelled(_n, live, final, n_start):
+    def cancelled(_n, pending, live, final, n_start):
         """Cancel (Dash kills the job itself): keep the rows done so far."""
-        job = next((j for j in (live, final) if _is_job(j) and j.get("id") == n_start), None)
+        job = current_job(n_start, pending, live, final)
         if job is None or job["state"] != "running":
-            return no_update, no_update
-        job = {**job, "state": "cancelled"}
-        return job, final_message(job)
+            return no_update
+        return {**job, "state": "cancelled"}
 
 
 def _is_job(job) -> bool:
@@ -272,5 +330,5 @@ def _is_job(job) -> bool:
     keys = ("rule", "gammas", "runs", "rows", "state")
     return (isinstance(job, dict) and all(k in job for k in keys) and isinstance(job["rows"], list)
             and isinstance(job["gammas"], list) and isinstance(job["runs"], int)
-            and job["state"] in ("running", "done", "cancelled", "budget", "failed")
+            and job["state"] in ("running", *FINAL_STATES)
             and all(isinstance(r, dict) for r in job["rows"]))

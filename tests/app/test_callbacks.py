@@ -240,44 +240,54 @@ def _sweep_callback(dash_app, first_input):
     return dash_app.callback_map[key]["callback"].__wrapped__
 
 
+def _background_key(dash_app):
+    (key,) = [k for k in dash_app.callback_map if k.startswith(f"{ids.SWEEP_RESULT}.data")]
+    return key
+
+
 def test_sweep_is_a_background_callback_with_progress_and_cancel(dash_app):
-    (key,) = [k for k in dash_app.callback_map if k.startswith(f"..{ids.SWEEP_RESULT}.data")]
-    bg = dash_app.callback_map[key]["background"]
+    bg = dash_app.callback_map[_background_key(dash_app)]["background"]
     assert [str(o) for o in bg["progress"]] == [f"{ids.SWEEP_LIVE}.data"]
     assert bg["cancel"] == [{"id": ids.SWEEP_CANCEL, "property": "n_clicks"}]
-    assert isinstance(dash_app._background_manager, DiskcacheManager)
+    assert isinstance(dash_app._background_manager, DiskcacheManager)   # our JobManager subclass
 
 
 def test_sweep_draw_and_cancel_callbacks(dash_app):
+    """The versions of one sweep may reach the browser in any order; the most advanced
+    one of the latest Start click is drawn."""
+    placeholder = sweep_cb.published(new_job(graph_to_store(example1()), "thm6", 0.3, 0.9, 3, 2, 0, 2))
     job = sweep_cb.published(step_job(new_job(graph_to_store(example1()), "thm6", 0.3, 0.9, 3, 2, 0, 2),
                                       budget=0.0))
-    assert job["state"] == "running" and len(job["rows"]) == 1
-    draw = _sweep_callback(dash_app, ids.SWEEP_LIVE)
+    assert job["state"] == "running" and len(job["rows"]) == 1 and placeholder["rows"] == []
+    draw = _sweep_callback(dash_app, ids.SWEEP_PENDING)
     cancel = _sweep_callback(dash_app, ids.SWEEP_CANCEL)
 
-    def run(fn, trigger, *args):
-        from dash._callback_context import context_value
-        from dash._utils import AttributeDict
-
-        def inner():
-            context_value.set(AttributeDict(triggered_inputs=[{"prop_id": trigger, "value": None}]))
-            return fn(*args)
-        return copy_context().run(inner)
-
-    fig, table, value, top, label = run(draw, "sweep-live.data", job, None, 2)
+    fig, table, value, top, label, msg, shown = draw(placeholder, None, None, 2)
+    assert table == [] and (value, top) == ("0", "6") and "running" in msg.children
+    fig, table, value, top, label, msg, shown = draw(placeholder, job, None, 2)
     assert len(table) == 1 and (value, top) == ("2", "6") and label == "1 / 3 γ · running"
-    # a stale publication of an earlier sweep (another Start click) is not drawn
-    assert run(draw, "sweep-live.data", job, None, 3) == (no_update,) * 5
+    assert shown == job                                   # what the export panel saves
+    # a late placeholder (its response after the first progress) does not wipe the rows
+    assert draw(placeholder, job, None, 2)[6] == job
+    # versions of an earlier sweep (an older Start click) are not drawn
+    assert draw(None, job, None, 3) == (no_update,) * 7
     # Cancel keeps the rows done so far, and says how many
-    stored, msg = run(cancel, "sweep-cancel.n_clicks", 1, job, None, 2)
-    assert stored["state"] == "cancelled" and stored["rows"] == job["rows"]
-    assert "cancelled after 1 of 3" in msg.children
+    stopped = cancel(1, placeholder, job, None, 2)
+    assert stopped["state"] == "cancelled" and stopped["rows"] == job["rows"]
+    *_, msg, shown = draw(placeholder, job, stopped, 2)
+    assert "cancelled after 1 of 3" in msg.children and shown == stopped
+    # progress of a poll already in flight at the Cancel does not redraw "running"
+    later = {**job, "done_runs": 4}
+    assert draw(placeholder, later, stopped, 2)[6] == stopped
+    # a failed job shows its error
+    failed = {**job, "state": "failed", "error": "sweep: the server is already running 2 sweeps"}
+    assert "already running" in draw(placeholder, job, failed, 2)[5].children
     # stores the server did not write are ignored, not a 500
     for forged in ({**job, "rows": [{"gamma": "x", "T1": []}]}, {**job, "state": "weird"},
                    {**job, "runs": "5"}, {"rule": "thm6"}, [1, 2], None):
-        assert run(draw, "sweep-live.data", forged, None, 2) == (no_update,) * 5
+        assert draw(None, forged, None, 2) == (no_update,) * 7
     # a click that arrives after the job ended changes nothing
-    assert run(cancel, "sweep-cancel.n_clicks", 1, {**job, "state": "done"}, None, 2) == (no_update,) * 2
+    assert cancel(1, None, None, {**job, "state": "done"}, 2) is no_update
 
 
 def test_background_cache_dir_is_private(tmp_path, monkeypatch):
@@ -286,8 +296,18 @@ def test_background_cache_dir_is_private(tmp_path, monkeypatch):
     monkeypatch.setenv("ETC_CONSENSUS_CACHE_DIR", str(tmp_path / "cache"))
     d = background.cache_dir()
     assert d.is_dir() and (d.stat().st_mode & 0o077) == 0
-    d.chmod(0o777)                                 # diskcache unpickles: others must not write
-    with pytest.raises(PermissionError, match="not writable by group or others"):
+    # diskcache unpickles what is there, and Dash keeps its signing secret there:
+    # no access at all for group or others, and no link to somewhere else
+    for mode in (0o777, 0o755, 0o750, 0o701):
+        d.chmod(mode)
+        with pytest.raises(PermissionError, match="no access for group or others"):
+            background.cache_dir()
+    d.chmod(0o700)
+    assert background.cache_dir() == d
+    link = tmp_path / "link"
+    link.symlink_to(d)
+    monkeypatch.setenv("ETC_CONSENSUS_CACHE_DIR", str(link))
+    with pytest.raises(PermissionError, match="not a link"):
         background.cache_dir()
 
 
@@ -300,9 +320,9 @@ def test_sweep_job_starts_even_while_another_thread_holds_a_lock(dash_app):
     import time
     import uuid
 
-    import multiprocess
     import psutil
 
+    from app import background
     from consensus.diagnostics import Diagnostics
 
     from functools import cached_property
@@ -311,8 +331,8 @@ def test_sweep_job_starts_even_while_another_thread_holds_a_lock(dash_app):
              if isinstance(v, cached_property) and hasattr(v, "lock")]
     if not locks:
         pytest.skip("this Python's cached_property has no lock")
-    assert multiprocess.get_start_method() == "forkserver"
     mgr = dash_app._background_manager
+    assert type(mgr).__name__ == "JobManager" and background.START_METHOD == "forkserver"
     (job_fn,) = mgr.func_registry.values()
     held, release = threading.Event(), threading.Event()
 
@@ -342,7 +362,7 @@ def test_sweep_job_starts_even_while_another_thread_holds_a_lock(dash_app):
         if not ready and psutil.pid_exists(pid):
             psutil.Process(pid).kill()
         assert ready, "the sweep job hung"
-        stored, msg = mgr.get_result(key, pid)
+        stored = mgr.get_result(key, pid)
         assert stored["state"] == "done" and len(stored["rows"]) == 2
     finally:
         release.set()
@@ -410,12 +430,73 @@ def test_sweep_beyond_the_job_limit_says_the_server_is_busy(dash_app, tmp_path, 
 
     monkeypatch.setenv("ETC_CONSENSUS_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.setenv("ETC_CONSENSUS_MAX_JOBS", "1")
-    (key,) = [k for k in dash_app.callback_map if k.startswith(f"..{ids.SWEEP_RESULT}.data")]
-    sweep_fn = dash_app.callback_map[key]["callback"].__wrapped__
+    sweep_fn = dash_app.callback_map[_background_key(dash_app)]["callback"].__wrapped__
     seen = []
     with background.job_slot():                     # the one slot, taken
-        result, msg = sweep_fn(seen.append, 4, graph_to_store(example1()), "thm6", 0.3, 0.9, 3, 2, 0)
+        result = sweep_fn(seen.append, 4, graph_to_store(example1()), "thm6", 0.3, 0.9, 3, 2, 0)
     assert result["state"] == "failed" and result["id"] == 4 and result["rows"] == []
-    assert "already running 1 sweep, its limit" in msg.children and seen == []
-    result, msg = sweep_fn(seen.append, 5, graph_to_store(example1()), "thm6", 0.3, 0.9, 3, 2, 0)
+    assert "already running 1 sweep, its limit" in result["error"] and seen == []
+    assert "already running" in sweep_cb.final_message(result).children
+    result = sweep_fn(seen.append, 5, graph_to_store(example1()), "thm6", 0.3, 0.9, 3, 2, 0)
     assert result["state"] == "done" and len(result["rows"]) == 3 and seen
+
+
+def test_sweep_job_stops_when_nobody_reads_its_progress():
+    """A closed or reloaded page stops polling: its job stops instead of running to its budget."""
+    from app import background
+
+    mk = lambda: new_job(graph_to_store(example1()), "thm5", 0.1, 0.9, 9, 20, 0)  # noqa: E731
+    job = sweep_cb.run_job(mk(), chunk=0.0, unread=lambda: True, patience=0.0)
+    assert job["state"] == "abandoned" and len(job["rows"]) < 9
+    assert "nobody was watching" in sweep_cb.final_message(job).children
+    assert sweep_cb.run_job(mk(), chunk=0.0, unread=lambda: False, patience=0.0)["state"] == "done"
+    assert background.progress_unread() is None           # outside a job process
+
+
+def test_sweep_job_answers_every_failure(dash_app, tmp_path, monkeypatch):
+    """A job ends with an answer whatever happens inside it: never a 500 at the poll."""
+    monkeypatch.setenv("ETC_CONSENSUS_CACHE_DIR", str(tmp_path / "cache"))
+    sweep_fn = dash_app.callback_map[_background_key(dash_app)]["callback"].__wrapped__
+    store = graph_to_store(example1())
+    with pytest.raises(ConsensusError, match="seed"):          # refused up front
+        new_job(store, "thm6", 0.3, 0.9, 3, 2, -1)
+    assert sweep_fn(lambda p: None, 1, store, "thm6", 0.3, 0.9, 3, 2, -1) is no_update
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(sweep_cb, "run_job", broken)
+    result = sweep_fn(lambda p: None, 2, store, "thm6", 0.3, 0.9, 3, 2, 0)
+    assert result["state"] == "failed" and result["id"] == 2
+    assert "internal error (RuntimeError)" in sweep_cb.final_message(result).children
+
+
+def test_real_sweep_job_nobody_polls_stops_by_itself(dash_app):
+    """In a real job process (fork server), with no poll reading its progress, a long sweep
+    stops after ABANDON_SECONDS instead of holding its slot and a core for 120 s."""
+    import time
+    import uuid
+
+    import psutil
+
+    mgr = dash_app._background_manager
+    (job_fn,) = mgr.func_registry.values()
+    key = uuid.uuid4().hex
+    ctx_value = {"args_grouping": None, "using_args_grouping": False, "outputs_grouping": None,
+                 "using_outputs_grouping": False, "inputs_list": [], "states_list": [],
+                 "outputs_list": [], "input_values": {}, "state_values": {},
+                 "triggered_inputs": [], "ignore_register_page": True}
+    t0 = time.monotonic()
+    pid = mgr.call_job_fn(key, job_fn, [1, graph_to_store(example1()), "thm5", 0.1, 0.9, 99, 500, 0],
+                          ctx_value)
+    try:
+        while not mgr.result_ready(key) and time.monotonic() - t0 < sweep_cb.ABANDON_SECONDS + 20:
+            time.sleep(0.2)
+        elapsed = time.monotonic() - t0
+        assert mgr.result_ready(key), "the unwatched job kept running"
+        result = mgr.get_result(key, pid)
+        assert result["state"] == "abandoned" and elapsed >= sweep_cb.ABANDON_SECONDS
+        assert len(result["rows"]) < 99
+    finally:
+        if psutil.pid_exists(pid):
+            psutil.Process(pid).kill()
