@@ -216,6 +216,8 @@ def _drawn(job):
     return fig, df.round(4).to_dict("records"), str(n), str(total), f"{len(df)} / {len(job['gammas'])} γ{state}"
 
 
+#: The stores that versions of a sweep reach the browser in (module docstring).
+_VERSIONS = (ids.SWEEP_PENDING, ids.SWEEP_LIVE, ids.SWEEP_FINAL)
 _PARAMS = (State(ids.GRAPH_STORE, "data"), State(ids.SWEEP_RULE, "value"),
            State(ids.SWEEP_GMIN, "value"), State(ids.SWEEP_GMAX, "value"),
            State(ids.SWEEP_STEPS, "value"), State(ids.SWEEP_RUNS, "value"),
@@ -292,9 +294,7 @@ def register(app) -> None:
         Output(ids.SWEEP_LABEL, "children"),
         Output(ids.SWEEP_MSG, "children", allow_duplicate=True),
         Output(ids.SWEEP_STORE, "data"),
-        Input(ids.SWEEP_PENDING, "data"),
-        Input(ids.SWEEP_LIVE, "data"),
-        Input(ids.SWEEP_FINAL, "data"),
+        *[Input(v, "data") for v in _VERSIONS],
         State(ids.SWEEP_START, "n_clicks"),
         prevent_initial_call=True,
     )
@@ -311,9 +311,7 @@ def register(app) -> None:
     @app.callback(
         Output(ids.SWEEP_FINAL, "data", allow_duplicate=True),
         Input(ids.SWEEP_CANCEL, "n_clicks"),
-        State(ids.SWEEP_PENDING, "data"),
-        State(ids.SWEEP_LIVE, "data"),
-        State(ids.SWEEP_FINAL, "data"),
+        *[State(v, "data") for v in _VERSIONS],
         State(ids.SWEEP_START, "n_clicks"),
         prevent_initial_call=True,
     )

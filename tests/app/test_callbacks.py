@@ -311,6 +311,16 @@ def test_background_cache_dir_is_private(tmp_path, monkeypatch):
         background.cache_dir()
 
 
+def _start_job(mgr, key, args):
+    """Start the sweep's background job the way Dash's dispatch does; its process id."""
+    (job_fn,) = mgr.func_registry.values()
+    context = {"args_grouping": None, "using_args_grouping": False, "outputs_grouping": None,
+               "using_outputs_grouping": False, "inputs_list": [], "states_list": [],
+               "outputs_list": [], "input_values": {}, "state_values": {},
+               "triggered_inputs": [], "ignore_register_page": True}
+    return mgr.call_job_fn(key, job_fn, args, context)
+
+
 def test_sweep_job_starts_even_while_another_thread_holds_a_lock(dash_app):
     """Regression: forked from a threaded web process, a job inherited a lock held by
     another request's thread and hung forever (Python 3.11's class-wide
@@ -333,7 +343,6 @@ def test_sweep_job_starts_even_while_another_thread_holds_a_lock(dash_app):
         pytest.skip("this Python's cached_property has no lock")
     mgr = dash_app._background_manager
     assert type(mgr).__name__ == "JobManager" and background.START_METHOD == "forkserver"
-    (job_fn,) = mgr.func_registry.values()
     held, release = threading.Event(), threading.Event()
 
     def hold():
@@ -348,13 +357,8 @@ def test_sweep_job_starts_even_while_another_thread_holds_a_lock(dash_app):
     t.start()
     held.wait(5)
     key = uuid.uuid4().hex
-    ctx_value = {"args_grouping": None, "using_args_grouping": False, "outputs_grouping": None,
-                 "using_outputs_grouping": False, "inputs_list": [], "states_list": [],
-                 "outputs_list": [], "input_values": {}, "state_values": {},
-                 "triggered_inputs": [], "ignore_register_page": True}
     try:
-        pid = mgr.call_job_fn(key, job_fn, [1, graph_to_store(example1()), "thm6", 0.3, 0.9, 2, 2, 0],
-                              ctx_value)
+        pid = _start_job(mgr, key, [1, graph_to_store(example1()), "thm6", 0.3, 0.9, 2, 2, 0])
         end = time.monotonic() + 30
         while not mgr.result_ready(key) and time.monotonic() < end:
             time.sleep(0.05)
@@ -480,15 +484,9 @@ def test_real_sweep_job_nobody_polls_stops_by_itself(dash_app):
     import psutil
 
     mgr = dash_app._background_manager
-    (job_fn,) = mgr.func_registry.values()
     key = uuid.uuid4().hex
-    ctx_value = {"args_grouping": None, "using_args_grouping": False, "outputs_grouping": None,
-                 "using_outputs_grouping": False, "inputs_list": [], "states_list": [],
-                 "outputs_list": [], "input_values": {}, "state_values": {},
-                 "triggered_inputs": [], "ignore_register_page": True}
     t0 = time.monotonic()
-    pid = mgr.call_job_fn(key, job_fn, [1, graph_to_store(example1()), "thm5", 0.1, 0.9, 99, 500, 0],
-                          ctx_value)
+    pid = _start_job(mgr, key, [1, graph_to_store(example1()), "thm5", 0.1, 0.9, 99, 500, 0])
     try:
         while not mgr.result_ready(key) and time.monotonic() - t0 < sweep_cb.ABANDON_SECONDS + 20:
             time.sleep(0.2)

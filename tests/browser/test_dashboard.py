@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import importlib.util
 import time
+from pathlib import Path
 
 import pytest
 from selenium.webdriver.common.by import By
@@ -160,3 +162,50 @@ def test_sweep_runs_in_the_background_with_progress_and_cancel(dash_duo, shot):
     time.sleep(1.5)                       # the killed job publishes nothing more
     assert _sweep_rows(dash_duo) == kept
     shot("07-sweep-cancelled")
+
+
+# ------------------------------------------------ the sweep under the deployment's server
+# A background callback's polls may reach any gunicorn worker, so its progress and
+# result must pass through the cache the workers share (app/background.py).
+
+_spec = importlib.util.spec_from_file_location(
+    "dashload", Path(__file__).resolve().parents[1] / "load" / "dashload.py")
+dashload = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(dashload)
+
+
+@pytest.fixture
+def gunicorn(tmp_path, monkeypatch):
+    monkeypatch.setenv("ETC_CONSENSUS_CACHE_DIR", str(tmp_path / "cache"))
+    proc, base = dashload.start_server(workers=2)
+    logs = {}
+    try:
+        yield base, logs
+    finally:
+        logs["log"] = dashload.stop_server(proc)
+        assert "Traceback" not in logs["log"], logs["log"][-3000:]
+
+
+def test_sweep_under_gunicorn_with_two_workers(dash_br, gunicorn):
+    base, _ = gunicorn
+    dash_br.server_url = base
+    dash_br.wait_for_text_to_equal("#diag-k", "K = 1", timeout=30)
+    dash_br.find_element(f"#{ids.TABS} .tab:nth-child(3)").click()
+    _set_input(dash_br, f"#{ids.SWEEP_STEPS}", 5)
+    _set_input(dash_br, f"#{ids.SWEEP_RUNS}", 4)
+    dash_br.find_element(f"#{ids.SWEEP_START}").click()
+    dash_br.wait_for_contains_text(f"#{ids.SWEEP_MSG}", "done", timeout=60)
+    dash_br.wait_for_text_to_equal(f"#{ids.SWEEP_LABEL}", "5 / 5 γ", timeout=10)
+    assert _sweep_rows(dash_br) == 5
+
+    _set_input(dash_br, f"#{ids.SWEEP_STEPS}", 99)
+    _set_input(dash_br, f"#{ids.SWEEP_RUNS}", 500)
+    dash_br.find_element(f"#{ids.SWEEP_START}").click()
+    dash_br.wait_for_contains_text(f"#{ids.SWEEP_LABEL}", "/ 99 γ · running", timeout=10)
+    end = time.time() + 60
+    while time.time() < end and _sweep_rows(dash_br) < 1:
+        time.sleep(0.2)
+    assert _sweep_rows(dash_br) >= 1, "no γ value finished within 60 s"
+    dash_br.find_element(f"#{ids.SWEEP_CANCEL}").click()
+    dash_br.wait_for_contains_text(f"#{ids.SWEEP_MSG}", "cancelled after", timeout=15)
+    dash_br.wait_for_element(f"#{ids.SWEEP_START}:not([disabled])", timeout=15)
