@@ -86,14 +86,16 @@ def new_job(store, rule_id, gmin, gmax, steps, runs, seed, job_id=0) -> dict:
             "rows": [], "partial": [], "stopped": 0, "state": "running", "id": job_id}
 
 
-def step_job(job: dict, budget: float = CHUNK_SECONDS) -> dict:
+def step_job(job: dict, budget: float = CHUNK_SECONDS, graph=None) -> dict:
     """Advance ``job`` by batches of :data:`BATCH` runs until ``budget`` seconds are spent.
 
     Every gamma uses the same initial states (common random numbers, as in
     :func:`consensus.experiments.gamma_sweep`); the runs of the gamma in
     progress are kept in ``job["partial"]``, so a chunk may end inside a gamma.
+    ``graph`` is ``job["graph"]`` already built (:func:`run_job` builds it once:
+    rebuilding it and its spectra took 0.1 s of every 0.25 s chunk at 200 agents).
     """
-    graph = check_size(graph_from_store(job["graph"]))
+    graph = graph if graph is not None else check_size(graph_from_store(job["graph"]))
     d = graph.diagnostics
     rows, partial = list(job["rows"]), list(job.get("partial", []))
     stopped = int(job.get("stopped", 0))
@@ -134,8 +136,9 @@ def run_job(job: dict, set_progress=None, chunk: float = CHUNK_SECONDS,
     """
     start = time.perf_counter()
     unread_since = None
+    graph = check_size(graph_from_store(job["graph"]))
     while job["state"] == "running":
-        job = step_job(job, budget=chunk)
+        job = step_job(job, budget=chunk, graph=graph)
         now = time.perf_counter()
         if job["state"] == "running" and now - start > budget:
             job = {**job, "state": "budget"}
