@@ -122,46 +122,53 @@ def _sweep_rows(dash_duo):
     return len(dash_duo.driver.find_elements(By.CSS_SELECTOR, f"#{ids.SWEEP_TABLE} tbody tr")) - 1
 
 
+def _sweep_then_cancel_one(br, shot=None, timeout=30):
+    """Run a small sweep to the end, then cancel a long one partway (either server)."""
+    br.find_element(f"#{ids.TABS} .tab:nth-child(3)").click()
+    # the default rule, thm5 (Table 1 drawn beside our points on Example 1)
+    _set_input(br, f"#{ids.SWEEP_STEPS}", 5)
+    _set_input(br, f"#{ids.SWEEP_RUNS}", 4)
+    br.find_element(f"#{ids.SWEEP_START}").click()
+    br.wait_for_contains_text(f"#{ids.SWEEP_MSG}", "done", timeout=timeout)
+    br.wait_for_text_to_equal(f"#{ids.SWEEP_LABEL}", "5 / 5 γ", timeout=5)
+    assert _sweep_rows(br) == 5
+    bar = br.find_element(f"#{ids.SWEEP_PROGRESS}")
+    assert bar.get_attribute("value") == bar.get_attribute("max") == "20"     # 5 γ × 4 runs
+    assert br.find_element(f"#{ids.SWEEP_START}").is_enabled()
+    assert not br.find_element(f"#{ids.SWEEP_CANCEL}").is_enabled()
+    br.wait_for_element(f"#{ids.FIG_SWEEP} .main-svg")
+    if shot:
+        shot("06-sweep-done")
+
+    # a long sweep (99 γ × 500 runs): the bar moves, Cancel stops it and keeps what is done
+    _set_input(br, f"#{ids.SWEEP_STEPS}", 99)
+    _set_input(br, f"#{ids.SWEEP_RUNS}", 500)
+    br.find_element(f"#{ids.SWEEP_START}").click()
+    br.wait_for_contains_text(f"#{ids.SWEEP_MSG}", "running", timeout=10)
+    br.wait_for_contains_text(f"#{ids.SWEEP_LABEL}", "/ 99 γ · running", timeout=10)
+    end = time.time() + timeout
+    while time.time() < end and _sweep_rows(br) < 1:
+        time.sleep(0.2)
+    assert _sweep_rows(br) >= 1, f"no γ value finished within {timeout} s"
+    assert not br.find_element(f"#{ids.SWEEP_START}").is_enabled()    # running
+    assert int(bar.get_attribute("value")) > 0
+    br.find_element(f"#{ids.SWEEP_CANCEL}").click()
+    br.wait_for_contains_text(f"#{ids.SWEEP_MSG}", "cancelled after", timeout=15)
+    br.wait_for_contains_text(f"#{ids.SWEEP_LABEL}", "cancelled", timeout=5)
+    kept = _sweep_rows(br)
+    assert f"after {kept} of 99" in _text(br, f"#{ids.SWEEP_MSG}")
+    assert 1 <= kept < 99
+    br.wait_for_element(f"#{ids.SWEEP_START}:not([disabled])", timeout=15)
+    time.sleep(1.5)                       # the killed job publishes nothing more
+    assert _sweep_rows(br) == kept
+    if shot:
+        shot("07-sweep-cancelled")
+
+
 def test_sweep_runs_in_the_background_with_progress_and_cancel(dash_duo, shot):
     """The γ sweep is a background callback: progress bar, table filling up, Cancel."""
     _start(dash_duo)
-    dash_duo.find_element(f"#{ids.TABS} .tab:nth-child(3)").click()
-    # the default rule, thm5 (Table 1 drawn beside our points on Example 1)
-    _set_input(dash_duo, f"#{ids.SWEEP_STEPS}", 5)
-    _set_input(dash_duo, f"#{ids.SWEEP_RUNS}", 4)
-    dash_duo.find_element(f"#{ids.SWEEP_START}").click()
-    dash_duo.wait_for_contains_text(f"#{ids.SWEEP_MSG}", "done", timeout=30)
-    dash_duo.wait_for_text_to_equal(f"#{ids.SWEEP_LABEL}", "5 / 5 γ", timeout=5)
-    assert _sweep_rows(dash_duo) == 5
-    bar = dash_duo.find_element(f"#{ids.SWEEP_PROGRESS}")
-    assert bar.get_attribute("value") == bar.get_attribute("max") == "20"     # 5 γ × 4 runs
-    assert dash_duo.find_element(f"#{ids.SWEEP_START}").is_enabled()
-    assert not dash_duo.find_element(f"#{ids.SWEEP_CANCEL}").is_enabled()
-    dash_duo.wait_for_element(f"#{ids.FIG_SWEEP} .main-svg")
-    shot("06-sweep-done")
-
-    # a long sweep (99 γ × 500 runs): the bar moves, Cancel stops it and keeps what is done
-    _set_input(dash_duo, f"#{ids.SWEEP_STEPS}", 99)
-    _set_input(dash_duo, f"#{ids.SWEEP_RUNS}", 500)
-    dash_duo.find_element(f"#{ids.SWEEP_START}").click()
-    dash_duo.wait_for_contains_text(f"#{ids.SWEEP_MSG}", "running", timeout=5)
-    dash_duo.wait_for_contains_text(f"#{ids.SWEEP_LABEL}", "/ 99 γ · running", timeout=5)
-    end = time.time() + 30
-    while time.time() < end and _sweep_rows(dash_duo) < 1:
-        time.sleep(0.2)
-    assert _sweep_rows(dash_duo) >= 1, "no γ value finished within 30 s"
-    assert not dash_duo.find_element(f"#{ids.SWEEP_START}").is_enabled()    # running
-    assert int(bar.get_attribute("value")) > 0
-    dash_duo.find_element(f"#{ids.SWEEP_CANCEL}").click()
-    dash_duo.wait_for_contains_text(f"#{ids.SWEEP_MSG}", "cancelled after", timeout=10)
-    dash_duo.wait_for_contains_text(f"#{ids.SWEEP_LABEL}", "cancelled", timeout=5)
-    kept = _sweep_rows(dash_duo)
-    assert f"after {kept} of 99" in _text(dash_duo, f"#{ids.SWEEP_MSG}")
-    assert 1 <= kept < 99
-    dash_duo.wait_for_element(f"#{ids.SWEEP_START}:not([disabled])", timeout=10)
-    time.sleep(1.5)                       # the killed job publishes nothing more
-    assert _sweep_rows(dash_duo) == kept
-    shot("07-sweep-cancelled")
+    _sweep_then_cancel_one(dash_duo, shot)
 
 
 # ------------------------------------------------ the sweep under the deployment's server
@@ -190,22 +197,4 @@ def test_sweep_under_gunicorn_with_two_workers(dash_br, gunicorn):
     base, _ = gunicorn
     dash_br.server_url = base
     dash_br.wait_for_text_to_equal("#diag-k", "K = 1", timeout=30)
-    dash_br.find_element(f"#{ids.TABS} .tab:nth-child(3)").click()
-    _set_input(dash_br, f"#{ids.SWEEP_STEPS}", 5)
-    _set_input(dash_br, f"#{ids.SWEEP_RUNS}", 4)
-    dash_br.find_element(f"#{ids.SWEEP_START}").click()
-    dash_br.wait_for_contains_text(f"#{ids.SWEEP_MSG}", "done", timeout=60)
-    dash_br.wait_for_text_to_equal(f"#{ids.SWEEP_LABEL}", "5 / 5 γ", timeout=10)
-    assert _sweep_rows(dash_br) == 5
-
-    _set_input(dash_br, f"#{ids.SWEEP_STEPS}", 99)
-    _set_input(dash_br, f"#{ids.SWEEP_RUNS}", 500)
-    dash_br.find_element(f"#{ids.SWEEP_START}").click()
-    dash_br.wait_for_contains_text(f"#{ids.SWEEP_LABEL}", "/ 99 γ · running", timeout=10)
-    end = time.time() + 60
-    while time.time() < end and _sweep_rows(dash_br) < 1:
-        time.sleep(0.2)
-    assert _sweep_rows(dash_br) >= 1, "no γ value finished within 60 s"
-    dash_br.find_element(f"#{ids.SWEEP_CANCEL}").click()
-    dash_br.wait_for_contains_text(f"#{ids.SWEEP_MSG}", "cancelled after", timeout=15)
-    dash_br.wait_for_element(f"#{ids.SWEEP_START}:not([disabled])", timeout=15)
+    _sweep_then_cancel_one(dash_br, timeout=60)
