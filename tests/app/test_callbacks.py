@@ -6,7 +6,6 @@ import base64
 import importlib
 import pkgutil
 import types
-from contextvars import copy_context
 
 import numpy as np
 import pytest
@@ -23,37 +22,7 @@ from app.compute import make_x0, parse_a, run_simulation, simulation_outputs
 from app.state import graph_from_store, graph_to_store
 from consensus import ConsensusError, example1, example2
 
-
-# ---- helpers to call the raw callbacks (kept here: a second conftest.py would clash
-# with tests/browser/conftest.py under --doctest-modules)
-
-
-@pytest.fixture(scope="module")
-def dash_app():
-    from app import create_app
-
-    return create_app()
-
-
-@pytest.fixture
-def call(dash_app):
-    """``call(output_substring, trigger_prop_id, *args)`` runs the raw callback."""
-    from dash._callback_context import context_value
-    from dash._utils import AttributeDict
-
-    def run(output_key: str, trigger: str, *args):
-        matches = [k for k in dash_app.callback_map if output_key in k]
-        assert matches, f"no callback writes {output_key}"
-        fn = dash_app.callback_map[matches[0]]["callback"].__wrapped__
-
-        def inner():
-            context_value.set(AttributeDict(triggered_inputs=[{"prop_id": trigger, "value": None}]))
-            return fn(*args)
-
-        return copy_context().run(inner)
-
-    return run
-
+from callback_harness import call, dash_app  # noqa: F401 -- fixtures
 
 
 def _modules():
@@ -311,6 +280,16 @@ def test_background_cache_dir_is_private(tmp_path, monkeypatch):
         background.cache_dir()
 
 
+def _kill(pid):
+    """Kill a job process if it is still there (it may end between any two calls)."""
+    import psutil
+
+    try:
+        psutil.Process(pid).kill()
+    except psutil.NoSuchProcess:
+        pass
+
+
 def _start_job(mgr, key, args):
     """Start the sweep's background job the way Dash's dispatch does; its process id."""
     (job_fn,) = mgr.func_registry.values()
@@ -329,8 +308,6 @@ def test_sweep_job_starts_even_while_another_thread_holds_a_lock(dash_app):
     import threading
     import time
     import uuid
-
-    import psutil
 
     from app import background
     from consensus.diagnostics import Diagnostics
@@ -363,8 +340,8 @@ def test_sweep_job_starts_even_while_another_thread_holds_a_lock(dash_app):
         while not mgr.result_ready(key) and time.monotonic() < end:
             time.sleep(0.05)
         ready = mgr.result_ready(key)
-        if not ready and psutil.pid_exists(pid):
-            psutil.Process(pid).kill()
+        if not ready:
+            _kill(pid)
         assert ready, "the sweep job hung"
         stored = mgr.get_result(key, pid)
         assert stored["state"] == "done" and len(stored["rows"]) == 2
@@ -481,7 +458,6 @@ def test_real_sweep_job_nobody_polls_stops_by_itself(dash_app):
     import time
     import uuid
 
-    import psutil
 
     mgr = dash_app._background_manager
     key = uuid.uuid4().hex
@@ -496,5 +472,4 @@ def test_real_sweep_job_nobody_polls_stops_by_itself(dash_app):
         assert result["state"] == "abandoned" and elapsed >= sweep_cb.ABANDON_SECONDS
         assert len(result["rows"]) < 99
     finally:
-        if psutil.pid_exists(pid):
-            psutil.Process(pid).kill()
+        _kill(pid)

@@ -7,7 +7,6 @@ import io
 import os
 import re
 import struct
-from contextvars import copy_context
 
 import numpy as np
 import pandas as pd
@@ -23,6 +22,8 @@ from consensus import figures as F
 from consensus.export import find_browser
 from consensus.scenario import Scenario
 
+from callback_harness import call, dash_app  # noqa: F401 -- fixtures
+
 X0 = [3.147, 4.058, -3.73, 4.134]
 RULES5 = ["thm5", "cor3", "thm6", "thm9", "continuous"]
 
@@ -31,31 +32,6 @@ needs_browser = pytest.mark.skipif(find_browser() is None and not os.environ.get
 
 
 # ---- raw callbacks (helpers kept in the module: one conftest.py only, see test_callbacks.py)
-@pytest.fixture(scope="module")
-def dash_app():
-    from app import create_app
-
-    return create_app()
-
-
-@pytest.fixture
-def call(dash_app):
-    """``call(output_substring, trigger_prop_id, *args)`` runs the raw callback."""
-    from dash._callback_context import context_value
-    from dash._utils import AttributeDict
-
-    def run(output_key: str, trigger: str, *args):
-        matches = [k for k in dash_app.callback_map if output_key in k]
-        assert len(matches) == 1, f"{output_key}: {matches}"
-        fn = dash_app.callback_map[matches[0]]["callback"].__wrapped__
-
-        def inner():
-            context_value.set(AttributeDict(triggered_inputs=[{"prop_id": trigger, "value": None}]))
-            return fn(*args)
-
-        return copy_context().run(inner)
-
-    return run
 
 
 @pytest.fixture(scope="module")

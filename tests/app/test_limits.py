@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from dash import no_update
 
-from app import compute, create_app, ids
+from app import compute, ids
 from app.callbacks import sweep
 from app.callbacks.compare import compare_runs
 from app.callbacks.io import decode_upload
@@ -18,10 +18,7 @@ from app.compute import MAX_EDGES, MAX_NODES, budget_note, run_simulation
 from app.state import graph_to_store
 from consensus import Graph, LimitExceededError, example1, presets, random_x0
 
-
-@pytest.fixture(scope="module")
-def dash_app():
-    return create_app()
+from callback_harness import dash_app  # noqa: F401 -- fixture
 
 
 def _call(dash_app, output_key, trigger, *args):
