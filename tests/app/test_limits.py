@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import base64
 import time
-from contextvars import copy_context
 
 import numpy as np
 import pytest
@@ -18,21 +17,7 @@ from app.compute import MAX_EDGES, MAX_NODES, budget_note, run_simulation
 from app.state import graph_to_store
 from consensus import Graph, LimitExceededError, example1, presets, random_x0
 
-from callback_harness import dash_app  # noqa: F401 -- fixture
-
-
-def _call(dash_app, output_key, trigger, *args):
-    from dash._callback_context import context_value
-    from dash._utils import AttributeDict
-
-    key = next(k for k in dash_app.callback_map if output_key in k)
-    fn = dash_app.callback_map[key]["callback"].__wrapped__
-
-    def inner():
-        context_value.set(AttributeDict(triggered_inputs=[{"prop_id": trigger, "value": None}]))
-        return fn(*args)
-
-    return copy_context().run(inner)
+from callback_harness import call, dash_app  # noqa: F401 -- fixtures
 
 
 def _data_url(text: str) -> str:
@@ -60,18 +45,18 @@ def test_upload_beyond_edge_cap_names_the_cap():
         decode_upload(_data_url(_matrix_csv(adj)), "dense.csv")
 
 
-def test_upload_callback_keeps_last_graph_on_cap(dash_app):
+def test_upload_callback_keeps_last_graph_on_cap(call):
     adj = np.ones((50, 50)) - np.eye(50)
-    store, msg = _call(dash_app, "upload-msg.children", "upload.contents",
+    store, msg = call("upload-msg.children", "upload.contents",
                        _data_url(_matrix_csv(adj)), "dense.csv")
     assert store is no_update
     assert "msg-error" in msg.className and "cap of 2000" in msg.children
 
 
-def test_editor_add_node_at_cap_reports_beside_control(dash_app):
+def test_editor_add_node_at_cap_reports_beside_control(call):
     g = presets.directed_ring(MAX_NODES)
     store = graph_to_store(g)
-    out = _call(dash_app, "editor-msg.children", "add-node.n_clicks",
+    out = call("editor-msg.children", "add-node.n_clicks",
                 None, 1, None, None, None, None, None, None,           # the 8 inputs
                 store, [], "example1", 6, 0, None, None, 1.0, [], [], [], None, [])
     assert out[0] is no_update                                          # last good graph kept
@@ -113,11 +98,11 @@ def test_compare_shares_one_budget():
     assert results == [] and all("budget" in why for _, why in skipped)
 
 
-def test_compare_callback_shows_budget_status(dash_app, monkeypatch):
+def test_compare_callback_shows_budget_status(call, monkeypatch):
     kw = _long_run()
     monkeypatch.setattr(compute, "WALL_TIME", 0.05)
     store = graph_to_store(kw["graph"])
-    fig, table, msg = _call(dash_app, "fig-compare.figure", "compare-run.n_clicks",
+    fig, table, msg = call("fig-compare.figure", "compare-run.n_clicks",
                             1, "overlay", "compare", store, kw["x0"], 0.9, ["thm5"],
                             kw["t_end"], kw["tol"])
     assert "budget" in msg.children and "thm5" in msg.children
