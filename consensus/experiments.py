@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .batch import is_batched, simulate_batch
+from .batch import simulate_batch
 from .graph import Graph
 from .paper import GAMMAS, table_spec
 from .presets import preset
@@ -71,19 +71,10 @@ def _run_chunk(args):
     graph, rule_id, param_sets, which, x0s, sim_kwargs = args
     distinct = [make_rule(rule_id, **p) for p in param_sets]
     rules = [distinct[k] for k in which]
-    if is_batched(distinct[0]):
-        kw = dict(sim_kwargs)
-        if kw.get("max_wall_time") is not None:  # a per-run budget, summed over the chunk
-            kw["max_wall_time"] = float(kw["max_wall_time"]) * len(x0s)
-        return simulate_batch(graph, rules, x0s, keep_final=False, **kw).metrics_rows()
-    rows = []
-    for rule, x0 in zip(rules, x0s):
-        res = simulate(graph, rule, x0, **sim_kwargs)
-        m = res.metrics
-        rows.append({"n_events": m.n_events, "min_interval": m.min_interval,
-                     "mean_interval": m.mean_interval, "max_interval": m.max_interval,
-                     "T1": m.T1, "status": res.status, "consensus_value": m.consensus_value})
-    return rows
+    kw = dict(sim_kwargs)
+    if kw.get("max_wall_time") is not None:  # a per-run budget, summed over the chunk
+        kw["max_wall_time"] = float(kw["max_wall_time"]) * len(x0s)
+    return simulate_batch(graph, rules, x0s, keep_final=False, **kw).metrics_rows()
 
 
 def _n_workers(executor) -> int:

@@ -82,6 +82,11 @@ class SimulationResult:
         Why the run stopped (see :data:`STATUSES`).
     T1 : float
         First ``t`` with ``||x(t) - nu 1|| <= tol``, exact (NaN if not reached).
+    deviations : ndarray or None
+        ``x(times[j]) - nu 1`` of the recorded agents as the engine holds them
+        (deviation coordinates, :mod:`consensus.stepping`): every digit of the
+        disagreement, also where ``states - nu`` is only round-off. Without a
+        spanning tree, relative to ``mean(x(0))``.
     """
 
     graph: object
@@ -101,6 +106,7 @@ class SimulationResult:
     exact_record: bool = True
     wall_time: float = 0.0
     extras: dict = field(default_factory=dict)
+    deviations: np.ndarray | None = None
 
     # ------------------------------------------------------------ derived
     @property
@@ -159,20 +165,28 @@ class SimulationResult:
         """
         if len(self.recorded_agents) != self.graph.n_agents:
             raise ParameterError("lyapunov: needs every agent recorded")
-        t = self.times if t is None else np.atleast_1d(np.asarray(t, dtype=float))
-        x = self.state_at(t) if (t is not self.times) else self.states
+        E = self._deviations_at(t)
         d = self.graph.diagnostics
-        out = np.empty((len(t), d.n_scc))
+        out = np.empty((len(E), d.n_scc))
         for blk in d.blocks:
-            e = x[:, blk.agents] - self.consensus_value
+            e = E[:, blk.agents]
             out[:, blk.index] = 0.5 * (e * e) @ blk.xi
         return out
 
+    def _deviations_at(self, t):
+        """``x(t) - nu 1``: the engine's exact deviations at the recorded times."""
+        if t is None and self.deviations is not None and len(self.deviations) == len(self.times):
+            return self.deviations
+        t = self.times if t is None else np.atleast_1d(np.asarray(t, dtype=float))
+        if self.deviations is not None and self.exact_record and not self.is_continuous:
+            return np.column_stack([np.interp(t, self.times, self.deviations[:, j])
+                                    for j in range(self.deviations.shape[1])])
+        x = self.state_at(t) if (t is not self.times) else self.states
+        return x - self.consensus_value
+
     def disagreement(self, t=None) -> np.ndarray:
         """``||x(t) - nu 1||`` at ``t`` (default: the recorded times)."""
-        t = self.times if t is None else np.atleast_1d(np.asarray(t, dtype=float))
-        x = self.state_at(t) if (t is not self.times) else self.states
-        return np.linalg.norm(x - self.consensus_value, axis=1)
+        return np.linalg.norm(self._deviations_at(t), axis=1)
 
     # ------------------------------------------------------------ export
     def to_dataframe(self) -> pd.DataFrame:

@@ -89,23 +89,28 @@ def first_entry(A, B, C):
     return out if out.ndim else out[()]
 
 
-def first_crossing_scalar(A: float, B: float, C: float) -> float:
-    """:func:`first_crossing` for one quadratic, in plain floats (the per-event hot path)."""
+def first_crossing_scalar(A, B, C, *, sqrt=math.sqrt, tangent=_TANGENT, inf=math.inf):
+    """:func:`first_crossing` for one quadratic, in plain scalars (the per-event hot path).
+
+    Written once for every arithmetic: ``sqrt``, the relative ``tangent``
+    threshold and ``inf`` default to float64's and are mpmath's in the
+    multiprecision oracle (:mod:`consensus.arith`).
+    """
     if C < 0:
         if A > 0 or (A == 0 and B > 0) or (A < 0 and B > 0):
-            disc = B * B - 4.0 * A * C
-            if A < 0 and disc <= _TANGENT * (B * B + 4.0 * abs(A * C)):
-                return math.inf  # tangency (to round-off) or no real root: never crosses
-            sq = math.sqrt(max(disc, 0.0))
-            r = 2.0 * C / (-B - sq) if B >= 0 else (-B + sq) / (2.0 * A)
-            return max(r, 0.0)
-        return math.inf
+            disc = B * B - 4 * A * C
+            if A < 0 and disc <= tangent * (B * B + 4 * abs(A * C)):
+                return inf  # tangency (to round-off) or no real root: never crosses
+            sq = sqrt(max(disc, 0))
+            r = 2 * C / (-B - sq) if B >= 0 else (-B + sq) / (2 * A)
+            return max(r, 0)
+        return inf
     if C == 0:
         if B > 0 or (B == 0 and A > 0):
             return 0.0
         if B < 0 and A > 0:
             return -B / A
-        return math.inf
+        return inf
     return 0.0  # violated at s = 0 (or NaN)
 
 

@@ -1,26 +1,26 @@
-"""The one exact event loop.
+"""Simulate one run of a triggering rule, exactly: the public entry point.
 
-Between two triggering instants the control is held, so
-``x(t_k + s) = x(t_k) + s L x(t_k)`` exactly (eq. xs). The loop asks the rule
-for the exact interval to the next instant (a closed-form root), jumps
-there, and repeats. There is no time grid anywhere.
+The event loop itself is :func:`consensus.stepping.run_events`, shared with
+:func:`consensus.simulate_batch`: between triggering instants the control is
+held, so ``x(t_k + s) = x(t_k) + s L x(t_k)`` exactly (eq. xs); the rule
+gives the exact interval to the next instant (a closed-form root) and the
+loop jumps there. It runs in deviation coordinates ``e = x - nu 1`` with a
+power-of-two scale per SCC, so no digit of the disagreement is lost however
+small it gets; ``digits=D`` runs the same loop, rules and diagnostics in
+mpmath at D digits (the multiprecision oracle).
 
 It stops at ``t_end``, at consensus within ``tol`` (``T1``, found exactly as
 the first root of ``||x(t) - nu 1||^2 = tol^2`` on the current segment, plus
 an optional ``margin`` of time after it), or at ``max_events``; the result's
-``status`` says which. It never stalls:
-
-* an SCC whose disagreement ``max |x^k - nu|`` is below a round-off floor
-  (``1e4 eps`` times the state's scale) imposes no trigger -- without this,
-  round-off near agreement drives the intervals of the exact rules towards 0
-  (a numerical Zeno effect, seen on reducible graphs);
-* a run whose intervals stay below ``zeno_floor`` for ``zeno_patience``
-  events in a row stops with status ``"zeno"``.
+``status`` says which. A run whose intervals stay below ``zeno_floor`` for
+``zeno_patience`` events in a row stops with status ``"zeno"``; a state that
+is no longer finite stops with ``"overflow"``.
 """
 
 from __future__ import annotations
 
 import time
+from contextlib import nullcontext
 
 import numpy as np
 import scipy.sparse as sp
@@ -28,10 +28,12 @@ from scipy.linalg import expm
 from scipy.optimize import brentq
 from scipy.sparse.linalg import expm_multiply
 
+from .arith import check_digits
 from .errors import ParameterError
 from .graph import Graph
 from .result import SimulationResult, continuous_states
 from .rules import Rule, make_rule
+from .stepping import run_events
 
 __all__ = ["simulate", "check_x0", "random_x0"]
 
@@ -116,6 +118,7 @@ def simulate(
     zeno_patience: int = 25,
     max_wall_time: float | None = None,
     continuous_samples: int = 400,
+    digits: int | None = None,
     **rule_params,
 ) -> SimulationResult:
     """Simulate system (mg2) under a triggering rule, exactly.
@@ -145,6 +148,10 @@ def simulate(
         ``1e-12 / max_i(-L_ii)``) for ``zeno_patience`` events in a row.
     max_wall_time : float, optional
         Wall-clock budget in seconds (status ``"budget"`` when exceeded).
+    digits : int, optional
+        Run the multiprecision oracle: the same rule, loop and diagnostics in
+        mpmath at ``digits`` decimal digits (graphs of up to about 50 agents;
+        slow). Compare two runs with :func:`consensus.compare.compare_runs`.
 
     Returns
     -------
@@ -178,108 +185,93 @@ def simulate(
         if raw.ndim != 1 or raw.dtype.kind not in "iu" or np.any((raw < 0) | (raw >= m)):
             raise ParameterError(f"record_agents: a list of integer indices in 0..{m - 1}")
         agents = raw.astype(int)
-    state = rule.prepare(graph, x0)
-    extras = {"a": _a_values(rule, state)}
+    if digits is not None:
+        digits = check_digits(digits)
+        if rule.mode == "continuous":
+            raise ParameterError("digits: continuous control has no triggering instants to check; "
+                                 "use digits with an event-based rule")
+    state = rule.prepare(graph, x0, digits=digits)
+    extras = {"a": _a_values(rule, state), "arithmetic": state.arith.name,
+              "digits": digits}
     start = time.perf_counter()
     if rule.mode == "continuous":
         return _simulate_continuous(graph, rule, x0, state, t_end, tol, margin, agents,
-                                    continuous_samples, start, extras)
-
-    lap = graph.laplacian
-    nu = state.nu
-    has_nu = np.isfinite(nu)
+                                    continuous_samples, start, extras, max_wall_time)
     d = graph.diagnostics
     if zeno_floor is None:
         zeno_floor = 1e-12 / max(d.max_in_degree, 1e-300)
     every = int(record_every)
-
-    x = x0.copy()
-    t = 0.0
+    nu_f = float(state.nu)
+    has_nu = d.has_spanning_tree
+    ref = nu_f if has_nu else float(np.mean(x0))
     events = [0.0]
     rec_t, rec_x = [0.0], [x0[agents].copy()]
-    T1 = np.nan
-    stop_at = t_end
-    tiny_run = 0
-    status = None
-    tol2 = tol * tol
-    if has_nu:
-        e0 = x0 - nu
-        if float(e0 @ e0) <= tol2:
-            T1 = 0.0
-            stop_at = min(stop_at, margin)
-    while True:
-        u = lap @ x
-        if stop_at <= t:  # consensus already met at this instant
-            t_fin, x_fin = t, x
-            status = "converged" if np.isfinite(T1) else "t_end"
-            break
-        tau = rule.next_interval(x, u, state)
-        if not tau >= 0:  # NaN
-            tau = 0.0
-        if has_nu and not np.isfinite(T1):
-            s1 = _ball_entry(x - nu, u, tol2)
-            if s1 <= min(tau, stop_at - t):
-                T1 = t + s1
-                stop_at = min(stop_at, T1 + margin)
-        if t + tau >= stop_at:
-            t_fin = stop_at
-            x_fin = x + (stop_at - t) * u
-            if np.isfinite(T1):
-                status = "converged"
-            elif np.isinf(tau) and has_nu:
-                status = "settled"
-            else:
-                status = "t_end"
-            break
-        x = x + tau * u
-        t = t + tau
-        events.append(t)
+    rec_e = [x0[agents] - ref]
+    block_of = state.block_of[agents]
+    exact = state.arith.dtype is object
+
+    gaps = []  # the oracle's intervals, differenced in mpf (float64 times cannot resolve them)
+    last = [0]
+
+    def on_event(t, y, p):
+        if exact:
+            gaps.append(float(t - last[0]))
+            last[0] = t
+        events.append(float(t))
         if len(events) % every == 0:
-            rec_t.append(t)
-            rec_x.append(x[agents].copy())
-        tiny_run = tiny_run + 1 if tau <= zeno_floor else 0
-        if tiny_run >= zeno_patience:
-            status, t_fin, x_fin = "zeno", t, x
-            break
-        if len(events) >= max_events:
-            status, t_fin, x_fin = "max_events", t, x
-            break
-        if max_wall_time is not None and (len(events) & 15) == 0 and \
-                time.perf_counter() - start > max_wall_time:
-            status, t_fin, x_fin = "budget", t, x
-            break
+            rec_t.append(events[-1])
+            if exact:
+                rec_e.append(state.arith.to_float(y[agents]))
+                rec_x.append(state.arith.to_float(y[agents] + (state.nu if has_nu else 0)) +
+                             (0.0 if has_nu else ref))
+            else:
+                ya = y[agents]
+                rec_e.append(np.ldexp(ya, p[block_of]) if p.any() else ya.copy())
+                rec_x.append(ref + rec_e[-1])
+
+    with state.arith.context(), _single_thread_blas(graph.n_agents):
+        runs = run_events(graph, [rule], [state], np.zeros(1, dtype=int), x0[None, :],
+                          t_end=t_end, tol=tol, margin=margin, max_events=max_events,
+                          zeno_floor=zeno_floor, zeno_patience=zeno_patience,
+                          max_wall_time=max_wall_time, on_event=on_event)
+    status = str(runs.status[0])
+    t_fin = float(runs.t_final[0])
+    x_fin = runs.x_final[0]
+    T1 = float(runs.T1[0])
     if rec_t[-1] != t_fin or len(rec_t) == 1:
         rec_t.append(t_fin)
         rec_x.append(x_fin[agents].copy())
+        rec_e.append(runs.e_final[0][agents])
     message = _message(status, d, T1, tol, t_fin, len(events))
+    if status == "zeno":
+        extras["zeno_at"] = float(runs.zeno_at[0])
+        message += f"; the instants accumulate at t = {float(runs.zeno_at[0]):.12g}"
+    if exact:
+        extras["intervals"] = np.asarray(gaps)
     return SimulationResult(
-        graph=graph, rule=rule, x0=x0, consensus_value=nu,
+        graph=graph, rule=rule, x0=x0, consensus_value=nu_f,
         event_times=np.asarray(events), times=np.asarray(rec_t), states=np.asarray(rec_x),
-        recorded_agents=agents, t_final=float(t_fin), x_final=np.asarray(x_fin),
-        status=status, message=message, T1=float(T1), tol=tol,
+        recorded_agents=agents, t_final=t_fin, x_final=np.asarray(x_fin),
+        status=status, message=message, T1=T1, tol=tol,
         exact_record=(every == 1), wall_time=time.perf_counter() - start, extras=extras,
+        deviations=np.asarray(rec_e),
     )
 
 
-def _ball_entry(e, u, tol2):
-    """First ``s >= 0`` with ``||e + s u||^2 <= tol^2`` (``inf`` if none).
+def _single_thread_blas(n_agents):
+    """Level-1 BLAS on one thread for large graphs (threadpoolctl), scoped to the run.
 
-    Solved around the closest point ``s* = -e.u/||u||^2`` so that no digits are lost
-    to ``||e||^2 - tol^2`` when ``||e|| >> tol``.
+    Threaded ``ddot`` on 20k-vectors stalls when the other cores are busy
+    (6 ms per call instead of 10 us); the engine's vectors are far too short
+    to gain from threads.
     """
-    if float(e @ e) <= tol2:
-        return 0.0
-    uu = float(u @ u)
-    if uu == 0.0:
-        return np.inf
-    s_star = -float(e @ u) / uu
-    if s_star <= 0.0:
-        return np.inf  # moving away: the closest point on s >= 0 is s = 0, outside the ball
-    w = e + s_star * u
-    r2 = float(w @ w)
-    if r2 > tol2:
-        return np.inf
-    return max(0.0, s_star - np.sqrt((tol2 - r2) / uu))
+    if n_agents < 5000:
+        return nullcontext()
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - threadpoolctl is a dependency
+        return nullcontext()
+    return threadpool_limits(1, user_api="blas")
 
 
 def _a_values(rule, state):
@@ -287,7 +279,7 @@ def _a_values(rule, state):
         return None
     from .rules.error_norm import resolve_a
 
-    return resolve_a(rule.a, state.diagnostics)
+    return [float(v) for v in resolve_a(rule.a, state.diagnostics)]
 
 
 def _message(status, d, T1, tol, t_fin, n_events):
@@ -296,8 +288,11 @@ def _message(status, d, T1, tol, t_fin, n_events):
     elif status == "t_end":
         msg = f"reached t_end={t_fin:g} before consensus within tol={tol:g}"
     elif status == "settled":
-        msg = (f"every SCC's disagreement fell below the round-off floor at t={t_fin:.6g} "
-               f"before tol={tol:g} was met (tol is below the state's numerical precision)")
+        msg = (f"the rule imposed no further trigger at t={t_fin:.6g} (the disagreement is "
+               f"exactly zero) before tol={tol:g} was met")
+    elif status == "overflow":
+        msg = (f"the state stopped being finite near t={t_fin:.6g} (overflow): the run is "
+               "not consensus; use smaller weights or initial values")
     elif status == "zeno":
         msg = f"inter-event times collapsed towards 0 near t={t_fin:.6g} (Zeno behaviour)"
     elif status == "max_events":
@@ -310,7 +305,7 @@ def _message(status, d, T1, tol, t_fin, n_events):
 
 
 def _simulate_continuous(graph, rule, x0, state, t_end, tol, margin, agents, n_samples,
-                         start, extras):
+                         start, extras, max_wall_time=None):
     """Continuous control (mg4): ``x(t) = expm(L t) x0`` (scipy's expm_multiply).
 
     ``T1`` is bracketed on uniform samples of ``[0, t_end]`` and refined with

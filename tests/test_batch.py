@@ -1,20 +1,18 @@
 """The vectorised batch engine (consensus.batch) against the scalar consensus.simulate.
 
-Run by run, a batch must give the scalar engine's metrics: the same number of
-triggering instants up to T1 and the same status exactly, and the same
-intervals and T1 up to round-off. "Round-off" is measured, not guessed: on
-Example 2 a one-ulp change of x(0) already moves the scalar engine's own
-intervals and T1 by up to ~4e-6 relative (measured over 12 runs of cor2, cor6,
-thm4, thm7 and thm8), and batch-vs-scalar differences are of the same size,
-so floats are compared there with rtol 1e-4 (a wrong formula is off by
-orders more, and changes the event counts); on Example 1 the same
-experiment moves them by ~1e-13 and the tolerance is 1e-9.
+Both run the one event loop (consensus.stepping.run_events), a single run
+being a batch of one, so run by run a batch must give the scalar engine's
+metrics: the same number of triggering instants up to T1 and the same status
+exactly, and the same intervals and T1 up to the last bits (a batch's
+matrix products may round differently from a single run's; both work in
+deviation coordinates, where a one-ulp change of x(0) moves the intervals by
+~1e-14 relative on both examples, so 1e-11 is the tolerance).
 """
 
 import numpy as np
 import pytest
 
-from consensus.batch import BatchResult, is_batched, simulate_batch
+from consensus.batch import BatchResult, simulate_batch
 from consensus.errors import ParameterError, RuleNotApplicableError
 from consensus.experiments import initial_states, monte_carlo
 from consensus.presets import example1, example2, random_symmetric
@@ -23,14 +21,14 @@ from consensus.simulate import simulate
 
 RUNS = 12
 GRAPHS = {"example1": example1(), "example2": example2(), "sym6": random_symmetric(6, seed=1)}
-RTOL = {"example1": 1e-9, "example2": 1e-4, "sym6": 1e-9}
+RTOL = {"example1": 1e-11, "example2": 1e-11, "sym6": 1e-11}
 
 
 def _cases():
     for gname, g in GRAPHS.items():
         for rid in RULES:
             rule = make_rule(rid, gamma=0.9)
-            if not is_batched(rule):
+            if rule.mode == "continuous":
                 continue
             if rule.applicability(g.diagnostics) is not None:
                 continue
@@ -68,9 +66,8 @@ def test_batch_matches_scalar_with_margin_and_caps(gname, rid):
     rule = make_rule(rid, gamma=0.5)
     X0 = initial_states(g.n_agents, 6, seed=3)
     for kw in ({"margin": 0.7}, {"t_end": 0.9}, {"max_events": 9}, {"tol": 1e-9, "t_end": 20.0}):
-        # at tol = 1e-9, x - nu carries an absolute round-off of ~eps * |x| ~ 1e-15,
-        # i.e. ~1e-6 relative: T1 cannot be reproduced more closely than that
-        rtol = max(RTOL[gname], 1e-6) if "tol" in kw else RTOL[gname]
+        # deviation coordinates: even at tol = 1e-9 no digit of x - nu is lost
+        rtol = RTOL[gname]
         batch = simulate_batch(g, rule, X0, **kw)
         for i, x0 in enumerate(X0):
             _assert_same(batch, i, simulate(g, rule, x0, **kw), rtol)
@@ -146,9 +143,9 @@ def test_monte_carlo_uses_the_batch_and_keeps_its_table():
         assert mc.runs["T1"][i] == pytest.approx(m.T1, rel=1e-6)
 
 
-def test_a_rule_without_a_batched_form_runs_through_the_scalar_engine():
-    """A rule registered later (its family unknown to the batch kernels) still works in
-    simulate_batch and monte_carlo, run by run, with the scalar engine's results."""
+def test_a_rule_of_a_new_family_runs_in_the_batch():
+    """A rule registered later (a family the package does not know) runs in simulate_batch
+    and monte_carlo through its own batched ``intervals``, with the scalar engine's results."""
     from dataclasses import dataclass
     from typing import ClassVar
 
@@ -160,7 +157,6 @@ def test_a_rule_without_a_batched_form_runs_through_the_scalar_engine():
 
     g = example1()
     rule = Custom(gamma=0.7)
-    assert not is_batched(rule)
     X0 = initial_states(4, 3, seed=5)
     batch = simulate_batch(g, rule, X0)
     for i, x0 in enumerate(X0):

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import networkx as nx
 import numpy as np
+from zeno_evidence import assert_follower_zeno
 import pytest
 import scipy.linalg as sla
 from scipy.integrate import quad, solve_ivp
@@ -352,40 +353,44 @@ def test_brute_force_trigger_oracle(rid, mk, x0spec, a):
             a_pkg.append(val)
         kw["a"] = a_pkg[0] if len(a_pkg) == 1 else tuple(a_pkg)
     res = simulate(g, rid, x0, gamma=GAMMA, **kw)
-    assert res.status == "converged"
+    if res.status == "zeno":  # only where the 50-digit model accumulates instants too
+        assert_follower_zeno(g, rid, x0, res, gamma=GAMMA, **kw)
+    else:
+        assert res.status == "converged"
     assert res.consensus_value == pytest.approx(orc.nu, rel=1e-12, abs=1e-12)
     kind = KIND[rid]
     ev = res.event_times
+    if res.status == "zeno":  # check the intervals float64 still resolves
+        ev = ev[:np.argmax(np.append(np.diff(ev) <= 1e-6 * ev[1:], True)) + 1]
     assert ev[0] == 0.0 and np.all(np.diff(ev) > 0)
     # rebuild the exact states at the events from x0 and the event times only
     xs = [x0.copy()]
     for k in range(len(ev) - 1):
         xs.append(xs[-1] + (ev[k + 1] - ev[k]) * (L @ xs[-1]))
     np.testing.assert_allclose(res.states[:len(ev)], np.array(xs), rtol=1e-10, atol=1e-10)
-    # the oracle evaluates the conditions at the package's own (recorded) event states
-    xs = [np.asarray(v, dtype=float) for v in res.states[:len(ev)]]
-    seg_ends = list(ev[1:]) + [res.t_final]
+    # The oracle evaluates the conditions at the package's own recorded event states, in
+    # deviation coordinates e = x - nu 1 (res.deviations: every digit of the disagreement,
+    # also where x - nu in float64 would be round-off), so nu is 0 for it. Every condition
+    # is homogeneous in e, and each SCC's residual is relative to its own size, so its
+    # precision is ~eps at any disagreement: no SCC is left out.
+    xs = [np.asarray(v, dtype=float) for v in res.deviations[:len(ev)]]
+    orc.nu = 0.0
+    seg_ends = list(ev[1:]) + ([res.t_final] if res.status != "zeno" else [])
     grid = np.concatenate([np.linspace(0.0, 1.0, 201)[1:], [1 - 1e-4, 1 - 1e-6, 1 - 1e-8]])
     beyond = np.array([1e-7, 1e-6, 1e-5, 1e-4])
     eps = np.finfo(float).eps
-    # The package's documented round-off floor (consensus.simulate): an SCC whose disagreement
-    # max|x^k - nu| is below 1e4 eps * max(max|x0|, |nu|) imposes no trigger.  Such SCCs are
-    # left out; within a factor 2 of the floor the beyond-check is inconclusive and skipped.
-    floor = 1e4 * eps * max(np.max(np.abs(x0)), abs(orc.nu))
     n_checked = 0
     for k, t_next in enumerate(seg_ends):
         xl = xs[k]
         if kind == "dimarogonas":
-            dis = np.array([np.max(np.abs(xl - orc.nu))])
+            dis = np.array([np.max(np.abs(xl))])
         else:
             dis = disagreement(orc, xl)
-        active = dis > 2 * floor
-        uncertain = np.any((dis > floor / 2) & ~active)
+        active = dis > 0
+        uncertain = False
         if not np.any(active):
             continue
-        # round-off level of each condition's relative residual: x^k - nu has absolute
-        # precision ~eps max|x|, so an SCC near agreement has a noisy residual
-        prec = 10 * eps * max(np.max(np.abs(xl)), abs(orc.nu)) / np.maximum(dis, 1e-300)
+        prec = np.full(len(dis), 1e3 * eps)
         tau = t_next - ev[k]
         diff, scale = residuals(kind, orc, xl, tau * grid, GAMMA, a_orc)
         per = diff.shape[0] // len(dis)                 # 2 rows per SCC for |.| (never here)
@@ -397,7 +402,7 @@ def test_brute_force_trigger_oracle(rid, mk, x0spec, a):
             f"{rid}: condition violated inside interval {k} [{ev[k]:.12g}, {t_next:.12g}] "
             f"(relative residuals {np.max(rel, axis=1)}, precision {prec}) -- "
             "the package triggered too late")
-        if k == len(seg_ends) - 1 or uncertain:
+        if (k == len(seg_ends) - 1 and res.status != "zeno") or uncertain:
             continue  # the run ended at T1, not at an event
         diff, scale = residuals(kind, orc, xl, tau * (1.0 + beyond), GAMMA, a_orc)
         rel = (diff / scale)[rows_active]
@@ -433,8 +438,9 @@ def test_simple_rule_intervals_oracle(rid, mk, x0spec):
     assert res.status == "converged"
     ev = res.event_times
     eps = np.finfo(float).eps
+    orc.nu = 0.0  # the package's exact deviations x - nu 1 (deviation coordinates)
     for k in range(len(ev) - 1):
-        x = np.asarray(res.states[k], dtype=float)   # the package's state at t_k
+        x = np.asarray(res.deviations[k], dtype=float)   # the package's state at t_k
         if rid == "cor4":
             e = x - orc.nu                           # L 1 = 0: same forms, less cancellation
             Le = L @ e
@@ -554,7 +560,7 @@ def _T1_piecewise(L, x0, event_times, t_final, nu, tol):
 
 @pytest.mark.parametrize("rid, mk, x0spec", [
     ("thm5", example1, EXAMPLE1_X0), ("cor3", lambda: _sc(7, 4), 21), ("thm6", example1, 22),
-    ("thm9", example2, EXAMPLE2_X0), ("thm7", example2, 23), ("cor6", lambda: reducible_composite(3), 24),
+    ("thm9", example2, EXAMPLE2_X0), ("thm7", example2, 23), ("cor6", lambda: random_spanning_tree_digraph(8, extra_edges=10, seed=0), 24),
     ("thm8", lambda: random_spanning_tree_digraph(8, extra_edges=10, seed=0), 25),
     ("cor5", lambda: random_symmetric(6, seed=2), 26),
 ])

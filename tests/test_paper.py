@@ -45,18 +45,22 @@ def test_tables_2_to_4_agree_statistically(table):
     assert not bad, f"Table {table}: cells beyond {Z_MAX} standard errors: {bad}"
 
 
-def test_table5_agrees_except_theorem8():
-    z = _z_scores(5, only={"thm7", "cor6", "thm9", "continuous"})
+def test_table5_agrees_except_the_event_counts_of_theorem7_and_corollary6():
+    # REPRODUCTION.md, Table 5, re-derived with the exact engine: Theorem 8, Theorem 9 and
+    # continuous control agree in every cell (Theorem 8's old disagreement came from the
+    # round-off floor of the first version, which stopped the root SCC's triggers), and so
+    # do the minimum intervals and T1 of Theorem 7 and Corollary 6.
+    z = _z_scores(5)
     bad = {k: round(v, 1) for k, v in z.items() if abs(v) > Z_MAX}
-    assert not bad, bad
+    assert set(bad) == {("thm7", 0.9, "n_events"), ("cor6", 0.9, "n_events")}, bad
 
 
-def test_table5_theorem8_disagreement_is_still_there():
-    # REPRODUCTION.md, Table 5: our Theorem 8 (as printed, eq. event0.2r) needs ~4 fewer
-    # events and reaches T1 ~0.19 earlier than the paper reports; its minimum interval agrees.
-    z = _z_scores(5, only={"thm8"})
-    assert abs(z[("thm8", 0.9, "min_interval")]) <= Z_MAX
-    assert z[("thm8", 0.9, "n_events")] < -Z_MAX and z[("thm8", 0.9, "T1")] < -Z_MAX
+def test_table5_theorem7_corollary6_need_more_events_than_printed():
+    # The exact model's root SCC keeps triggering to T1 (eq. event0.1r, t_{l+1} = min_k
+    # omega^k): ~4.5 more instants than the paper prints for Theorem 7 and Corollary 6 --
+    # about what the first version lost by stopping the root's triggers at round-off.
+    z = _z_scores(5, only={"thm7", "cor6"})
+    assert z[("thm7", 0.9, "n_events")] > Z_MAX and z[("cor6", 0.9, "n_events")] > Z_MAX
 
 
 def test_table1_matches_tol_1e3_not_the_stated_1e4():

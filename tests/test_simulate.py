@@ -47,14 +47,24 @@ def test_margin_runs_past_T1():
 @pytest.mark.parametrize("kwargs, status", [
     (dict(t_end=0.5), "t_end"),
     (dict(max_events=5), "max_events"),
-    (dict(tol=1e-30), "settled"),
+    (dict(tol=1e-30), "converged"),
 ])
 def test_stop_statuses(kwargs, status):
     res = simulate(example1(), "thm5", EXAMPLE1_X0, **kwargs)
     assert res.status == status and res.message
-    if status == "settled":
-        # stopped because every SCC is at round-off level, not because of a loop guard
-        assert res.n_events_total < 10_000
+
+
+def test_tol_far_below_the_state_scale_is_reached_as_the_oracle_reaches_it():
+    # The first version stopped at a round-off floor ("settled") for tol = 1e-30. In
+    # deviation coordinates with per-SCC scaling the float64 run follows the 50-digit
+    # oracle to tol = 1e-300 (Theorem 5 on Example 1: 3,071 instants).
+    kw = dict(tol=1e-300, t_end=1e4)
+    res = simulate(example1(), "thm5", EXAMPLE1_X0, **kw)
+    ref = simulate(example1(), "thm5", EXAMPLE1_X0, digits=50, **kw)
+    assert res.status == ref.status == "converged"
+    assert res.metrics.n_events == ref.metrics.n_events > 3000
+    assert res.T1 == pytest.approx(ref.T1, rel=1e-12)
+    assert np.allclose(res.event_times, ref.event_times, rtol=1e-12, atol=0)
 
 
 def test_no_spanning_tree_runs_and_says_consensus_is_not_guaranteed():
@@ -114,8 +124,8 @@ def test_reducible_star_many_sccs_no_numerical_zeno():
 
 def test_zeno_detection_stops_a_collapsing_rule():
     class Collapsing(type(make_rule("thm6"))):
-        def next_interval(self, x, u, state):
-            return 1e-20
+        def intervals(self, E, U, state, run):
+            return np.full(len(E), 1e-20)
 
     res = simulate(example1(), Collapsing(gamma=0.5), EXAMPLE1_X0)
     assert res.status == "zeno" and res.n_events_total <= 30

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import networkx as nx
 import numpy as np
+from zeno_evidence import assert_follower_zeno
 import pytest
 import scipy.linalg as sla
 from hypothesis import given, settings
@@ -162,6 +163,10 @@ def test_convergence_to_predicted_value(rid, kind, i):
         assert nu == pytest.approx(np.mean(x0), abs=1e-12)
     tol = 1e-6
     res = simulate(g, rid, x0, gamma=gamma_for(rid, g), tol=tol, margin=1.0, t_end=200)
+    if res.status == "zeno" and rid in RED:  # the model's own Zeno, with its evidence
+        assert_follower_zeno(g, rid, x0, res, gamma=gamma_for(rid, g), tol=tol, margin=1.0,
+                             t_end=200)
+        return
     assert res.status == "converged", res.message
     assert res.consensus_value == pytest.approx(nu, rel=1e-12, abs=1e-13)
     # ||x(T1) - nu 1|| = tol up to the conditioning of the crossing: on a segment starting at
@@ -327,26 +332,20 @@ SC_EQUAL = [("thm4", "thm1"), ("thm7", "thm5"), ("cor2", "cor1"), ("cor6", "cor3
 
 
 def _same_events(g, x0, r1, r2, gamma=0.9):
-    """Identical instants while every SCC is far from the round-off floor.
-
-    Once an SCC's disagreement max|x^k - nu| is within ~1e-7 of the state's scale, its
-    condition is evaluated with relative round-off ~eps max|x| / |x^k - nu| and the two code
-    paths may legitimately part; the comparison stops at the first such event."""
+    """Identical instants, all of them: the engine keeps every digit of the disagreement
+    (deviation coordinates), so the two code paths (monitored condition, closed-form root)
+    agree to the end of the run. Where the model is Zeno (a one-agent follower SCC crossing
+    nu, tests/zeno_evidence.py) both stop as Zeno; the instants are compared while float64
+    resolves their intervals."""
     a = simulate(g, r1, x0, gamma=gamma, tol=1e-6)
     b = simulate(g, r2, x0, gamma=gamma, tol=1e-6)
-    assert a.status == b.status == "converged"
-    L = np.asarray(g.laplacian, dtype=float)
-    nu = Root(L).nu(x0)
-    comps = [c for c in sccs(L) if not (len(c) == 1 and L[c[0], c[0]] == 0)]
-    dis = np.array([min(np.max(np.abs(x[c] - nu)) for c in comps)
-                    for x in a.states[:len(a.event_times)]])
-    far = dis > 1e-7 * (1 + np.max(np.abs(x0)))
-    n = int(np.argmin(far)) if not np.all(far) else len(far)
-    n = n + 1  # the instant computed from the last state far from the floor
-    assert n >= 10
-    if n >= len(a.event_times):
-        assert len(a.event_times) == len(b.event_times)
+    assert a.status == b.status and a.status in ("converged", "zeno")
+    n = len(a.event_times)
+    assert n >= 5 and len(b.event_times) == n
+    if a.status == "converged":
         assert a.T1 == pytest.approx(b.T1, rel=1e-9)
+    else:
+        n = int(np.argmax(np.append(np.diff(a.event_times) <= 1e-6 * a.event_times[1:], True)))
     np.testing.assert_allclose(a.event_times[:n], b.event_times[:n], rtol=1e-9, atol=1e-12)
 
 

@@ -69,5 +69,5 @@ class BandRule(Rule):
         lo, hi = band(d, self.gamma)
         return base_state(graph, d, x0, constant=lo + self.position * (hi - lo))
 
-    def next_interval(self, x, u, state):
-        return state.constant
+    def intervals(self, E, U, state, run):
+        return run.constant.copy()

@@ -24,10 +24,6 @@ from ..errors import ParameterError, RuleNotApplicableError
 
 __all__ = ["Rule", "RuleState", "GraphClass", "check_gamma"]
 
-#: Relative floor below which an SCC's disagreement is round-off (simulator doc).
-DISAGREEMENT_FLOOR = 1e4 * np.finfo(float).eps
-
-
 class GraphClass:
     """The graph classes the theorems are proven for, weakest last."""
 
@@ -56,13 +52,14 @@ def check_gamma(gamma, name: str = "gamma") -> float:
 
 @dataclass(frozen=True)
 class RuleState:
-    """Per-graph, per-run constants a rule needs at every event.
+    """Per-graph, per-run constants a rule needs at every event, in one arithmetic.
 
     Attributes
     ----------
     graph, diagnostics
-        The graph and its :class:`~consensus.diagnostics.Diagnostics`.
-    nu : float
+        The graph and its diagnostics: :class:`~consensus.diagnostics.Diagnostics`
+        in float64, :class:`~consensus.precise.PreciseDiagnostics` at D digits.
+    nu : float or mpf
         The predicted agreement value ``xi^T x(0)`` (NaN without a spanning tree).
     block_of : ndarray of int
         PF index of each agent's SCC.
@@ -70,8 +67,6 @@ class RuleState:
         ``xi^k_i`` at each agent of SCC ``k``.
     L_block : matrix
         Block-diagonal part of ``L``: ``L_ij`` when i and j share an SCC.
-    floor : float
-        Disagreement below this (absolute) is round-off; such an SCC imposes no trigger.
     n_blocks : int
         Number ``K`` of SCCs.
     active_blocks : ndarray of bool
@@ -84,33 +79,70 @@ class RuleState:
     by_block, block_starts : ndarray of int
         Agents grouped SCC by SCC (PF order) and where each group starts, for
         one-call per-SCC reductions.
+    arith : Float64 or Multiprecision
+        The arithmetic of every array above (:mod:`consensus.arith`).
+    laplacian : matrix
+        ``L`` in that arithmetic (float64: the graph's own, sparse when large).
+    indicator : matrix or None
+        ``S`` with ``S[i, k] = 1`` when agent ``i`` is in SCC ``k`` (None for ``K = 1``):
+        per-SCC sums of a batch ``V`` are ``V @ S``.
     """
 
     graph: object
     diagnostics: object
-    nu: float
+    nu: object
     block_of: np.ndarray
     xi_local: np.ndarray
     L_block: object
-    floor: float
     n_blocks: int
     active_blocks: np.ndarray
     params: np.ndarray | None = None
-    constant: float = float("nan")
+    constant: object = float("nan")
     by_block: np.ndarray | None = None
     block_starts: np.ndarray | None = None
+    arith: object = None
+    laplacian: object = None
+    indicator: object = None
 
     # Per-SCC sums of agent-wise terms (numpy across SCCs, no Python loop).
     def block_sum(self, values: np.ndarray) -> np.ndarray:
-        return np.bincount(self.block_of, weights=values, minlength=self.n_blocks)
+        """Per-SCC sums of one agent-wise vector, shape ``(K,)``."""
+        return block_sums(self, np.asarray(values)[None, :])[0]
 
     def block_max_abs(self, values: np.ndarray) -> np.ndarray:
         """``max_{i in SCC k} |values_i|`` per SCC (agents grouped by SCC, one reduceat)."""
         return np.maximum.reduceat(np.abs(values[self.by_block]), self.block_starts)
 
-    def settled(self, e: np.ndarray) -> np.ndarray:
-        """SCCs whose disagreement ``x^k - nu 1`` is below the round-off floor."""
-        return (self.block_max_abs(e) <= self.floor) | ~self.active_blocks
+
+@dataclass(frozen=True)
+class RunParams:
+    """The rule constants of the runs a batched :meth:`Rule.intervals` call advances.
+
+    ``gamma`` has shape ``(r,)``, ``params`` ``(r, K)`` (per-SCC constants such
+    as ``psi^k``) and ``constant`` ``(r,)``; row ``j`` belongs to run ``j``.
+    """
+
+    gamma: np.ndarray
+    params: np.ndarray | None
+    constant: np.ndarray
+
+    def take(self, rows) -> "RunParams":
+        return RunParams(self.gamma[rows], None if self.params is None else self.params[rows],
+                         self.constant[rows])
+
+    @classmethod
+    def of(cls, rules, states, run_of_rule) -> "RunParams":
+        """Per-run constants from each distinct rule's ``prepare`` (``run_of_rule[j]`` = its rule)."""
+        K = states[0].n_blocks
+        gamma = np.array([r.gamma for r in rules], dtype=float)[run_of_rule]
+        if states[0].params is None:
+            params = None
+        else:
+            dtype = states[0].arith.dtype
+            params = np.array([np.broadcast_to(np.asarray(st.params, dtype=dtype), (K,))
+                               for st in states], dtype=dtype)[run_of_rule]
+        constant = np.array([st.constant for st in states], dtype=states[0].arith.dtype)[run_of_rule]
+        return cls(gamma, params, constant)
 
 
 @dataclass(frozen=True)
@@ -178,22 +210,48 @@ class Rule(ABC):
         )
 
     # ---------------------------------------------------------- template method
-    def prepare(self, graph, x0: np.ndarray) -> RuleState:
-        """Check the graph class and precompute the per-run constants."""
+    def prepare(self, graph, x0: np.ndarray, digits: int | None = None) -> RuleState:
+        """Check the graph class and precompute the per-run constants.
+
+        With ``digits`` every graph quantity (``xi^k``, ``Q^k``, ``rho_2``,
+        ``rho``, ``a^k``, ``T0``, ``nu``) is computed by mpmath at that precision
+        (:class:`consensus.precise.PreciseDiagnostics`) and the state holds mpf values.
+        """
         d = graph.diagnostics
         self.check_applicable(d)
-        return self._prepare(graph, d, np.asarray(x0, dtype=float))
+        x0 = np.asarray(x0, dtype=float)
+        if digits is not None:
+            from ..precise import precise_diagnostics
+
+            pd_ = precise_diagnostics(graph, digits)
+            with pd_.arith.context():
+                return self._prepare(graph, pd_, x0)
+        return self._prepare(graph, d, x0)
 
     def _prepare(self, graph, d, x0) -> RuleState:
         return base_state(graph, d, x0)
 
     @abstractmethod
-    def next_interval(self, x: np.ndarray, u: np.ndarray, state: RuleState) -> float:
-        """Exact time from the current triggering instant to the next one.
+    def intervals(self, E, U, state: RuleState, run: RunParams):
+        """Exact times from the current triggering instants to the next ones, for a batch.
 
-        ``x`` is the state at the instant and ``u = L x`` the control held
-        until the next one; ``inf`` means the rule imposes no further trigger.
+        ``E`` (shape ``(r, m)``) holds each run's deviations ``e = x(t_k) - nu 1``
+        and ``U = L e`` the control held until the next instant, both in the
+        state's arithmetic. Each SCC's pair ``(e^k, u^k)`` may be scaled by its
+        own positive factor: every condition is homogeneous in it, so the
+        interval is unchanged (the engine scales to keep every digit,
+        :mod:`consensus.stepping`). ``inf`` means no further trigger.
         """
+
+    def next_interval(self, x, u, state: RuleState) -> float:
+        """:meth:`intervals` for one state ``x = x(t_k)`` with ``u = L x``."""
+        dtype = state.arith.dtype
+        e = np.asarray(x, dtype=dtype) - state.nu
+        params = None if state.params is None else np.asarray(state.params, dtype=dtype)[None]
+        run = RunParams(np.array([self.gamma]), params,
+                        np.array([state.constant], dtype=dtype))
+        return state.arith.to_float(self.intervals(e[None, :], np.asarray(u, dtype=dtype)[None, :],
+                                                   state, run))[0]
 
     def parameters(self) -> dict:
         """The rule's parameters as plain Python (for results and JSON)."""
@@ -212,45 +270,121 @@ class Rule(ABC):
 
 
 def base_state(graph, d, x0, params=None, constant=float("nan")) -> RuleState:
-    """The PF-block bookkeeping every per-SCC rule shares."""
+    """The PF-block bookkeeping every per-SCC rule shares, in the arithmetic of ``d``.
+
+    ``d`` is the float64 :class:`~consensus.diagnostics.Diagnostics` or a
+    :class:`~consensus.precise.PreciseDiagnostics`, whose ``arith``,
+    ``laplacian`` and ``blocks`` are at its precision.
+    """
+    from ..arith import FLOAT64
+
+    arith = getattr(d, "arith", FLOAT64)
     m = graph.n_agents
     block_of = np.empty(m, dtype=int)
-    xi_local = np.empty(m)
+    xi_local = np.empty(m, dtype=arith.dtype)
     for blk in d.blocks:
         block_of[blk.agents] = blk.index
-        xi_local[blk.agents] = blk.xi if blk.size > 1 else 1.0
-    lap = graph.laplacian
+        xi_local[blk.agents] = blk.xi if blk.size > 1 else arith.scalar(1)
+    lap = getattr(d, "laplacian", graph.laplacian)
     if sp.issparse(lap):
         coo = lap.tocoo()
         keep = block_of[coo.row] == block_of[coo.col]
         L_block = sp.csr_matrix((coo.data[keep], (coo.row[keep], coo.col[keep])), shape=lap.shape)
     else:
-        L_block = np.where(block_of[:, None] == block_of[None, :], lap, 0.0)
+        same = block_of[:, None] == block_of[None, :]
+        L_block = np.where(same, lap, arith.scalar(0)) if arith.dtype is object else \
+            np.where(same, lap, 0.0)
     nu = d.consensus_value(x0)
-    scale = max(float(np.max(np.abs(x0))) if len(x0) else 0.0, abs(nu) if np.isfinite(nu) else 0.0)
-    floor = DISAGREEMENT_FLOOR * max(scale, np.finfo(float).tiny)
     active = np.array([not b.trivial for b in d.blocks], dtype=bool)
     by_block = np.concatenate([b.agents for b in d.blocks])  # PF order: blocks contiguous
     starts = np.cumsum([0] + [b.size for b in d.blocks[:-1]])
-    return RuleState(graph, d, nu, block_of, xi_local, L_block, floor, len(d.blocks),
-                     active, params, constant, by_block, starts)
+    K = len(d.blocks)
+    indicator = None
+    if K > 1:
+        if m * K <= 4_000_000:
+            indicator = np.zeros((m, K))
+            indicator[np.arange(m), block_of] = 1.0
+        else:
+            indicator = sp.csr_matrix((np.ones(m), (np.arange(m), block_of)), shape=(m, K))
+    return RuleState(graph, d, nu, block_of, xi_local, L_block, K, active, params, constant,
+                     by_block, starts, arith, lap, indicator)
 
 
-def block_forms(state: RuleState, x: np.ndarray, u: np.ndarray):
-    """Per-SCC quadratic forms along ``x(t_k + s) = x + s u``.
+# --------------------------------------------------------------------------- shared forms
+def times(M, V):
+    """``(M @ V.T).T`` for a dense or sparse ``M`` and a batch ``V`` of shape ``(r, m)``."""
+    if sp.issparse(M):
+        return np.ascontiguousarray((M @ V.T).T)
+    return V @ M.T
 
-    With ``e = x - nu 1`` and ``G^k = Xi^k L^{k,k}`` (so ``v^T Q^k v = v^T G^k v``):
-    returns ``uu = ||u^k||^2``, ``uQu``, ``uQe``, ``eQe``, ``eGu = e^T G^k u`` and
-    the mask of SCCs settled below the round-off floor (six arrays, one entry per SCC).
+
+def rowdot(a, b):
+    """Row-wise dot products of two ``(r, m)`` batches, shape ``(r,)``."""
+    if a.dtype == object:
+        return (a * b).sum(axis=1)
+    return np.einsum("ij,ij->i", a, b)
+
+
+def block_sums(state: RuleState, V):
+    """Per-SCC sums of a batch ``V`` (shape ``(r, m)``), shape ``(r, K)``."""
+    S = state.indicator
+    if S is None:
+        return V.sum(axis=1, keepdims=True)
+    if sp.issparse(S):
+        return np.asarray(S.T @ V.T).T
+    return V @ S
+
+
+def block_forms(state: RuleState, E, U):
+    """Per-SCC quadratic forms along ``e(t_k + s) = e + s u``, for a batch.
+
+    With ``G^k = Xi^k L^{k,k}`` (so ``v^T Q^k v = v^T G^k v``): returns
+    ``uu = ||u^k||^2``, ``uQu``, ``uQe``, ``eQe`` and ``eGu = e^T G^k u``,
+    each of shape ``(r, K)``. For ``K = 1``, ``L^{1,1} e = L e = u``, so one
+    product with ``L`` is saved.
     """
-    e = x - state.nu
-    Le = state.L_block @ e
-    Lu = state.L_block @ u
+    LB = state.L_block
+    Le = U if state.n_blocks == 1 else times(LB, E)
+    Lu = times(LB, U)
     xi = state.xi_local
-    bs = state.block_sum
-    uQu = bs(u * xi * Lu)
-    eQe = bs(e * xi * Le)
-    eGu = bs(e * xi * Lu)
-    uGe = bs(u * xi * Le)
-    uu = bs(u * u)
-    return uu, uQu, 0.5 * (eGu + uGe), eQe, eGu, state.settled(e)
+    xU = xi * U
+    uQu = block_sums(state, xU * Lu)
+    eQe = block_sums(state, E * xi * Le)
+    eGu = block_sums(state, E * xi * Lu)
+    uGe = block_sums(state, xU * Le)
+    uu = block_sums(state, U * U)
+    return uu, uQu, 0.5 * (eGu + uGe), eQe, eGu
+
+
+def min_crossing(state: RuleState, A, B, C):
+    """Row-wise ``min`` of the first crossings over SCCs (and stacked polynomials).
+
+    The last axis of ``A, B, C`` is the SCC; SCCs that cannot disagree
+    (``active_blocks`` false) are ignored.
+    """
+    s = state.arith.first_crossing(A, B, C)
+    skip = ~np.broadcast_to(state.active_blocks, s.shape)
+    if skip.any():
+        s = np.where(skip, np.inf, s)
+    s = s.reshape(len(s), -1)
+    if s.shape[1] == 0:
+        return np.full(len(s), np.inf)
+    return s.min(axis=1)
+
+
+def monitored(violation, E, U, state: RuleState, run: RunParams):
+    """Quadratic coefficients of a monitored condition (continuous monitoring).
+
+    The event-triggered theorems (1, 4; Corollaries 1, 2) state a condition on
+    the instantaneous state. Along the exact trajectory each side is a
+    quadratic in ``s``, so sampling the *condition itself* (``violation(E_t,
+    E_k, state, run)``, per-SCC residuals ``lhs - rhs``, ``<= 0`` while it
+    holds) at ``s = 0, h, 2h`` and interpolating recovers that polynomial
+    exactly up to round-off -- a route independent of the closed-form
+    coefficients of the self-triggered theorems (5, 7; Corollaries 3, 6).
+    """
+    from .monitor import quadratic_through
+
+    h = 1 / state.diagnostics.max_in_degree if state.diagnostics.max_in_degree > 0 else 1.0
+    p = [violation(E + s * U, E, state, run) for s in (0 * h, h, 2 * h)]
+    return quadratic_through(*p, h)

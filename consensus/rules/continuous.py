@@ -9,6 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
+import numpy as np
+
 from .base import GraphClass, Rule
 
 __all__ = ["ContinuousControl"]
@@ -27,5 +29,5 @@ class ContinuousControl(Rule):
     requires: ClassVar[str] = GraphClass.ANY
     condition_tex: ClassVar[str] = r"\dot x(t) = L\,x(t)"
 
-    def next_interval(self, x, u, state):
-        return float("inf")
+    def intervals(self, E, U, state, run):
+        return np.full(len(E), np.inf)

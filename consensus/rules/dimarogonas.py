@@ -23,21 +23,19 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..roots import first_crossing
-from .base import GraphClass, Rule, base_state
+from .base import GraphClass, Rule, base_state, min_crossing, monitored, rowdot, times
 
-__all__ = ["DimarogonasRule", "DimarogonasSelfTriggered", "self_triggered_time"]
+__all__ = ["DimarogonasRule", "DimarogonasSelfTriggered", "condition6_quadratic"]
 
 
-def self_triggered_time(uu, uLu, LuLu, sigma2, normL2):
-    """Eq. (13): the positive root of condition (6), from ``||u||^2``, ``u^T L u``,
-    ``||L u||^2``, ``sigma^2`` and ``||L||^2``; broadcasts over runs."""
-    den = uu * normL2 - sigma2 * LuLu
-    delta = 4 * sigma2 * sigma2 * uLu * uLu + 4 * sigma2 * uu * den
-    with np.errstate(divide="ignore", invalid="ignore"):
-        closed = (2 * sigma2 * uLu + np.sqrt(np.maximum(delta, 0.0))) / (2 * den)
-    # den <= 0: the quadratic opens downwards (or is linear): its first crossing
-    return np.where(den <= 0, first_crossing(den, -2 * sigma2 * uLu, -sigma2 * uu), closed)
+def condition6_quadratic(uu, uLu, LuLu, sigma2, normL2):
+    """Coefficients of condition (6) along ``x + s u``, from ``||u||^2``, ``u^T L u``,
+    ``||L u||^2``, ``sigma^2`` and ``||L||^2``; broadcasts over runs.
+
+    Multiplied by ``||L||^2``: ``(||u||^2 ||L||^2 - sigma^2 ||L u||^2) s^2
+    - 2 sigma^2 u^T L u s - sigma^2 ||u||^2 <= 0``. Its first crossing is eq. (13).
+    """
+    return uu * normL2 - sigma2 * LuLu, -2 * sigma2 * uLu, -sigma2 * uu
 
 
 @dataclass(frozen=True)
@@ -57,25 +55,21 @@ class DimarogonasRule(Rule):
     def _prepare(self, graph, d, x0):
         return base_state(graph, d, x0, constant=d.norm_L)
 
-    def next_interval(self, x, u, state):
-        if state.settled(x - state.nu).all():
-            return float("inf")
-        from .monitor import quadratic_through
+    def intervals(self, E, U, state, run):
+        return min_crossing(state, *monitored(_violation, E, U, state, run))
 
-        lap, nl, sig = state.graph.laplacian, state.constant, self.gamma
-        h = 1.0 / max(state.diagnostics.max_in_degree, 1e-300)
-        p = []
-        for s in (0.0, h, 2 * h):
-            xt = x + s * u
-            err = x - xt
-            Lxt = lap @ xt
-            p.append(float(err @ err) - sig * sig * float(Lxt @ Lxt) / (nl * nl))
-        return float(first_crossing(*quadratic_through(*p, h)))
+
+def _violation(Et, Ek, state, run):
+    """Condition (6): ``||e(t)||^2 - sigma^2 ||L x(t)||^2 / ||L||^2`` (one SCC: the graph)."""
+    err = Ek - Et
+    Lxt = times(state.laplacian, Et)
+    sig, nl = run.gamma, run.constant
+    return (rowdot(err, err) - sig * sig * rowdot(Lxt, Lxt) / (nl * nl))[:, None]
 
 
 @dataclass(frozen=True)
 class DimarogonasSelfTriggered(DimarogonasRule):
-    """Self-triggered form, eq. (13) of Dimarogonas et al. (derived root of (6))."""
+    """Self-triggered form, eq. (13) of Dimarogonas et al.: the first crossing of (6)."""
 
     id: ClassVar[str] = "dimarogonas_self"
     name: ClassVar[str] = "Dimarogonas et al. (2012), self-triggered"
@@ -83,9 +77,8 @@ class DimarogonasSelfTriggered(DimarogonasRule):
     equation: ClassVar[str] = "(13) of [Dvd]"
     mode: ClassVar[str] = "self-triggered"
 
-    def next_interval(self, x, u, state):
-        if state.settled(x - state.nu).all():
-            return float("inf")
-        Lu = state.graph.laplacian @ u
-        return float(self_triggered_time(float(u @ u), float(u @ Lu), float(Lu @ Lu),
-                                         self.gamma ** 2, state.constant ** 2))
+    def intervals(self, E, U, state, run):
+        Lu = times(state.laplacian, U)
+        A, B, C = condition6_quadratic(rowdot(U, U), rowdot(U, Lu), rowdot(Lu, Lu),
+                                       run.gamma ** 2, run.constant ** 2)
+        return min_crossing(state, A[:, None], B[:, None], C[:, None])

@@ -23,10 +23,9 @@ from typing import ClassVar
 
 import numpy as np
 
+from ..arith import FLOAT64
 from ..errors import ParameterError
-from ..roots import min_first_crossing
-from .base import GraphClass, Rule, base_state, block_forms
-from .monitor import monitored_interval
+from .base import GraphClass, Rule, base_state, block_forms, block_sums, min_crossing, monitored, times
 
 __all__ = ["ErrorNormRule", "Theorem1", "Theorem4", "Theorem5", "Theorem7", "resolve_a", "quadratic"]
 
@@ -56,7 +55,7 @@ def resolve_a(a, diagnostics) -> np.ndarray:
             where = "" if len(blocks) == 1 else f" for SCC {b.index + 1} (PF order)"
             sym = "2 lambda_2/beta_m" if len(blocks) == 1 else "2 rho_2(-Q^k)/rho(Q^^k)"
             raise ParameterError(
-                f"a: {v:g} is out of range{where}; need 0 < a < {sym} = {b.a_max:.6g}"
+                f"a: {v:g} is out of range{where}; need 0 < a < {sym} = {float(b.a_max):.6g}"
             )
     return vals
 
@@ -98,29 +97,33 @@ class ErrorNormRule(Rule):
 
     def _prepare(self, graph, d, x0):
         a = resolve_a(self.a, d)
-        rho2 = np.array([b.rho2 for b in d.blocks])
-        rho_hat = np.array([b.rho_hat for b in d.blocks])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            psi = 2.0 * a * self.gamma * (1.0 - a * rho_hat / (2.0 * rho2))
-        psi = np.where(np.isfinite(psi), psi, 0.0)
+        dtype = getattr(d, "arith", FLOAT64).dtype
+        psi = np.array([_psi(ak, self.gamma, b) for ak, b in zip(a, d.blocks)], dtype=dtype)
+        if dtype is float:
+            psi = np.where(np.isfinite(psi), psi, 0.0)
         return base_state(graph, d, x0, params=psi)
 
-    def next_interval(self, x, u, state):
+    def intervals(self, E, U, state, run):
         if self.monitoring:
-            coeffs = monitored_interval(_violation, x, u, state)
-            settled = state.settled(x - state.nu)
+            A, B, C = monitored(_violation, E, U, state, run)
         else:
-            uu, uQu, uQe, eQe, _, settled = block_forms(state, x, u)
-            coeffs = quadratic(uu, uQu, uQe, eQe, state.params)
-        return min_first_crossing(*coeffs, skip=settled)
+            uu, uQu, uQe, eQe, _ = block_forms(state, E, U)
+            A, B, C = quadratic(uu, uQu, uQe, eQe, run.params)
+        return min_crossing(state, A, B, C)
 
 
-def _violation(xt, xk, state):
+def _psi(a, gamma, block):
+    """``psi^k = 2 a^k gamma (1 - a^k rho(Q^^k) / (2 rho_2(-Q^k)))`` (eq. tauk); 0 for a trivial SCC."""
+    if block.trivial or not block.rho2 > 0:
+        return 0 * a
+    return 2 * a * gamma * (1 - a * block.rho_hat / (2 * block.rho2))
+
+
+def _violation(Et, Ek, state, run):
     """eq. (tauk): ``||x^k(t_l) - x^k(t)||^2 - psi^k (-(x^k(t) - nu)^T Q^k (x^k(t) - nu))``."""
-    e = xt - state.nu
-    d = xk - xt
-    q3 = state.block_sum(e * state.xi_local * (state.L_block @ e))
-    return state.block_sum(d * d) + state.params * q3
+    D = Ek - Et
+    q3 = block_sums(state, Et * state.xi_local * times(state.L_block, Et))
+    return block_sums(state, D * D) + run.params * q3
 
 
 @dataclass(frozen=True)

@@ -25,9 +25,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..roots import min_first_crossing
-from .base import GraphClass, Rule, block_forms
-from .monitor import monitored_interval
+from .base import GraphClass, Rule, block_forms, block_sums, min_crossing, monitored, times
 
 __all__ = ["quadratics", "LyapunovRule", "Corollary1", "Corollary2", "Corollary3", "Corollary6"]
 
@@ -55,22 +53,23 @@ class LyapunovRule(Rule):
         r"\le -\gamma\,(x^k(t)-\nu\mathbf 1)^\top Q^k (x^k(t)-\nu\mathbf 1)"
     )
 
-    def next_interval(self, x, u, state):
-        g = self.gamma
+    def intervals(self, E, U, state, run):
+        g = run.gamma[:, None]
         if self.monitoring:
-            coeffs = monitored_interval(self._violation, x, u, state)
-            settled = state.settled(x - state.nu)
+            A, B, C = monitored(_violation, E, U, state, run)
         else:
-            _, uQu, uQe, eQe, eGu, settled = block_forms(state, x, u)
-            coeffs = quadratics(uQu, uQe, eQe, eGu, g)  # rows: the two signs of |.|
-        return min_first_crossing(*coeffs, skip=np.broadcast_to(settled, coeffs[0].shape))
+            _, uQu, uQe, eQe, eGu = block_forms(state, E, U)
+            A, B, C = quadratics(uQu, uQe, eQe, eGu, g, axis=1)  # axis 1: the two signs of |.|
+        return min_crossing(state, A, B, C)
 
-    def _violation(self, xt, xk, state):
-        """eq. (tauk0.01), both signs of the absolute value: ``+/-lhs + gamma Q^k_3(t)``."""
-        e = xt - state.nu
-        lhs = state.block_sum(e * state.xi_local * (state.L_block @ (xk - xt)))
-        q3 = state.block_sum(e * state.xi_local * (state.L_block @ e))
-        return np.vstack([lhs + self.gamma * q3, -lhs + self.gamma * q3])
+
+def _violation(Et, Ek, state, run):
+    """eq. (tauk0.01), both signs of the absolute value: ``+/-lhs + gamma Q^k_3(t)``."""
+    g = run.gamma[:, None]
+    xi, LB = state.xi_local, state.L_block
+    lhs = block_sums(state, Et * xi * times(LB, Ek - Et))
+    q3 = block_sums(state, Et * xi * times(LB, Et))
+    return np.stack([lhs + g * q3, -lhs + g * q3], axis=1)
 
 
 @dataclass(frozen=True)

@@ -55,5 +55,5 @@ class PeriodicRule(Rule):
             )
         return base_state(graph, d, x0, constant=period)
 
-    def next_interval(self, x, u, state):
-        return state.constant
+    def intervals(self, E, U, state, run):
+        return run.constant.copy()

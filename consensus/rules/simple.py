@@ -22,7 +22,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .base import GraphClass, Rule
+from .base import GraphClass, Rule, block_sums, rowdot, times
 
 __all__ = ["SimpleRule", "Theorem6", "Theorem8", "Corollary4"]
 
@@ -38,15 +38,25 @@ class SimpleRule(Rule):
         r"{[L^{p,p}(x^p(t_l)-\nu\mathbf 1)]^\top \Xi^p L^{p,p}(x^p(t_l)-\nu\mathbf 1)}"
     )
 
-    def next_interval(self, x, u, state):
-        e = x - state.nu
-        Le = state.L_block @ e
-        num = -state.block_sum(e * state.xi_local * Le)
-        den = state.block_sum(state.xi_local * Le * Le)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tau = np.where(den > 0, num / den, np.inf)
-        tau = np.where(state.settled(e), np.inf, tau)
-        return float(self.gamma * np.min(tau))
+    def intervals(self, E, U, state, run):
+        Le = U if state.n_blocks == 1 else times(state.L_block, E)  # L^{p,p} e^p
+        xLe = state.xi_local * Le
+        num = -block_sums(state, E * xLe)
+        den = block_sums(state, Le * xLe)
+        tau = _ratio(num, den)
+        if not state.active_blocks.all():
+            tau = np.where(state.active_blocks, tau, np.inf)
+        return run.gamma * tau.min(axis=1)
+
+
+def _ratio(num, den):
+    """``num / den`` where ``den > 0``, else ``inf`` (no trigger): safe in float and mpf."""
+    pos = den > 0
+    if pos.all():
+        return num / den
+    out = np.full(den.shape, np.inf, dtype=den.dtype)
+    out[pos] = num[pos] / den[pos]
+    return out
 
 
 @dataclass(frozen=True)
@@ -86,15 +96,8 @@ class Corollary4(Rule):
         r"t_{i+1} = t_i + \sigma\,\frac{-x(t_i)^\top L\, x(t_i)}{x(t_i)^\top L L\, x(t_i)}"
     )
 
-    def next_interval(self, x, u, state):
-        # Evaluated on e = x - nu 1 (L 1 = 0): the same value in exact arithmetic, but
-        # free of the round-off of a large common offset in x (float L 1 is only ~eps).
-        e = x - state.nu
-        if state.settled(e).all():
-            return float("inf")
-        Le = state.graph.laplacian @ e
-        den = float(Le @ Le)  # e^T L L e with L symmetric
-        num = -float(e @ Le)
-        if den <= 0:
-            return float("inf")
-        return self.gamma * num / den
+    def intervals(self, E, U, state, run):
+        # On e = x - nu 1 with u = L e (L symmetric): den = e^T L L e, num = -e^T L e.
+        den = rowdot(U, U)
+        num = -rowdot(E, U)
+        return run.gamma * _ratio(num, den)
