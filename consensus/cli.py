@@ -114,6 +114,9 @@ def _build_parser():
     q.add_argument("--t-end", default=None, help="end time (default 50)")
     q.add_argument("--tol", default=None, help="consensus tolerance of T1 (default 1e-4)")
     q.add_argument("--max-events", type=int, default=100_000)
+    q.add_argument("--digits", default=None, metavar="D",
+                   help="run the multiprecision oracle: the same rule and event loop in mpmath "
+                        "at D decimal digits (graphs of up to ~50 agents; slow)")
     q.add_argument("--csv", default=None, metavar="FILE", help="write event times and states")
 
     q = sub.add_parser("reproduce", help="reproduce Table N of Section 5")
@@ -233,8 +236,14 @@ def _cmd_simulate(args):
     sc = _scenario_from_args(args)
     g = _read_kind(args) if (args.kind and args.graph) else sc.build_graph(allow_files=True)
     rule = make_rule(sc.rule, gamma=sc.gamma, a=sc.a)
+    digits = None
+    if args.digits is not None:
+        try:
+            digits = int(args.digits)
+        except ValueError:
+            raise ParameterError(f"--digits: {args.digits!r} is not an integer") from None
     res = simulate(g, rule, sc.initial_state(g), t_end=sc.t_end, tol=sc.tol,
-                   max_events=args.max_events)
+                   max_events=args.max_events, digits=digits)
     if args.save_scenario:
         _write_text(args.save_scenario, sc.to_json(), "--save-scenario")
     if args.csv:

@@ -26,7 +26,8 @@ STATUSES = {
     "t_end": "reached t_end before consensus within tol",
     "max_events": "reached max_events",
     "zeno": "inter-event times collapsed towards 0 (Zeno behaviour)",
-    "settled": "every SCC's disagreement fell below the round-off floor before tol was met",
+    "settled": "the rule imposed no further trigger (disagreement exactly zero) before tol was met",
+    "overflow": "the state stopped being finite (overflow): not consensus",
     "budget": "stopped by the wall-time budget",
 }
 
@@ -227,7 +228,11 @@ class SimulationResult:
             "t_final": float(self.t_final),
             "x_final": [float(v) for v in self.x_final],
             "event_times": [] if self.is_continuous else [float(v) for v in self.event_times],
+            "arithmetic": self.extras.get("arithmetic", "float64"),
+            "digits": self.extras.get("digits"),
         }
+        if "zeno_at" in self.extras:
+            out["zeno_at"] = self.extras["zeno_at"]
         if include_states:
             out["times"] = self.times.tolist()
             out["states"] = self.states.tolist()
