@@ -61,7 +61,19 @@ class Float64:
         return np.asarray(values, dtype=float)
 
     def first_crossing(self, A, B, C):
-        """Element-wise first crossing of ``A s^2 + B s + C`` (:func:`consensus.roots.first_crossing`)."""
+        """Element-wise first crossing of ``A s^2 + B s + C`` (:func:`consensus.roots.first_crossing`).
+
+        A handful of quadratics (one run, a few SCCs) is solved in plain floats,
+        which costs less than numpy's per-call overhead; the two give the same roots.
+        """
+        A = np.asarray(A, dtype=float)
+        if A.size <= 8:
+            B = np.asarray(B, dtype=float)
+            C = np.asarray(C, dtype=float)
+            out = [first_crossing_scalar(a, b, c)
+                   for a, b, c in zip(A.ravel().tolist(), np.broadcast_to(B, A.shape).ravel().tolist(),
+                                      np.broadcast_to(C, A.shape).ravel().tolist())]
+            return np.array(out, dtype=float).reshape(A.shape)
         return np.asarray(first_crossing(A, B, C), dtype=float)
 
     def __repr__(self):

@@ -299,8 +299,21 @@ def statistics_table(res) -> pd.DataFrame:
         ("max interval", _fmt(m.max_interval)),
         ("T1", _fmt(m.T1)),
         ("consensus value ν", _fmt(m.consensus_value)),
+        ("arithmetic", arithmetic_note(res)),
     ]
+    if res.status in ("zeno", "overflow", "settled"):
+        rows.append(("why it stopped", res.message))
     return pd.DataFrame(rows, columns=["quantity", "value"])
+
+
+def arithmetic_note(res) -> str:
+    """How exact the run is: float64 in deviation coordinates, or the mpmath oracle's digits."""
+    if res.is_continuous:
+        return "float64, matrix exponential"
+    digits = res.extras.get("digits")
+    if digits:
+        return f"mpmath, {digits} digits (the oracle)"
+    return "float64, deviation coordinates x − ν1: exact to round-off"
 
 
 # ---------------------------------------------------------------- compare

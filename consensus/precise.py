@@ -17,7 +17,7 @@ that residue would appear as a real eigenvalue.
 >>> pd_ = PreciseDiagnostics(example1(), 40)
 >>> with pd_.arith.context():
 ...     print(pd_.arith.to_str(pd_.a_default, 12))   # Section 5: a = 0.0666
-0.0665747527981
+0.0666295384211
 """
 
 from __future__ import annotations
@@ -147,10 +147,28 @@ class PreciseDiagnostics:
     def mp(self):
         return self.arith._mp
 
-    def __getattr__(self, name):  # structure: exact in the float diagnostics
-        if name.startswith("_"):
-            raise AttributeError(name)
-        return getattr(self._float, name)
+    #: Structural answers, exact in the float diagnostics (nothing numeric is borrowed).
+    _STRUCTURE = frozenset({"strongly_connected", "has_spanning_tree", "is_symmetric", "n_scc",
+                            "sccs", "root_sccs", "no_consensus_reason", "permutation",
+                            "graph_class"})
+
+    def __getattr__(self, name):
+        if name in PreciseDiagnostics._STRUCTURE:
+            return getattr(self._float, name)
+        raise AttributeError(f"PreciseDiagnostics has no {name!r} at precision")
+
+    @property
+    def a_default(self):
+        """``a = lambda_2 / beta_m`` of the root SCC (Section 5), at precision."""
+        return self.root_block.a_default
+
+    @property
+    def lambda2(self):
+        return self.root_block.rho2
+
+    @property
+    def beta_m(self):
+        return self.root_block.rho_hat
 
     def _build(self):
         mp = self.mp

@@ -53,6 +53,7 @@ __all__ = ["run_events", "EventRuns", "STOPS"]
 #: first crossing squares the quadratic forms again (its discriminant is quartic in e), so
 #: e^4 times the graph's weights must stay well inside float64's range.
 _LIM = 64
+_LO, _HI = 2.0 ** -_LIM, 2.0 ** _LIM
 
 #: Consecutive geometrically shrinking intervals that make a Zeno accumulation.
 _GEOMETRIC = 12
@@ -109,8 +110,10 @@ class _Scaler:
     def common(self, P):
         """``sigma_k = max(p_k, p_j for every SCC j that SCC k listens to)``, shape ``(r, K)``."""
         sig = P.copy()
-        for k, j in self.pairs:
-            np.maximum(sig[:, k], P[:, j], out=sig[:, k])
+        if len(self.pairs):
+            k, j = self.pairs[:, 0], self.pairs[:, 1]
+            for r in range(len(P)):
+                np.maximum.at(sig[r], k, P[r, j])
         return sig
 
     def control(self, Y, P, sig, lap):
@@ -236,6 +239,8 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
             out.zeno_at[sel] = acc[mask]
 
     iterations = 0
+    run_ids, run_r = None, None
+    Mrun = None if exact else _scaler_max(scaler, Y)
     while len(ids):
         iterations += 1
         r = len(ids)
@@ -257,33 +262,36 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
             sig = P
             E = Y
             U = times(lap, Y)
-        gone = np.zeros(r, dtype=bool)
-        now = _le(stop_at, t)  # consensus already met at this instant
-        if now.any():
-            xs = x_of(np.flatnonzero(now), Y[now], P[now])
-            conv = t1_known[now]
-            idx = np.flatnonzero(now)
-            _finish_split(finish, r, idx, conv, t[now], xs, "converged", "t_end")
-            gone |= now
-        tau = rule.intervals(E, U, state, run.take(ids))
+        if run_ids is not ids:
+            run_r, run_ids = run.take(ids), ids
+        tau = rule.intervals(E, U, state, run_r)
         if not exact:
             tau = np.where(tau >= 0, tau, 0.0)  # NaN -> 0 (then Zeno or overflow below)
         # T1: first entry into the ball ||e(t)|| <= tol on this segment
-        look = ~t1_known & ~gone if has_nu else np.zeros(r, dtype=bool)
-        if look.any():
-            w = np.flatnonzero(look)
-            horizon = np.minimum(tau[w], stop_at[w] - t[w]) if not exact else \
-                np.array([min(tau[i], stop_at[i] - t[i]) for i in w], dtype=object)
-            s1 = _ball_entries(arith, E[w], U[w], None if exact else sig[w], block_of,
-                               tol2 if exact else tol, horizon)
-            hit = _le(s1, horizon)
-            if hit.any():
-                wh = w[hit]
-                T1[wh] = t[wh] + s1[hit]
-                t1_known[wh] = True
-                stop_at[wh] = np.minimum(stop_at[wh], T1[wh] + margin) if not exact else \
-                    np.array([min(a, b + margin) for a, b in zip(stop_at[wh], T1[wh])], dtype=object)
-        end = _le(stop_at, t + tau) & ~gone
+        if has_nu and not t1_known.all():
+            look = ~t1_known
+            if not exact and not scaled.any():
+                # cheap test first: ||e + s u|| >= max|e| - s max|u| > tol on the segment?
+                horizon = np.minimum(tau, stop_at - t)
+                umax = np.maximum(U.max(axis=1), -U.min(axis=1))
+                with np.errstate(invalid="ignore"):
+                    look &= ~(Mrun - horizon * umax > tol)
+            if look.any():
+                w = np.flatnonzero(look)
+                horizon = np.minimum(tau[w], stop_at[w] - t[w]) if not exact else \
+                    np.array([min(tau[i], stop_at[i] - t[i]) for i in w], dtype=object)
+                s1 = _ball_entries(arith, E[w], U[w], None if exact else sig[w], block_of,
+                                   tol2 if exact else tol, horizon)
+                hit = _le(s1, horizon)
+                if hit.any():
+                    wh = w[hit]
+                    T1[wh] = t[wh] + s1[hit]
+                    t1_known[wh] = True
+                    stop_at[wh] = np.minimum(stop_at[wh], T1[wh] + margin) if not exact else \
+                        np.array([min(a, b + margin) for a, b in zip(stop_at[wh], T1[wh])],
+                                 dtype=object)
+        gone = np.zeros(r, dtype=bool)
+        end = (stop_at <= t + tau) & ~gone
         if end.any():
             idx = np.flatnonzero(end)
             dt = (stop_at[idx] - t[idx])
@@ -297,82 +305,102 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
                     msk[idx[sub]] = True
                     finish(msk, stop_at[msk], (xe[0][sub], xe[1][sub]), st)
             gone |= end
-        go = np.flatnonzero(~gone)
-        if len(go):
-            tg = t[go]
-            tau_g = tau[go]
-            Y[go] = E[go] + tau_g[:, None] * U[go]
-            if not exact:
-                P[go] = sig[go]
-            if root_agents is not None:  # the root SCC's xi-weighted mean stays 0
-                sub = Y[np.ix_(go, root_agents)]
-                Y[np.ix_(go, root_agents)] = sub - (sub @ root_xi)[:, None]
-            t_new = tg + tau_g
-            t[go] = t_new
-            gap = _f(tau_g) if exact else tau_g
-            n_tot[go] += 1
-            upto = ~t1_known[go]
-            if t1_known[go].any():
-                upto = upto | (_le(t_new, np.where(t1_known[go], T1[go], t_new)) & t1_known[go])
-            cnt = go[upto]
-            n_up[cnt] += 1
-            g_min[cnt] = np.minimum(g_min[cnt], gap[upto])
-            g_max[cnt] = np.maximum(g_max[cnt], gap[upto])
-            g_sum[cnt] += gap[upto]
-            tiny[go] = np.where(gap <= zeno_floor, tiny[go] + 1, 0)
-            shrink[go] = np.where(gap <= 0.9 * prev_gap[go], shrink[go] + 1, 0)
-            ratio = gap / prev_gap[go]
-            prev_gap[go] = gap
-            # Zeno: intervals below the floor for a while, or shrinking geometrically for
-            # _GEOMETRIC events in a row down to below 1e-9 of the time (an accumulation point
-            # t + gap r / (1 - r), r the last ratio, ahead)
-            geo = (shrink[go] >= _GEOMETRIC) & (gap <= 1e-9 * np.maximum(_f(t_new), 1.0))
-            acc[go] = np.where(geo, _f(t_new) + gap * ratio / np.maximum(1 - ratio, 1e-300),
-                               _f(t_new))
-            tiny[go] = np.where(geo, zeno_patience, tiny[go])
-            if not exact:
-                M = scaler.max_abs(Y[go])
-                bad = ~np.isfinite(M).all(axis=1)
-                if bad.any():
-                    msk = np.zeros(r, dtype=bool)
-                    msk[go[bad]] = True
-                    nan = np.full((int(bad.sum()), m), np.nan)
-                    finish(msk, t[msk], (nan, nan), "overflow")
-                    gone |= msk
-                shift = np.where((M > 0) & ((M < 2.0 ** -_LIM) | (M > 2.0 ** _LIM)),
-                                 np.frexp(np.where(np.isfinite(M), M, 1.0))[1], 0)
-                if shift.any():
-                    Y[go] = np.ldexp(Y[go], -shift[:, block_of])
-                    P[go] += shift
-                    scaled[go] = P[go].any(axis=1)
-            if on_event is not None and not gone[0]:
-                on_event(t[0], Y[0], None if exact else P[0])
-            zeno = ~gone & (tiny >= zeno_patience)
-            if zeno.any():
-                rows = np.flatnonzero(zeno)
-                finish(zeno, t[zeno], x_of(rows, Y[zeno], P[zeno]), "zeno")
-                gone |= zeno
-            capped = ~gone & (n_tot >= max_events)
-            if capped.any():
-                rows = np.flatnonzero(capped)
-                finish(capped, t[capped], x_of(rows, Y[capped], P[capped]), "max_events")
-                gone |= capped
-            if max_wall_time is not None and time.perf_counter() - start > max_wall_time:
-                rest = ~gone
-                if rest.any():
-                    rows = np.flatnonzero(rest)
-                    finish(rest, t[rest], x_of(rows, Y[rest], P[rest]), "budget")
-                    gone |= rest
+        if gone.any():  # compact first: the advance below then works on whole arrays
+            keep = ~gone
+            (ids, Y, P, scaled, t, nu, T1, t1_known, stop_at, n_tot, n_up, tiny, shrink, prev_gap,
+             acc, g_min, g_max, g_sum, E, U, sig, tau) = (
+                v[keep] for v in (ids, Y, P, scaled, t, nu, T1, t1_known, stop_at, n_tot, n_up,
+                                  tiny, shrink, prev_gap, acc, g_min, g_max, g_sum, E, U, sig, tau))
+            if Mrun is not None:
+                Mrun = Mrun[keep]
+            if not len(ids):
+                break
+        # advance every remaining run to its next instant
+        Y = E + tau[:, None] * U
+        if not exact:
+            P = sig.copy() if sig is not P else P
+        if root_agents is not None:  # the root SCC's xi-weighted mean stays 0
+            sub = Y[:, root_agents]
+            Y[:, root_agents] = sub - (sub @ root_xi)[:, None]
+        t = t + tau
+        gap = _f(tau) if exact else tau
+        n_tot += 1
+        if t1_known.any():
+            upto = ~t1_known | _le(t, np.where(t1_known, T1, t))
+        else:
+            upto = None
+        if upto is None or upto.all():
+            n_up += 1
+            np.minimum(g_min, gap, out=g_min)
+            np.maximum(g_max, gap, out=g_max)
+            g_sum += gap
+        else:
+            n_up[upto] += 1
+            g_min[upto] = np.minimum(g_min[upto], gap[upto])
+            g_max[upto] = np.maximum(g_max[upto], gap[upto])
+            g_sum[upto] += gap[upto]
+        tiny = np.where(gap <= zeno_floor, tiny + 1, 0)
+        shrink = np.where(gap <= 0.9 * prev_gap, shrink + 1, 0)
+        if shrink.max() >= _GEOMETRIC:
+            # Zeno: intervals shrinking geometrically for _GEOMETRIC instants in a row down to
+            # below 1e-9 of the time; the accumulation point t + gap r / (1 - r) lies ahead
+            tf = _f(t)
+            ratio = gap / prev_gap
+            geo = (shrink >= _GEOMETRIC) & (gap <= 1e-9 * np.maximum(tf, 1.0))
+            acc = np.where(geo, tf + gap * ratio / np.maximum(1 - ratio, 1e-300), tf)
+            tiny = np.where(geo, zeno_patience, tiny)
+        prev_gap = gap
+        r = len(ids)
+        gone = np.zeros(r, dtype=bool)
+        if not exact:
+            M = scaler.max_abs(Y)
+            Mrun = M.max(axis=1)
+            finite = np.isfinite(Mrun)
+            if not finite.all():
+                nan = np.full((int((~finite).sum()), m), np.nan)
+                finish(~finite, t[~finite], (nan, nan), "overflow")
+                gone |= ~finite
+                M = np.where(np.isfinite(M), M, 1.0)
+            out_of_range = (M > 0) & ((M < _LO) | (M > _HI))
+            if out_of_range.any():
+                shift = np.where(out_of_range, np.frexp(M)[1], 0)
+                Y = np.ldexp(Y, -shift[:, block_of])
+                P = P + shift
+                scaled = P.any(axis=1)
+                Mrun = np.ldexp(M, -shift).max(axis=1)
+        if on_event is not None and not gone[0]:
+            on_event(t[0], Y[0], None if exact else P[0])
+        zeno = ~gone & (tiny >= zeno_patience)
+        if zeno.any():
+            rows = np.flatnonzero(zeno)
+            finish(zeno, t[zeno], x_of(rows, Y[zeno], P[zeno]), "zeno")
+            gone |= zeno
+        capped = ~gone & (n_tot >= max_events)
+        if capped.any():
+            rows = np.flatnonzero(capped)
+            finish(capped, t[capped], x_of(rows, Y[capped], P[capped]), "max_events")
+            gone |= capped
+        if max_wall_time is not None and time.perf_counter() - start > max_wall_time:
+            rest = ~gone
+            if rest.any():
+                rows = np.flatnonzero(rest)
+                finish(rest, t[rest], x_of(rows, Y[rest], P[rest]), "budget")
+                gone |= rest
         if gone.any():
             keep = ~gone
-            ids, Y, P, scaled, t, nu = ids[keep], Y[keep], P[keep], scaled[keep], t[keep], nu[keep]
-            T1, t1_known, stop_at = T1[keep], t1_known[keep], stop_at[keep]
-            n_tot, n_up, tiny = n_tot[keep], n_up[keep], tiny[keep]
-            shrink, prev_gap, acc = shrink[keep], prev_gap[keep], acc[keep]
-            g_min, g_max, g_sum = g_min[keep], g_max[keep], g_sum[keep]
+            (ids, Y, P, scaled, t, nu, T1, t1_known, stop_at, n_tot, n_up, tiny, shrink, prev_gap,
+             acc, g_min, g_max, g_sum) = (
+                v[keep] for v in (ids, Y, P, scaled, t, nu, T1, t1_known, stop_at, n_tot, n_up,
+                                  tiny, shrink, prev_gap, acc, g_min, g_max, g_sum))
+            if Mrun is not None:
+                Mrun = Mrun[keep]
     out.iterations = iterations
     out.status = out.status.astype(str)
     return out
+
+
+def _scaler_max(scaler, Y):
+    return scaler.max_abs(Y).max(axis=1) if Y.shape[1] else np.zeros(len(Y))
 
 
 def _le(a, b):

@@ -330,9 +330,21 @@ def block_sums(state: RuleState, V):
     S = state.indicator
     if S is None:
         return V.sum(axis=1, keepdims=True)
+    if V.dtype != object and len(V) <= 16:  # O(m) per run, whatever K
+        K = state.n_blocks
+        return np.stack([np.bincount(state.block_of, weights=row, minlength=K) for row in V])
     if sp.issparse(S):
         return np.asarray(S.T @ V.T).T
     return V @ S
+
+
+def block_dots(state: RuleState, A, B):
+    """Per-SCC sums of ``A * B`` for batches ``A``, ``B`` (shape ``(r, m)``), shape ``(r, K)``."""
+    if state.n_blocks == 1 and A.dtype != object:
+        if len(A) == 1:
+            return np.array([[A[0] @ B[0]]])
+        return np.einsum("ij,ij->i", A, B)[:, None]
+    return block_sums(state, A * B)
 
 
 def block_forms(state: RuleState, E, U):
@@ -348,11 +360,12 @@ def block_forms(state: RuleState, E, U):
     Lu = times(LB, U)
     xi = state.xi_local
     xU = xi * U
-    uQu = block_sums(state, xU * Lu)
-    eQe = block_sums(state, E * xi * Le)
-    eGu = block_sums(state, E * xi * Lu)
-    uGe = block_sums(state, xU * Le)
-    uu = block_sums(state, U * U)
+    xE = xi * E
+    uQu = block_dots(state, xU, Lu)
+    eQe = block_dots(state, xE, Le)
+    eGu = block_dots(state, xE, Lu)
+    uGe = block_dots(state, xU, Le)
+    uu = block_dots(state, U, U)
     return uu, uQu, 0.5 * (eGu + uGe), eQe, eGu
 
 
@@ -363,9 +376,8 @@ def min_crossing(state: RuleState, A, B, C):
     (``active_blocks`` false) are ignored.
     """
     s = state.arith.first_crossing(A, B, C)
-    skip = ~np.broadcast_to(state.active_blocks, s.shape)
-    if skip.any():
-        s = np.where(skip, np.inf, s)
+    if not state.active_blocks.all():
+        s = np.where(np.broadcast_to(state.active_blocks, s.shape), s, np.inf)
     s = s.reshape(len(s), -1)
     if s.shape[1] == 0:
         return np.full(len(s), np.inf)

@@ -165,7 +165,7 @@ def test_statistics_and_compare_tables_csv_and_latex(call, shown):
     _, res = shown
     stats = F.statistics_table(res).to_dict("records")
     data, _ = _data(call, "export-table-btn.n_clicks", stats=stats)
-    assert pd.read_csv(io.StringIO(data["content"])).shape == (7, 2)
+    assert pd.read_csv(io.StringIO(data["content"])).shape == (8, 2)  # status, five metrics, nu, the arithmetic
     data, _ = _data(call, "export-table-btn.n_clicks", fmt="latex", stats=stats)
     tex = data["content"]
     assert data["filename"] == "run-statistics.tex"
