@@ -254,8 +254,20 @@ def continuous_states(lap, x0, t) -> np.ndarray:
     computed once, so uniform grids cost one matrix exponential.
     """
     t = np.asarray(t, dtype=float)
-    order = np.argsort(t, kind="stable")
     out = np.empty((len(t),) + np.shape(x0))
+    if not sp.issparse(lap) and len(t) > 2 and t[0] == 0.0:
+        gaps = np.diff(t)
+        h = float(t[-1]) / (len(t) - 1)
+        if h > 0 and np.all(np.abs(gaps - h) <= 1e-9 * h):
+            # a uniform grid (np.linspace from 0): one propagator expm(L h), applied j times
+            step = expm(lap * h)
+            x = np.asarray(x0, dtype=float)
+            out[0] = x
+            for j in range(1, len(t)):
+                x = step @ x
+                out[j] = x
+            return out
+    order = np.argsort(t, kind="stable")
     cache = {}
     prev_t, x = 0.0, x0
     for k in order:

@@ -308,18 +308,23 @@ def _simulate_continuous(graph, rule, x0, state, t_end, tol, margin, agents, n_s
                          start, extras, max_wall_time=None):
     """Continuous control (mg4): ``x(t) = expm(L t) x0`` (scipy's expm_multiply).
 
-    ``T1`` is bracketed on uniform samples of ``[0, t_end]`` and refined with
-    Brent's method on the exact ``||expm(L t) x0 - nu 1|| - tol``.
+    ``T1`` is bracketed on uniform samples of doubling windows (:func:`continuous_T1`)
+    and refined with Brent's method; ``max_wall_time`` bounds the search (status
+    ``"budget"``, the trajectory shown up to where it got).
     """
     lap = graph.laplacian
     nu = state.nu
-    T1 = float(continuous_T1(lap, x0[None, :], np.array([nu]), tol, t_end)[0])
-    t_hi = t_end
+    deadline = None if max_wall_time is None else start + max_wall_time
+    found, searched = _continuous_search(lap, x0[None, :], np.array([nu]), tol, t_end,
+                                         deadline=deadline)
+    T1 = float(found[0])
+    over = not np.isfinite(T1) and searched < t_end and np.isfinite(nu)
+    t_hi = searched if over else t_end
     if np.isfinite(T1):
         t_hi = max(min(t_end, T1 + margin) if margin > 0 else T1, 1e-12)
-    times = np.linspace(0.0, t_hi, n_samples)
+    times = np.linspace(0.0, max(t_hi, 1e-12), n_samples)
     xs = continuous_states(lap, x0, times)
-    status = "converged" if np.isfinite(T1) else "t_end"
+    status = "converged" if np.isfinite(T1) else ("budget" if over else "t_end")
     d = graph.diagnostics
     return SimulationResult(
         graph=graph, rule=rule, x0=x0, consensus_value=nu,
@@ -331,40 +336,79 @@ def _simulate_continuous(graph, rule, x0, state, t_end, tol, margin, agents, n_s
     )
 
 
-def continuous_T1(lap, X0, nu, tol, t_end, samples: int = 4001) -> np.ndarray:
+#: The first window of the continuous-control T1 search (later windows double).
+_FIRST_WINDOW = 50.0
+
+
+def continuous_T1(lap, X0, nu, tol, t_end, samples: int = 4001, deadline=None) -> np.ndarray:
+    return _continuous_search(lap, X0, nu, tol, t_end, samples, deadline)[0]
+
+
+def _continuous_search(lap, X0, nu, tol, t_end, samples=4001, deadline=None):
     """``T1`` of continuous control for each initial state in ``X0`` (shape ``(R, m)``).
 
-    All runs are propagated together on ``samples`` uniform instants of
-    ``[0, t_end]`` with one exact propagator ``expm(L dt)``; the first sample
-    inside the tolerance ball brackets ``T1``, which Brent's method then pins
-    down on the exact ``||expm(L t) x0 - nu 1|| - tol``. NaN where ``nu`` is
-    undefined or the ball is not reached by ``t_end``.
+    All runs are propagated together on ``samples`` uniform instants of a
+    window with one exact propagator ``expm(L dt)``: first ``[0, min(t_end, 50)]``,
+    then windows of doubling length until ``t_end``, each continuing from the
+    exact state where the last one ended. The first sample inside the
+    tolerance ball brackets ``T1``, which Brent's method pins down on the exact
+    ``||expm(L s) x(t_{j-1}) - nu 1|| - tol``, propagated from the bracket's
+    left end (a short, well-conditioned exponential). NaN where ``nu`` is
+    undefined or the ball is not reached by ``t_end``; a ``deadline``
+    (``time.perf_counter()`` value) stops the search, leaving NaN too (the
+    callers then report the wall-time budget).
     """
     X0 = np.atleast_2d(np.asarray(X0, dtype=float))
     nu = np.broadcast_to(np.asarray(nu, dtype=float), (len(X0),))
     out = np.full(len(X0), np.nan)
-    ok = np.isfinite(nu)
-    if not ok.any():
-        return out
-    grid = np.linspace(0.0, t_end, samples)
-    xs = continuous_states(lap, X0[ok].T, grid)  # (samples, m, R)
-    dist = np.linalg.norm(xs - nu[ok][None, None, :], axis=1)  # (samples, R)
-    inside = dist <= tol
-    first = np.where(inside.any(axis=0), inside.argmax(axis=0), -1)
-    for r, j in zip(np.flatnonzero(ok), first):
-        if j == 0:
-            out[r] = 0.0
-        elif j > 0:
-            x0, target = X0[r], nu[r]
+    todo = np.flatnonzero(np.isfinite(nu))
+    if not len(todo):
+        return out, float(t_end)
+    t0, X = 0.0, X0[todo].T.copy()         # (m, r): the runs still searching, at t0
+    span = min(float(t_end), _FIRST_WINDOW)
+    first_window = True
+    step = None  # dense L: expm(L h) of the current window's sample spacing h
+    while len(todo) and t0 < t_end:
+        if deadline is not None and time.perf_counter() > deadline:
+            break
+        t1 = min(float(t_end), t0 + span)
+        grid = np.linspace(t0, t1, samples)
+        if sp.issparse(lap):
+            xs = continuous_states(lap, X, grid - t0)  # (samples, m, r)
+        else:
+            h = (t1 - t0) / (samples - 1)
+            # the windows double, so the next spacing's propagator is this one squared
+            step = expm(lap * h) if step is None or t1 - t0 != 2 * last else step @ step
+            last = t1 - t0
+            xs = np.empty((samples,) + X.shape)
+            xs[0] = X
+            for j in range(1, samples):
+                xs[j] = step @ xs[j - 1]
+        dist = np.linalg.norm(xs - nu[todo][None, None, :], axis=1)  # (samples, r)
+        inside = dist <= tol
+        if not first_window:
+            inside[0] = False  # checked at the end of the previous window
+        hit = inside.any(axis=0)
+        first = inside.argmax(axis=0)
+        for c in np.flatnonzero(hit):
+            j, r = int(first[c]), int(todo[c])
+            if j == 0:
+                out[r] = t0
+                continue
+            xl, target = xs[j - 1][:, c], nu[r]
+            left = grid[j - 1]
 
-            def gap(t, x0=x0, target=target):
-                return float(np.linalg.norm(_expm_apply(lap, t, x0) - target)) - tol
+            def gap(t, xl=xl, left=left, target=target):
+                return float(np.linalg.norm(_expm_apply(lap, t - left, xl) - target)) - tol
 
             try:
-                out[r] = brentq(gap, grid[j - 1], grid[j], xtol=1e-14, rtol=4 * np.finfo(float).eps)
+                out[r] = brentq(gap, left, grid[j], xtol=1e-14, rtol=4 * np.finfo(float).eps)
             except ValueError:  # the sample sits on the tolerance to round-off: take it
                 out[r] = grid[j]
-    return out
+        keep = ~hit
+        todo, X = todo[keep], xs[-1][:, keep]
+        t0, span, first_window = t1, 2 * span, False
+    return out, (t0 if len(todo) else float(t_end))
 
 
 def _expm_apply(lap, t, x0):

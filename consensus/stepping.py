@@ -180,7 +180,11 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
         Y = X0 - nu[:, None]
     root = state.diagnostics.root_block if has_nu else None
     root_agents = None if root is None or root.size < 2 else root.agents
+    root_all = root_agents is not None and root.size == m  # strongly connected: in place
     root_xi = None if root_agents is None else np.asarray(root.xi, dtype=arith.dtype)
+    if root_all:
+        xi_all = np.zeros(m, dtype=arith.dtype) if not exact else arith.zeros(m)
+        xi_all[root_agents] = root_xi
     scaler = None if exact else _Scaler(state, lap)
     P = np.zeros((R, K), dtype=np.int64)
     scaled = np.zeros(R, dtype=bool)  # runs with a nonzero exponent somewhere
@@ -319,7 +323,9 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
         Y = E + tau[:, None] * U
         if not exact:
             P = sig.copy() if sig is not P else P
-        if root_agents is not None:  # the root SCC's xi-weighted mean stays 0
+        if root_all:  # the root SCC's xi-weighted mean stays 0
+            Y -= (Y @ xi_all)[:, None]
+        elif root_agents is not None:
             sub = Y[:, root_agents]
             Y[:, root_agents] = sub - (sub @ root_xi)[:, None]
         t = t + tau

@@ -219,3 +219,15 @@ def test_single_agent_symmetric_rules_are_refused_not_crashing():
     for rid in ("cor4", "cor5", "dimarogonas"):
         with pytest.raises(RuleNotApplicableError, match="single agent"):
             simulate(g, rid, [1.0])
+
+
+def test_continuous_control_keeps_the_wall_time_budget():
+    # A 200-agent directed ring with t_end = 1e12: the T1 search walks doubling windows and
+    # stops at the budget (status "budget"), instead of bracketing [0, 1e12] on one grid.
+    from consensus.cli import parse_graph_spec
+
+    g = parse_graph_spec("ring:200")
+    res = simulate(g, "continuous", seed=0, t_end=1e12, max_wall_time=0.2)
+    assert res.status == "budget" and np.isnan(res.T1)
+    assert 0 < res.t_final < 1e12 and np.all(np.isfinite(res.x_final))
+    assert "budget" in res.message

@@ -22,7 +22,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .base import GraphClass, Rule, block_sums, rowdot, times
+from .base import GraphClass, Rule, block_dots, rowdot, times
 
 __all__ = ["SimpleRule", "Theorem6", "Theorem8", "Corollary4"]
 
@@ -41,8 +41,8 @@ class SimpleRule(Rule):
     def intervals(self, E, U, state, run):
         Le = U if state.n_blocks == 1 else times(state.L_block, E)  # L^{p,p} e^p
         xLe = state.xi_local * Le
-        num = -block_sums(state, E * xLe)
-        den = block_sums(state, Le * xLe)
+        num = -block_dots(state, E, xLe)
+        den = block_dots(state, Le, xLe)
         tau = _ratio(num, den)
         if not state.active_blocks.all():
             tau = np.where(state.active_blocks, tau, np.inf)
