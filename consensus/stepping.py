@@ -100,11 +100,13 @@ class _Scaler:
             if len(self.off_rb) else np.zeros((0, 2), dtype=int)
         self.m = lap.shape[0]
 
-    def max_abs(self, Y):
-        """``max |y^k|`` per run and SCC, shape ``(r, K)``."""
+    def magnitudes(self, Y):
+        """A size of each SCC's mantissa per run, shape ``(r, K)``: ``||y||_2`` for ``K = 1``
+        (one dot product), ``max |y^k|`` otherwise. Either is a lower bound of ``||y^k||_2``."""
         if self.K == 1:
-            return np.maximum(Y.max(axis=1), -Y.min(axis=1))[:, None] if Y.shape[1] else \
-                np.zeros((len(Y), 1))
+            if len(Y) == 1:
+                return np.array([[np.sqrt(Y[0] @ Y[0])]])
+            return np.sqrt(np.einsum("ij,ij->i", Y, Y))[:, None]
         return np.maximum.reduceat(np.abs(Y[:, self.by_block]), self.starts, axis=1)
 
     def common(self, P):
@@ -275,11 +277,11 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
         if has_nu and not t1_known.all():
             look = ~t1_known
             if not exact and not scaled.any():
-                # cheap test first: ||e + s u|| >= max|e| - s max|u| > tol on the segment?
+                # cheap test first: ||e + s u|| >= ||e|| - s ||u|| > tol on the whole segment?
                 horizon = np.minimum(tau, stop_at - t)
-                umax = np.maximum(U.max(axis=1), -U.min(axis=1))
-                with np.errstate(invalid="ignore"):
-                    look &= ~(Mrun - horizon * umax > tol)
+                unorm = np.sqrt(U[0] @ U[0])[None] if r == 1 else np.sqrt(_rowdot(U, U))
+                with np.errstate(invalid="ignore", over="ignore"):
+                    look &= ~(Mrun - horizon * unorm > tol)
             if look.any():
                 w = np.flatnonzero(look)
                 horizon = np.minimum(tau[w], stop_at[w] - t[w]) if not exact else \
@@ -320,7 +322,10 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
             if not len(ids):
                 break
         # advance every remaining run to its next instant
-        Y = E + tau[:, None] * U
+        if E is Y and len(ids) == 1 and not exact:
+            Y[0] += tau[0] * U[0]
+        else:
+            Y = E + tau[:, None] * U
         if not exact:
             P = sig.copy() if sig is not P else P
         if root_all:  # the root SCC's xi-weighted mean stays 0
@@ -359,7 +364,7 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
         r = len(ids)
         gone = np.zeros(r, dtype=bool)
         if not exact:
-            M = scaler.max_abs(Y)
+            M = scaler.magnitudes(Y)
             Mrun = M.max(axis=1)
             finite = np.isfinite(Mrun)
             if not finite.all():
@@ -406,7 +411,7 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
 
 
 def _scaler_max(scaler, Y):
-    return scaler.max_abs(Y).max(axis=1) if Y.shape[1] else np.zeros(len(Y))
+    return scaler.magnitudes(Y).max(axis=1) if Y.shape[1] else np.zeros(len(Y))
 
 
 def _le(a, b):

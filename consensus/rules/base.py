@@ -313,6 +313,8 @@ def base_state(graph, d, x0, params=None, constant=float("nan")) -> RuleState:
 # --------------------------------------------------------------------------- shared forms
 def times(M, V):
     """``(M @ V.T).T`` for a dense or sparse ``M`` and a batch ``V`` of shape ``(r, m)``."""
+    if len(V) == 1 and V.dtype != object:
+        return (M @ V[0])[None, :]
     if sp.issparse(M):
         return np.ascontiguousarray((M @ V.T).T)
     return V @ M.T
