@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dash import ClientsideFunction, Input, Output, State, ctx, no_update
+from dash import dcc, ClientsideFunction, Input, Output, State, ctx, no_update
 
 from consensus import RULES, ConsensusError
 
@@ -26,6 +26,18 @@ def formula_markdown(rule_id: str) -> str:
     return (f"**{cls.theorem}** — {cls.name}  \n"
             f"equation {cls.equation} · {cls.mode} · proven for: {cls.requires}\n\n"
             f"$$ {tex} $$")
+
+
+def formula_component(rule_id: str):
+    """The formula card's content: a *new* Markdown component per rule.
+
+    MathJax typesets a ``dcc.Markdown`` once; when only its text changed, the
+    browser kept showing the first rule's typeset condition under the new
+    heading. A component whose ``id`` names the rule is mounted afresh, and
+    typeset afresh, whenever the rule changes.
+    """
+    key = "".join(ch for ch in str(rule_id) if ch.isalnum()) or "none"
+    return dcc.Markdown(formula_markdown(rule_id), mathjax=True, id=f"formula-tex-{key}")
 
 
 def route_error(exc) -> str:
@@ -77,7 +89,7 @@ def register(app) -> None:
 
     @app.callback(Output(ids.FORMULA, "children"), Input(ids.RULE, "value"))
     def formula(rule_id):
-        return formula_markdown(rule_id)
+        return formula_component(rule_id)
 
     @app.callback(
         Output(ids.X0_STORE, "data"),

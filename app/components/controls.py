@@ -52,5 +52,5 @@ def controls_card(rule_options, rule="thm5", gamma=0.9):
 
 def formula_card():
     return card("Triggering condition",
-                dcc.Markdown(id=ids.FORMULA, mathjax=True, className="formula"),
+                html.Div(id=ids.FORMULA, className="formula"),
                 className="formula-card")
