@@ -11,11 +11,12 @@ from types import MappingProxyType
 
 import numpy as np
 
-from consensus import LimitExceededError, ParameterError, RULES, make_rule, random_x0, simulate
-from consensus import figures as F
+from consensus import ParameterError, RULES, make_rule, random_x0, simulate
 from consensus import presets
-from consensus.bounds import lyapunov_rate
+from consensus.analysis.bounds import lyapunov_rate
+from consensus.drawing import figures as F
 
+from .limits import MAX_EDGES, MAX_NODES, check_size
 from .state import paper_x0
 
 __all__ = ["parse_a", "parse_gamma", "parse_positive", "make_x0", "preset_graph", "relayout",
@@ -27,21 +28,7 @@ MAX_EVENTS = 20_000
 WALL_TIME = 3.0
 #: Wall-clock budget of one Compare request, shared by all its rules.
 COMPARE_WALL_TIME = 6.0
-#: The dashboard's own size caps (far below the package's): what the editor,
-#: the upload and the matrix accept, so drawing and diagnostics stay interactive.
-MAX_NODES = 200
-MAX_EDGES = 2_000
-
-
-def check_size(graph):
-    """``graph`` if it is within the dashboard's caps, else ``LimitExceededError``."""
-    if graph.n_agents > MAX_NODES:
-        raise LimitExceededError(f"graph: {graph.n_agents} agents is beyond the dashboard's cap of "
-                                 f"{MAX_NODES} (the etc-consensus CLI takes larger graphs)")
-    if graph.n_edges > MAX_EDGES:
-        raise LimitExceededError(f"graph: {graph.n_edges} links is beyond the dashboard's cap of "
-                                 f"{MAX_EDGES} (the etc-consensus CLI takes larger graphs)")
-    return graph
+#: The dashboard's size caps and their check live in :mod:`app.limits` (re-exported here).
 
 
 def budget_note(res) -> str | None:

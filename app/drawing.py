@@ -13,7 +13,7 @@ import json
 import numpy as np
 from plotly.colors import sample_colorscale
 
-from consensus.figures import ROOT_COLOUR, scc_colour
+from consensus.drawing.figures import ROOT_COLOUR, scc_colour
 
 from .state import ensure_positions, to_screen
 

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import dash
 
-from consensus.io import MAX_FILE_BYTES
+from consensus.readwrite.io import MAX_FILE_BYTES
 
 __all__ = ["create_app", "run", "ASSETS", "HEALTH_PATH", "MAX_UPLOAD_BYTES", "MAX_REQUEST_BYTES",
            "content_security_policy", "security_headers"]

@@ -1,8 +1,8 @@
 """Serialise the per-user state kept in ``dcc.Store`` (graph, x0) and back.
 
-The graph travels as the package's own JSON (``consensus.io.dumps_graph(g,
+The graph travels as the package's own JSON (``consensus.readwrite.io.dumps_graph(g,
 "json")``, node-link with positions as ``x``/``y``) and is parsed back with
-``consensus.io.load_graph`` -- never eval'd or unpickled. Nothing here keeps
+``consensus.readwrite.io.load_graph`` -- never eval'd or unpickled. Nothing here keeps
 module-level mutable state.
 """
 
@@ -11,8 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from consensus import Graph
-from consensus.io import dumps_graph, load_graph
 from consensus.presets import EXAMPLE1_X0, EXAMPLE2_X0
+from consensus.readwrite.io import dumps_graph, load_graph
+
+from .limits import check_size
 
 __all__ = ["graph_to_store", "graph_from_store", "ensure_positions", "paper_x0",
            "SCALE", "to_screen", "from_screen"]
@@ -66,8 +68,6 @@ def graph_from_store(data: dict) -> Graph:
     well formed and within the dashboard's size caps before any work is done on it.
     """
     from consensus import GraphFormatError, LimitExceededError
-
-    from .compute import check_size
 
     if not isinstance(data, dict) or not isinstance(data.get("json"), str):
         raise GraphFormatError("graph store: malformed (no graph JSON)")

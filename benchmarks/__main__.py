@@ -344,7 +344,7 @@ def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, r
                      "results; it is for sweeps larger than one machine (a `Client` connected to a "
                      "real scheduler takes the same code).\n")
         L.append("```python\nfrom dask.distributed import Client, LocalCluster\n"
-                 "from consensus.experiments import monte_carlo\n"
+                 "from consensus.analysis.experiments import monte_carlo\n"
                  "with LocalCluster(n_workers=2, processes=True, host='127.0.0.1', dashboard_address=None) as c, \\\n"
                  "        Client(c) as client:\n"
                  "    mc = monte_carlo(graph, 'thm6', runs=100_000, executor=client.get_executor(), chunks=8)\n```\n")

@@ -71,7 +71,7 @@ def _start(server: str, workers: int):
         proc, base = dl.start_server(workers=workers)
         return base, lambda: dl.stop_server(proc)
     port = dl.free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "consensus.cli", "serve", "--port", str(port)],
+    proc = subprocess.Popen([sys.executable, "-m", "app.entry", "serve", "--port", str(port)],
                             cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     base = f"http://127.0.0.1:{port}"
     def stop():
@@ -106,7 +106,7 @@ def measure(n: int = 10, graph: str = "example1", server: str = "gunicorn", work
         driver = webdriver.Chrome(options=options)
         if graph == "example2":               # a scenario link (app/callbacks/export.py)
             from consensus.presets import EXAMPLE2_X0
-            from consensus.scenario import Scenario
+            from consensus.readwrite.scenario import Scenario
 
             query = Scenario(graph="example2", rule="thm7", gamma=0.9, x0=tuple(EXAMPLE2_X0)).to_query()
             driver.get(f"{base}/?{query}")

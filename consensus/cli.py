@@ -1,7 +1,14 @@
-"""Command-line interface: ``etc-consensus info | simulate | reproduce | serve``.
+"""Command-line interface: ``etc-consensus info | simulate | reproduce | figure``.
 
 Bad input gets one line on stderr naming what is wrong, and exit code 2;
 there is never a traceback. Run ``etc-consensus COMMAND --help`` for details.
+
+This module is a client of the package and imports only downward (core,
+analysis, readwrite, drawing), each command's modules only when it runs, so
+``--help`` costs little more than importing numpy. The ``serve`` and ``bench``
+commands belong to the dashboard and the benchmarks, which the package does
+not import: the installed ``etc-consensus`` script is :mod:`app.entry`, which
+adds them through the ``commands`` hook of :func:`main`.
 """
 
 from __future__ import annotations
@@ -9,42 +16,41 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import dataclass
+from typing import Callable, Sequence
 
 import numpy as np
 
 from .errors import ConsensusError, ParameterError
-from .rules import make_rule
+from .readwrite.spec import parse_graph_spec
 
-__all__ = ["main", "parse_graph_spec", "parse_vector"]
+__all__ = ["Command", "main", "parse_graph_spec", "parse_vector"]
 
+
+@dataclass(frozen=True)
+class Command:
+    """A subcommand added to the parser by a client of the package (see :mod:`app.entry`).
+
+    Parameters
+    ----------
+    name, help : str
+        The subcommand and its one-line help.
+    add_arguments : callable
+        ``add_arguments(subparser)`` declares its flags.
+    run : callable
+        ``run(args) -> int`` runs it; a :class:`~consensus.errors.ConsensusError`
+        it raises becomes one line on stderr and exit code 2, as for every command.
+    """
+
+    name: str
+    help: str
+    add_arguments: Callable
+    run: Callable
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2
         self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def parse_graph_spec(spec: str):
-    """``example1``, ``example2``, a generator ``NAME:N[:SEED]`` or a file path."""
-    from . import presets
-    from .io import read_graph
-
-    if spec in presets.PRESETS:
-        return presets.preset(spec)
-    head, _, rest = spec.partition(":")
-    if head in presets.GENERATORS and rest:
-        parts = rest.split(":")
-        try:
-            args = [int(p) for p in parts]
-        except ValueError:
-            raise ParameterError(f"--graph: generator arguments must be integers, got {rest!r}") from None
-        fn = presets.GENERATORS[head]
-        if len(args) == 1:
-            return fn(args[0])
-        if len(args) == 2 and head in presets.SEEDED:
-            return fn(args[0], seed=args[1])
-        raise ParameterError(f"--graph: {head} takes N or N:SEED")
-    return read_graph(spec)
 
 
 def parse_vector(text: str, name: str = "--x0") -> np.ndarray:
@@ -83,7 +89,7 @@ def _gamma(text):
         raise ParameterError(f"--gamma: {text!r} is not a number") from None
 
 
-def _build_parser():
+def _build_parser(commands: Sequence[Command] = ()):
     p = _Parser(prog="etc-consensus",
                 description="Exact event-triggered consensus (Yi, Lu & Chen).")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -146,13 +152,8 @@ def _build_parser():
     q.add_argument("--height", type=int, default=None)
     q.add_argument("--out", required=True, help="FILE.pdf, .svg, .png or .html")
 
-    q = sub.add_parser("bench", help="run the benchmark suite (benchmarks/)")
-    q.add_argument("rest", nargs=argparse.REMAINDER, help="arguments for python -m benchmarks")
-
-    q = sub.add_parser("serve", help="start the dashboard")
-    q.add_argument("--host", default="127.0.0.1")
-    q.add_argument("--port", type=int, default=8050)
-    q.add_argument("--debug", action="store_true")
+    for cmd in commands:
+        cmd.add_arguments(sub.add_parser(cmd.name, help=cmd.help))
     return p
 
 
@@ -186,21 +187,21 @@ def _cmd_info(args):
     if args.json:
         print(json.dumps(summary))
         return 0
-    from .report import format_info
+    from .readwrite.report import format_info
 
     print(format_info(g, summary))
     return 0
 
 
 def _read_kind(args):
-    from .io import read_graph
+    from .readwrite.io import read_graph
 
     return read_graph(args.graph, kind=args.kind)
 
 
 def _scenario_from_args(args):
     """Merge ``--scenario FILE`` with the flags given (flags win)."""
-    from .scenario import Scenario
+    from .readwrite.scenario import Scenario
 
     base = Scenario.read(args.scenario).to_dict() if args.scenario else {}
     base.pop("scenario", None)
@@ -231,6 +232,7 @@ def _scenario_from_args(args):
 
 
 def _cmd_simulate(args):
+    from .rules import make_rule
     from .simulate import simulate
 
     sc = _scenario_from_args(args)
@@ -254,7 +256,7 @@ def _cmd_simulate(args):
     if args.json:
         print(json.dumps(res.to_dict()))
         return 0
-    from .report import format_result
+    from .readwrite.report import format_result
 
     print(format_result(res))
     return 0
@@ -269,8 +271,8 @@ def _write_text(path, text, flag):
 
 
 def _cmd_figure(args):
-    from .composer import compose_figure
-    from .export import write_figure
+    from .drawing.composer import compose_figure
+    from .readwrite.export import write_figure
 
     args.rule = (args.rules or "thm5,cor3,thm6,thm9,continuous").split(",")[0]
     args.t_end = args.tol = None
@@ -290,19 +292,10 @@ def _cmd_figure(args):
     return 0
 
 
-def _cmd_bench(args):
-    try:
-        from benchmarks.__main__ import main as bench_main
-    except ImportError:
-        raise ParameterError("bench: run it from the repository root (the benchmarks/ folder "
-                             "is not installed with the package)") from None
-    return int(bench_main(args.rest) or 0)
-
-
 def _cmd_reproduce(args):
-    from .experiments import reproduce_table
-    from .paper import table_spec
-    from .report import format_table
+    from .analysis.experiments import reproduce_table
+    from .analysis.paper import table_spec
+    from .readwrite.report import format_table
 
     spec = table_spec(args.table)
     if args.runs < 1:
@@ -318,19 +311,17 @@ def _cmd_reproduce(args):
     return 0
 
 
-def _cmd_serve(args):
-    from app.server import run
+def main(argv=None, commands: Sequence[Command] = ()) -> int:
+    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code.
 
-    run(host=args.host, port=args.port, debug=args.debug)
-    return 0
-
-
-def main(argv=None) -> int:
+    ``commands`` adds client subcommands (``serve``, ``bench``: :mod:`app.entry`).
+    """
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = _build_parser()
+    parser = _build_parser(commands)
     args = parser.parse_args(_fix_negative_values(argv))
-    handler = {"info": _cmd_info, "simulate": _cmd_simulate, "reproduce": _cmd_reproduce,
-               "figure": _cmd_figure, "bench": _cmd_bench, "serve": _cmd_serve}[args.command]
+    handlers = {"info": _cmd_info, "simulate": _cmd_simulate, "reproduce": _cmd_reproduce,
+                "figure": _cmd_figure, **{c.name: c.run for c in commands}}
+    handler = handlers[args.command]
     try:
         return handler(args)
     except ConsensusError as exc:

@@ -201,7 +201,7 @@ def test_csp_hashes_the_inline_scripts_the_page_really_has(client):
 def test_request_size_cap(client):
     from app import ids
     from app.server import MAX_REQUEST_BYTES, MAX_UPLOAD_BYTES
-    from consensus.io import MAX_FILE_BYTES
+    from consensus.readwrite.io import MAX_FILE_BYTES
 
     assert MAX_UPLOAD_BYTES == MAX_FILE_BYTES == 5 * 2**20
     assert client.application.config["MAX_CONTENT_LENGTH"] == MAX_REQUEST_BYTES
@@ -220,8 +220,8 @@ def test_request_size_cap(client):
 
 
 def test_safe_defaults_debug_off_and_loopback():
+    from app.entry import _build_parser
     from app.server import run
-    from consensus.cli import _build_parser
 
     params = inspect.signature(run).parameters
     assert params["host"].default == "127.0.0.1" and params["debug"].default is False

@@ -7,7 +7,7 @@ import time
 from dash import Input, Output, State, no_update
 
 from consensus import ConsensusError, RULES
-from consensus import figures as F
+from consensus.drawing import figures as F
 
 from .. import ids
 from ..compute import COMPARE_WALL_TIME, run_simulation

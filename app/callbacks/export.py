@@ -4,7 +4,7 @@ The pure helpers (``figure_file``, ``events_file``, ``table_file``, ``booktabs``
 ``scenario_from_state``, ``scenario_from_query``, ``restore_values``) take plain
 values and return ``dcc.send_*`` dicts or plain values, so the unit tests call
 them (and the raw callbacks) directly. Static rendering goes through
-:func:`consensus.export.figure_bytes` (kaleido + the system Chromium, offline).
+:func:`consensus.readwrite.export.figure_bytes` (kaleido + the system Chromium, offline).
 
 Scenarios are decoded from untrusted URLs and files: a graph named by a string
 must be a preset or a generator spec (never a file path on the server), and a
@@ -23,10 +23,10 @@ import pandas as pd
 from dash import Input, Output, Patch, State, ctx, dcc, no_update
 
 from consensus import RULES, ConsensusError, ParameterError
-from consensus import figures as F
-from consensus.io import dumps_graph
+from consensus.drawing import figures as F
+from consensus.readwrite.io import dumps_graph
 from consensus.presets import GENERATORS, PRESETS, preset
-from consensus.scenario import MAX_SCENARIO_BYTES, Scenario
+from consensus.readwrite.scenario import MAX_SCENARIO_BYTES, Scenario
 
 from .. import ids
 from ..components.export import DEFAULT_NAME, DEFAULT_SIZE, FIGURE_CHOICES, FIGURE_FORMATS
@@ -127,7 +127,7 @@ def current_figure(kind: str, fig_json, store=None, rule_id=None, x0=None, gamma
 
 def composite_figure(store, rules, x0, gamma, a, mode, t_end, tol):
     """The paper-style comparison of the Compare tab's rules (common time axis)."""
-    from consensus.composer import compose_figure
+    from consensus.drawing.composer import compose_figure
 
     graph = graph_from_store(store)
     why = applicability(graph.diagnostics, gamma or 0.9)
@@ -143,7 +143,7 @@ def composite_figure(store, rules, x0, gamma, a, mode, t_end, tol):
 
 def figure_file(fig, fmt: str, width, height, scale, name: str, kind: str) -> dict:
     """``dcc.Download`` data for ``fig`` rendered as ``fmt`` (raises ``ConsensusError``)."""
-    from consensus.export import figure_bytes
+    from consensus.readwrite.export import figure_bytes
 
     if fmt not in FIGURE_FORMATS:
         raise ParameterError(f"format: choose one of {', '.join(FIGURE_FORMATS)}")

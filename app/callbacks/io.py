@@ -9,7 +9,7 @@ from types import MappingProxyType
 from dash import Input, Output, State, dcc, no_update
 
 from consensus import ConsensusError
-from consensus.io import dumps_graph, load_graph
+from consensus.readwrite.io import dumps_graph, load_graph
 
 from .. import ids
 from ..compute import check_size

@@ -29,9 +29,9 @@ import pandas as pd
 from dash import Input, Output, State, ctx, no_update
 
 from consensus import RULES, ConsensusError, ParameterError, make_rule
-from consensus import figures as F
-from consensus.experiments import initial_states, monte_carlo
-from consensus.paper import TABLES
+from consensus.drawing import figures as F
+from consensus.analysis.experiments import initial_states, monte_carlo
+from consensus.analysis.paper import TABLES
 
 from .. import ids
 from ..compute import MAX_EVENTS, check_size
@@ -90,7 +90,7 @@ def step_job(job: dict, budget: float = CHUNK_SECONDS, graph=None) -> dict:
     """Advance ``job`` by batches of :data:`BATCH` runs until ``budget`` seconds are spent.
 
     Every gamma uses the same initial states (common random numbers, as in
-    :func:`consensus.experiments.gamma_sweep`); the runs of the gamma in
+    :func:`consensus.analysis.experiments.gamma_sweep`); the runs of the gamma in
     progress are kept in ``job["partial"]``, so a chunk may end inside a gamma.
     ``graph`` is ``job["graph"]`` already built (:func:`run_job` builds it once:
     rebuilding it and its spectra took 0.1 s of every 0.25 s chunk at 200 agents).

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from dash import dcc, html
 
-from consensus.io import FORMATS
+from consensus.readwrite.io import FORMATS
 
 from .. import ids
 from .common import card, field, msg_slot

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dash_cytoscape as cyto
 from dash import dash_table, dcc, html
 
-from consensus.io import FORMATS
+from consensus.readwrite.io import FORMATS
 
 from .. import ids
 from ..drawing import elements, stylesheet

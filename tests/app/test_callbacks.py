@@ -128,7 +128,7 @@ def test_drag_positions_are_kept():
 
 @pytest.mark.parametrize("fmt", ["csv", "edgelist", "graphml", "gml", "json"])
 def test_upload_every_format(fmt):
-    from consensus.io import dumps_graph
+    from consensus.readwrite.io import dumps_graph
 
     text = dumps_graph(example2(), fmt)
     ext = {"edgelist": "csv"}.get(fmt, fmt)
@@ -179,7 +179,7 @@ def test_sweep_job_in_chunks():
 def test_sweep_job_runs_to_the_end_publishing_each_chunk():
     """What the background job does (app/callbacks/sweep.py::run_job): every chunk is
     published without the graph, and the rows equal the package's gamma sweep."""
-    from consensus.experiments import gamma_sweep
+    from consensus.analysis.experiments import gamma_sweep
 
     seen = []
     job = sweep_cb.run_job(new_job(graph_to_store(example1()), "thm6", 0.3, 0.9, 3, 4, 2, job_id=7),

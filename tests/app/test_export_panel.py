@@ -18,9 +18,9 @@ from app.callbacks.export import booktabs, image_options, restore_values, safe_s
 from app.compute import make_x0, run_simulation, simulation_outputs
 from app.state import graph_from_store, graph_to_store
 from consensus import example1, example2
-from consensus import figures as F
-from consensus.export import find_browser
-from consensus.scenario import Scenario
+from consensus.drawing import figures as F
+from consensus.readwrite.export import find_browser
+from consensus.readwrite.scenario import Scenario
 
 from callback_harness import call, dash_app  # noqa: F401 -- fixtures
 
@@ -123,9 +123,9 @@ def test_empty_plot_and_bad_size_message_beside_the_control(call, shown):
 
 
 def test_no_browser_gives_install_instructions(call, shown, monkeypatch):
-    import consensus.export
+    import consensus.readwrite.export
 
-    monkeypatch.setattr(consensus.export, "find_browser", lambda: None)
+    monkeypatch.setattr(consensus.readwrite.export, "find_browser", lambda: None)
     data, msg = _figure(call, shown, "traj", "pdf")
     assert data is no_update and "apt-get install chromium" in msg.children
     assert "\n" not in msg.children
@@ -188,7 +188,7 @@ def test_booktabs_escapes_text():
 
 @pytest.mark.parametrize("fmt", ["csv", "edgelist", "graphml", "gml", "json"])
 def test_graph_download_every_format(call, fmt):
-    from consensus.io import load_graph
+    from consensus.readwrite.io import load_graph
 
     data, _ = _data(call, "export-graph-btn.n_clicks", gfmt=fmt, store=graph_to_store(example2()))
     ext = data["filename"].rsplit(".", 1)[1]

@@ -13,8 +13,8 @@ from app import ids
 from app.callbacks.export import restore_values, scenario_from_query
 from app.compute import make_x0, run_simulation
 from app.state import graph_from_store
-from consensus import figures as F
-from consensus.scenario import Scenario
+from consensus.drawing import figures as F
+from consensus.readwrite.scenario import Scenario
 
 pytestmark = pytest.mark.browser
 

@@ -22,21 +22,14 @@ from urllib.parse import parse_qs, urlencode
 
 import numpy as np
 
-from .errors import ParameterError
-from .rules import make_rule
-from .rules.base import check_gamma
+from ..errors import ParameterError
+from ..rules import make_rule
+from ..rules.base import check_gamma
 
 __all__ = ["Scenario", "MAX_SCENARIO_BYTES"]
 
 MAX_SCENARIO_BYTES = 2 * 1024 * 1024
 _KEYS = ("graph", "rule", "gamma", "a", "x0", "seed", "t_end", "tol")
-
-
-def _is_builtin_spec(spec: str) -> bool:
-    from .presets import GENERATORS, PRESETS
-
-    head, _, rest = spec.partition(":")
-    return spec in PRESETS or (head in GENERATORS and bool(rest))
 
 
 def _graph_payload(graph) -> dict:
@@ -118,12 +111,12 @@ class Scenario:
         ``allow_files=True`` (the CLI, on the user's own machine) may it be a
         file path: a scenario from a URL or an upload never reads the server's files.
         """
-        from .graph import Graph
+        from ..graph import Graph
 
         if isinstance(self.graph, str):
-            from .cli import parse_graph_spec
+            from .spec import is_builtin_spec, parse_graph_spec
 
-            if not allow_files and not _is_builtin_spec(self.graph):
+            if not allow_files and not is_builtin_spec(self.graph):
                 raise ParameterError(
                     f"scenario graph: {self.graph!r} is not a preset or generator "
                     "(example1, example2, ring:N, ...); files cannot be named here")
@@ -143,13 +136,13 @@ class Scenario:
         graph = graph or self.build_graph()
         if self.x0 is not None:
             return np.asarray(self.x0, dtype=float)
-        from .simulate import random_x0
+        from ..simulate import random_x0
 
         return random_x0(graph.n_agents, self.seed if self.seed is not None else 0)
 
     def run(self, allow_files: bool = False, **kwargs):
         """Simulate the scenario (extra keyword arguments go to :func:`~consensus.simulate`)."""
-        from .simulate import simulate
+        from ..simulate import simulate
 
         graph = self.build_graph(allow_files=allow_files)
         rule = make_rule(self.rule, gamma=self.gamma, a=self.a)

@@ -20,7 +20,7 @@ import os
 import shutil
 from pathlib import Path
 
-from .errors import ConsensusError, ParameterError
+from ..errors import ConsensusError, ParameterError
 
 __all__ = ["FIGURE_FORMATS", "ExportError", "figure_bytes", "write_figure", "find_browser"]
 

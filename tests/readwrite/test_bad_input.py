@@ -11,7 +11,7 @@ import pytest
 
 from consensus import ConsensusError, Graph, make_rule, simulate
 from consensus.cli import main, parse_graph_spec
-from consensus.io import read_graph
+from consensus.readwrite.io import read_graph
 from consensus.presets import example1, example2
 from test_io import BILLION_LAUGHS, EXTERNAL_ENTITY
 

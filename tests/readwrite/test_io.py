@@ -1,4 +1,4 @@
-"""Graph files (consensus.io): every format round-trips; bad files get named errors."""
+"""Graph files (consensus.readwrite.io): every format round-trips; bad files get named errors."""
 
 import json
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from consensus import GraphError, GraphFormatError, LimitExceededError
-from consensus.io import FORMATS, MAX_JSON_DEPTH, dumps_graph, load_graph, read_graph, write_graph
+from consensus.readwrite.io import FORMATS, MAX_JSON_DEPTH, dumps_graph, load_graph, read_graph, write_graph
 from consensus.presets import EXAMPLE2_L, example2
 
 _EXT = {"csv": "csv", "edgelist": "csv", "graphml": "graphml", "gml": "gml", "json": "json"}

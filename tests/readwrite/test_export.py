@@ -6,8 +6,8 @@ import defusedxml.ElementTree as ET
 import pytest
 
 from consensus.cli import main
-from consensus.composer import FIGURE_KINDS, compose_figure
-from consensus.export import ExportError, figure_bytes, find_browser, write_figure
+from consensus.drawing.composer import FIGURE_KINDS, compose_figure
+from consensus.readwrite.export import ExportError, figure_bytes, find_browser, write_figure
 from consensus.presets import EXAMPLE1_X0, example1
 
 needs_browser = pytest.mark.skipif(find_browser() is None, reason="no Chromium for kaleido")

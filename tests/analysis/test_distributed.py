@@ -11,7 +11,7 @@ from concurrent.futures import Executor, ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from consensus.experiments import _n_workers, gamma_sweep, monte_carlo
+from consensus.analysis.experiments import _n_workers, gamma_sweep, monte_carlo
 from consensus.presets import example1, example2
 
 

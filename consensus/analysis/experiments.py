@@ -26,12 +26,12 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .batch import simulate_batch
-from .graph import Graph
+from ..batch import simulate_batch
+from ..graph import Graph
 from .paper import GAMMAS, table_spec
-from .presets import preset
-from .rules import make_rule
-from .simulate import simulate
+from ..presets import preset
+from ..rules import make_rule
+from ..simulate import simulate
 
 __all__ = ["monte_carlo", "MonteCarloResult", "gamma_sweep", "reproduce_table", "initial_states"]
 

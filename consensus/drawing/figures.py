@@ -183,7 +183,7 @@ def lyapunov_figure(res, rate: float | None = None, *, title: str | None = None,
     res : SimulationResult
     rate : float, optional
         Decay rate of the bound ``V(t) <= V(0) exp(-rate t)`` on the root SCC
-        (:func:`consensus.bounds.lyapunov_rate`); drawn dashed when given.
+        (:func:`consensus.analysis.bounds.lyapunov_rate`); drawn dashed when given.
     """
     fig = _base(title or f"Lyapunov function {_V_T}")
     d = res.graph.diagnostics
@@ -428,7 +428,7 @@ def sweep_figure(df: pd.DataFrame, *, title: str | None = None, paper: pd.DataFr
     ----------
     df : DataFrame
         Columns ``gamma, tau0, min_interval, n_events, T1`` (as returned by
-        :func:`consensus.experiments.gamma_sweep`).
+        :func:`consensus.analysis.experiments.gamma_sweep`).
     paper : DataFrame, optional
         Published values with the same columns, drawn as open markers.
     """

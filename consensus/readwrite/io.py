@@ -31,8 +31,8 @@ from pathlib import Path
 import networkx as nx
 import numpy as np
 
-from .errors import GraphError, GraphFormatError, LimitExceededError
-from .graph import MAX_AGENTS, Graph
+from ..errors import GraphError, GraphFormatError, LimitExceededError
+from ..graph import MAX_AGENTS, Graph
 
 __all__ = ["read_graph", "load_graph", "dumps_graph", "write_graph", "FORMATS",
            "MAX_FILE_BYTES", "MAX_JSON_DEPTH", "detect_format"]

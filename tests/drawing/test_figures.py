@@ -1,4 +1,4 @@
-"""Figure builders in consensus.figures: pure functions with the expected traces."""
+"""Figure builders in consensus.drawing.figures: pure functions with the expected traces."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import plotly.graph_objects as go
 import pytest
 
 from consensus import EXAMPLE1_X0, EXAMPLE2_X0, example1, example2, simulate
-from consensus import figures as F
-from consensus.bounds import lyapunov_rate
+from consensus.drawing import figures as F
+from consensus.analysis.bounds import lyapunov_rate
 
 
 @pytest.fixture(scope="module")

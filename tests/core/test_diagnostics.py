@@ -7,7 +7,7 @@ import scipy.sparse as sp
 from consensus import Graph
 from consensus.diagnostics import tau0_bound
 from consensus.linalg import left_null_vector
-from consensus.paper import SECTION5, TABLES
+from consensus.analysis.paper import SECTION5, TABLES
 from consensus.presets import (EXAMPLE1_X0, EXAMPLE2_X0, directed_ring, example1, example2,
                                random_strongly_connected, random_symmetric, star)
 

@@ -103,7 +103,7 @@ SECTION5 = {
 
 def table_spec(n: int) -> dict:
     """The specification of Table ``n`` (1..5)."""
-    from .errors import ParameterError
+    from ..errors import ParameterError
 
     try:
         return TABLES[int(n)]

@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from consensus import ConsensusError, Graph, RULES, make_rule, simulate
-from consensus.io import FORMATS, load_graph
+from consensus.readwrite.io import FORMATS, load_graph
 from consensus.result import STATUSES
 
 FAST = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -5,7 +5,7 @@ import pytest
 
 from consensus import ConsensusError, ParameterError, simulate
 from consensus.presets import example2, random_strongly_connected
-from consensus.scenario import Scenario
+from consensus.readwrite.scenario import Scenario
 
 
 @pytest.mark.parametrize("scenario", [

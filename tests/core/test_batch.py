@@ -14,7 +14,7 @@ import pytest
 
 from consensus.batch import BatchResult, simulate_batch
 from consensus.errors import ParameterError, RuleNotApplicableError
-from consensus.experiments import initial_states, monte_carlo
+from consensus.analysis.experiments import initial_states, monte_carlo
 from consensus.presets import example1, example2, random_symmetric
 from consensus.rules import RULES, make_rule
 from consensus.simulate import simulate

@@ -1,4 +1,4 @@
-"""Section 5 reproduced: our 50-run means against Tables 1-5 (consensus.paper).
+"""Section 5 reproduced: our 50-run means against Tables 1-5 (consensus.analysis.paper).
 
 The paper's seed is unknown, so a table cell agrees when the difference of
 the two 50-run means is within 3 standard errors of that difference
@@ -10,8 +10,8 @@ docs/REPRODUCTION.md explains each disagreement found here.
 import numpy as np
 import pytest
 
-from consensus.experiments import initial_states, monte_carlo
-from consensus.paper import SECTION5, TABLES
+from consensus.analysis.experiments import initial_states, monte_carlo
+from consensus.analysis.paper import SECTION5, TABLES
 from consensus.presets import preset
 
 RUNS = SECTION5["runs"]

@@ -18,10 +18,10 @@ from __future__ import annotations
 import numpy as np
 
 from . import figures
-from .bounds import lyapunov_rate
-from .errors import ParameterError
-from .rules import make_rule, rule_class
-from .simulate import simulate
+from ..analysis.bounds import lyapunov_rate
+from ..errors import ParameterError
+from ..rules import make_rule, rule_class
+from ..simulate import simulate
 
 __all__ = ["FIGURE_KINDS", "compose_figure", "run_rules"]
 
@@ -69,8 +69,8 @@ def compose_figure(kind, graph, rules, x0, *, gamma=0.9, a=None, agents=None, mo
         raise ParameterError("--rules: give at least one rule id")
     d = graph.diagnostics
     if kind == "sweep":
-        from .experiments import gamma_sweep
-        from .paper import TABLES
+        from ..analysis.experiments import gamma_sweep
+        from ..analysis.paper import TABLES
 
         gammas = gammas or (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
         df = gamma_sweep(graph, rules[0], gammas, runs=runs, seed=seed, a=a)

@@ -1,0 +1,70 @@
+"""The ``etc-consensus`` command: the package's CLI plus ``serve`` and ``bench``.
+
+:mod:`consensus.cli` holds every computing subcommand (``info``, ``simulate``,
+``reproduce``, ``figure``); the package imports neither the dashboard nor the
+benchmarks, so the two subcommands that reach them live here, a client of
+both. Each imports its target only when it runs: ``etc-consensus --help``
+loads neither Dash nor the benchmarks.
+
+``bench`` needs a source checkout (``benchmarks/`` is not installed with the
+package); run from elsewhere it says so and exits with code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from consensus.cli import Command
+from consensus.cli import _build_parser as _core_parser
+from consensus.cli import main as _core_main
+from consensus.errors import ParameterError
+
+__all__ = ["COMMANDS", "main"]
+
+
+def _bench_arguments(q):
+    q.add_argument("rest", nargs=argparse.REMAINDER, help="arguments for python -m benchmarks")
+
+
+def _run_bench(args) -> int:
+    try:
+        from benchmarks.__main__ import main as bench_main
+    except ImportError:
+        raise ParameterError("bench: run it from the repository root (the benchmarks/ folder "
+                             "is not installed with the package)") from None
+    return int(bench_main(args.rest) or 0)
+
+
+def _serve_arguments(q):
+    q.add_argument("--host", default="127.0.0.1")
+    q.add_argument("--port", type=int, default=8050)
+    q.add_argument("--debug", action="store_true")
+
+
+def _run_serve(args) -> int:
+    from .server import run
+
+    run(host=args.host, port=args.port, debug=args.debug)
+    return 0
+
+
+#: The client subcommands, in the order ``--help`` lists them (after the package's own).
+COMMANDS = (
+    Command("bench", "run the benchmark suite (benchmarks/)", _bench_arguments, _run_bench),
+    Command("serve", "start the dashboard", _serve_arguments, _run_serve),
+)
+
+
+def _build_parser():
+    """The full ``etc-consensus`` parser (the package's commands, then ``bench`` and ``serve``)."""
+    return _core_parser(COMMANDS)
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``etc-consensus`` script; returns the exit code."""
+    return _core_main(argv, commands=COMMANDS)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,9 @@
+"""Analysis: what the paper derives from runs of the core.
+
+* :mod:`~consensus.analysis.bounds` -- the theorems' guaranteed decay rates;
+* :mod:`~consensus.analysis.paper` -- the published numbers of Section 5, each with its table;
+* :mod:`~consensus.analysis.experiments` -- Monte Carlo, gamma sweeps, the paper's tables.
+
+Imports only the core (:mod:`consensus.graph`, :mod:`consensus.simulate`, ...);
+nothing here reads or writes files or draws. Submodules load when imported.
+"""

@@ -1,0 +1,66 @@
+"""Graph specs: the one-string names of a graph that the CLI and scenarios accept.
+
+A spec is a preset (``example1``, ``example2``), a generator ``NAME:N[:SEED]``
+(``ring:6``, ``tree:50:3``; see :data:`consensus.presets.GENERATORS`) or the
+path of a graph file (any format of :mod:`consensus.readwrite.io`).
+
+>>> parse_graph_spec("ring:4").n_agents
+4
+>>> is_builtin_spec("example1"), is_builtin_spec("graph.csv")
+(True, False)
+"""
+
+from __future__ import annotations
+
+from ..errors import ParameterError
+
+__all__ = ["parse_graph_spec", "is_builtin_spec"]
+
+
+def is_builtin_spec(spec: str) -> bool:
+    """True when ``spec`` names a preset or a generator (never a file)."""
+    from .. import presets
+
+    head, _, rest = spec.partition(":")
+    return spec in presets.PRESETS or (head in presets.GENERATORS and bool(rest))
+
+
+def parse_graph_spec(spec: str):
+    """The :class:`~consensus.graph.Graph` that ``spec`` names.
+
+    Parameters
+    ----------
+    spec : str
+        ``example1``, ``example2``, a generator ``NAME:N[:SEED]`` or a file path.
+
+    Returns
+    -------
+    Graph
+
+    Raises
+    ------
+    ParameterError
+        When generator arguments are not integers or too many (named ``--graph``).
+    GraphError, GraphFormatError, LimitExceededError
+        From the preset, the generator or :func:`~consensus.readwrite.io.read_graph`.
+    """
+    from .. import presets
+
+    if spec in presets.PRESETS:
+        return presets.preset(spec)
+    head, _, rest = spec.partition(":")
+    if head in presets.GENERATORS and rest:
+        parts = rest.split(":")
+        try:
+            args = [int(p) for p in parts]
+        except ValueError:
+            raise ParameterError(f"--graph: generator arguments must be integers, got {rest!r}") from None
+        fn = presets.GENERATORS[head]
+        if len(args) == 1:
+            return fn(args[0])
+        if len(args) == 2 and head in presets.SEEDED:
+            return fn(args[0], seed=args[1])
+        raise ParameterError(f"--graph: {head} takes N or N:SEED")
+    from .io import read_graph
+
+    return read_graph(spec)
