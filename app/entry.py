@@ -6,8 +6,9 @@ benchmarks, so the two subcommands that reach them live here, a client of
 both. Each imports its target only when it runs: ``etc-consensus --help``
 loads neither Dash nor the benchmarks.
 
-``bench`` needs a source checkout (``benchmarks/`` is not installed with the
-package); run from elsewhere it says so and exits with code 2.
+``bench`` runs ``python -m benchmarks`` and needs a source checkout
+(``benchmarks/`` is not installed with the package); run from elsewhere it
+says so and exits with code 2.
 """
 
 from __future__ import annotations
@@ -28,12 +29,22 @@ def _bench_arguments(q):
 
 
 def _run_bench(args) -> int:
-    try:
-        from benchmarks.__main__ import main as bench_main
-    except ImportError:
+    """``python -m benchmarks REST`` in a child process; its exit code.
+
+    A process of its own, not an import: the benchmarks pin BLAS to one thread
+    before numpy loads (which this process has done already), and the benchmarks,
+    a client of the dashboard, stay above it rather than imported by it.
+    """
+    import importlib.util
+    import subprocess
+    from pathlib import Path
+
+    # the child finds benchmarks/ on its own path or in the working directory (python -m)
+    if importlib.util.find_spec("benchmarks") is None \
+            and not (Path.cwd() / "benchmarks" / "__main__.py").is_file():
         raise ParameterError("bench: run it from the repository root (the benchmarks/ folder "
-                             "is not installed with the package)") from None
-    return int(bench_main(args.rest) or 0)
+                             "is not installed with the package)")
+    return subprocess.call([sys.executable, "-m", "benchmarks", *args.rest])
 
 
 def _serve_arguments(q):
