@@ -32,7 +32,7 @@ from consensus import make_rule, simulate  # noqa: E402
 from consensus.presets import (EXAMPLE1_X0, EXAMPLE2_X0, example1, example2,  # noqa: E402
                                random_strongly_connected)
 
-from . import montecarlo, peers, sparse  # noqa: E402
+from . import montecarlo, peers, sparse, startup  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = ROOT / "docs" / "PERFORMANCE.md"
@@ -202,7 +202,7 @@ def _itemised_diagnostics(graph):
     g = Graph(graph.laplacian.copy())
     d = g.diagnostics
     items = {}
-    for name, fn in [("sccs (networkx condensation)", lambda: d.sccs),
+    for name, fn in [("sccs (condensation)", lambda: d.sccs),
                      ("blocks + xi (power iteration)", lambda: d.xi),
                      ("lambda2 (rho2 of every SCC)", lambda: [b.rho2 for b in d.blocks]),
                      ("beta_m (rho_hat of every SCC)", lambda: [b.rho_hat for b in d.blocks]),
@@ -255,8 +255,18 @@ def bench_browser(n=10):
 
 
 # --------------------------------------------------------------------------- report
+def bench_startup(quick, reps):
+    """Start-up of ``etc-consensus --help`` and ``info`` against a bare numpy import."""
+    res = startup.measure(reps=3 if quick else max(reps, 11))
+    for r in res["rows"]:
+        verdict = "ok" if r["ok"] else "REGRESSION"
+        print(f"  start-up {r['label']}: {r['ratio']:.2f}x the bare import "
+              f"(target {r['target']:g}x) {verdict}", flush=True)
+    return res
+
+
 def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, reps, wall,
-           browser_rows=None, browser_why="not measured"):
+           browser_rows=None, browser_why="not measured", startup_res=None):
     L = []
     L.append("# Performance\n")
     L.append(f"Written by `python -m benchmarks{' --quick' if quick else ''}` "
@@ -420,6 +430,11 @@ def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, r
                          "all plots, median [ms]", "all plots, max [ms]", "last response, median [ms]"],
                         rows))
         L.append("\nIssue 3's target: a control change redraws in well under half a second.\n")
+    L.append("## 6. Start-up of the command line\n")
+    if startup_res is None:
+        L.append("Not measured in this run (skipped).\n")
+    else:
+        L += startup.render(startup_res)
     L.append("## How to reproduce\n")
     L.append("`python -m benchmarks` (full, a few minutes; writes this file) or "
              "`python -m benchmarks --quick` (smoke, seconds; prints only). OPENBLAS_CORETYPE was "
@@ -435,7 +450,8 @@ def main(argv=None) -> int:
     ap.add_argument("--reps", type=int, default=None, help="repetitions per case (default 5; quick 1)")
     ap.add_argument("--out", default=None, help="write the report here (default docs/PERFORMANCE.md "
                                                   "in full mode, nothing in quick mode)")
-    ap.add_argument("--skip", default="", help="comma list of sections to skip: peers,mc,sparse,dashboard,browser")
+    ap.add_argument("--skip", default="", help="comma list of sections to skip: "
+                                          "peers,mc,sparse,dashboard,browser,startup")
     args = ap.parse_args(argv)
     reps = args.reps or (1 if args.quick else 5)
     skip = {s.strip() for s in args.skip.split(",") if s.strip()}
@@ -451,9 +467,10 @@ def main(argv=None) -> int:
     else:
         dash_rows, why = bench_dashboard(args.quick, min(reps, 3))
     browser_rows, browser_why = (None, "skipped") if args.quick or "browser" in skip else bench_browser()
+    startup_res = bench_startup(args.quick, reps) if "startup" not in skip else None
     info = machine_info()
     text = render(info, peer_rows, mc, sparse_rows, diag, dash_rows, why, args.quick, reps,
-                  time.perf_counter() - start, browser_rows, browser_why)
+                  time.perf_counter() - start, browser_rows, browser_why, startup_res)
     print()
     print(text)
     out = args.out or (None if args.quick else str(DEFAULT_OUT))

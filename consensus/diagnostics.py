@@ -17,9 +17,9 @@ asymmetric and reducible topologies".
 
 from __future__ import annotations
 
+import heapq
 from functools import cached_property
 
-import networkx as nx
 import numpy as np
 import scipy.sparse as sp
 
@@ -176,29 +176,40 @@ class Diagnostics:
         return labels
 
     @cached_property
-    def _condensation(self) -> nx.DiGraph:
-        """Condensation DAG (networkx): node = SCC label, edge c -> d when d listens to c."""
+    def _condensation(self) -> tuple[list[np.ndarray], np.ndarray]:
+        """Condensation DAG: the members of each SCC label (ascending agents) and its
+        edges ``(c, d)``, one per ordered pair, when SCC ``d`` listens to SCC ``c``."""
         labels = self._scc_labels
         coo = sp.coo_matrix(self.graph.adjacency)
         mask = (coo.data != 0) & (labels[coo.row] != labels[coo.col])
         pairs = np.unique(np.column_stack([labels[coo.col[mask]], labels[coo.row[mask]]]), axis=0)
-        cond = nx.DiGraph()
         order = np.argsort(labels, kind="stable")
         bounds = np.flatnonzero(np.diff(labels[order])) + 1
-        for group in np.split(order, bounds):
-            cond.add_node(int(labels[group[0]]), members=group)
-        cond.add_edges_from(pairs.tolist())
-        return cond
+        members = np.split(order, bounds)    # members[c]: the agents of label c
+        return members, pairs.reshape(-1, 2)
 
     @cached_property
     def sccs(self) -> tuple[np.ndarray, ...]:
         """SCCs in PF order (eq. PF): each listens only to later ones; roots last."""
-        cond = self._condensation
-        first = {c: int(cond.nodes[c]["members"][0]) for c in cond.nodes}
+        members, pairs = self._condensation
         # Followers before the SCCs they listen to: a topological order of the
-        # reversed condensation, lowest agent index first among the free ones.
-        order = nx.lexicographical_topological_sort(cond.reverse(copy=False), key=first.__getitem__)
-        return tuple(np.asarray(cond.nodes[c]["members"], dtype=int) for c in order)
+        # reversed condensation (Kahn's), lowest first agent among the free ones.
+        listened = [[] for _ in members]     # reversed edges d -> c
+        waiting = np.zeros(len(members), dtype=int)  # in-degree in the reversed DAG
+        for c, d in pairs.tolist():
+            listened[d].append(c)
+            waiting[c] += 1
+        heap = [(int(members[c][0]), c) for c in range(len(members)) if waiting[c] == 0]
+        heapq.heapify(heap)
+        order = []
+        while heap:
+            _, d = heapq.heappop(heap)
+            order.append(d)
+            for c in listened[d]:
+                waiting[c] -= 1
+                if waiting[c] == 0:
+                    heapq.heappush(heap, (int(members[c][0]), c))
+        return tuple(np.asarray(members[c], dtype=int) for c in order)
 
     @cached_property
     def permutation(self) -> np.ndarray:
@@ -213,9 +224,11 @@ class Diagnostics:
     @cached_property
     def root_sccs(self) -> tuple[int, ...]:
         """PF indices of the SCCs that no link enters (sources of the condensation)."""
-        cond = self._condensation
+        _, pairs = self._condensation
+        entered = set(pairs[:, 1].tolist())
         index = {int(self.sccs[k][0]): k for k in range(self.n_scc)}
-        roots = [index[int(cond.nodes[c]["members"][0])] for c in cond.nodes if cond.in_degree(c) == 0]
+        labels = self._scc_labels
+        roots = [k for first, k in index.items() if int(labels[first]) not in entered]
         return tuple(sorted(roots))
 
     @property

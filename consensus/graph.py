@@ -14,13 +14,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Iterable, Mapping, Sequence
 
-import networkx as nx
 import numpy as np
 import scipy.sparse as sp
 
 from .errors import GraphError, LimitExceededError
+
+if TYPE_CHECKING:  # networkx loads only with from_networkx / to_networkx
+    import networkx as nx
 
 __all__ = ["Graph", "MAX_AGENTS", "SPARSE_THRESHOLD"]
 
@@ -337,6 +339,8 @@ class Graph:
         Undirected graphs are read as symmetric digraphs. Node positions are
         taken from a ``pos`` node attribute, or from ``x`` and ``y``, if present.
         """
+        import networkx as nx
+
         if not isinstance(graph, (nx.Graph,)):
             raise GraphError(f"expected a networkx graph, got {type(graph).__name__}")
         if graph.is_multigraph():
@@ -407,6 +411,8 @@ class Graph:
 
     def to_networkx(self) -> nx.DiGraph:
         """A ``networkx.DiGraph`` with an edge ``j -> i`` (weight ``a_ij``) per link."""
+        import networkx as nx
+
         g = nx.DiGraph(name=self.name)
         for k, lab in enumerate(self.labels):
             attrs = {"pos": self.positions[lab]} if lab in self.positions else {}

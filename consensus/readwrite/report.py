@@ -7,8 +7,10 @@ from __future__ import annotations
 
 import json
 import math
+from typing import TYPE_CHECKING
 
-import pandas as pd
+if TYPE_CHECKING:  # tables arrive as DataFrames; pandas itself is not needed here
+    import pandas as pd
 
 __all__ = ["format_info", "format_result", "format_table", "latex_booktabs", "table_json"]
 
