@@ -23,7 +23,7 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
-from .linalg import left_null_vector, smallest_eigs, spectral_norm, sym_eigvals
+from .linalg import smallest_eigs, solve_left_null, spectral_norm, sym_eigvals
 
 __all__ = ["Diagnostics", "SCCBlock", "tau0_bound"]
 
@@ -59,12 +59,30 @@ class SCCBlock:
         self.L_kk = L_kk
 
     @cached_property
-    def xi(self) -> np.ndarray:
-        """``xi^k``: normalised left null vector of ``L~^{k,k}`` (``L^{k,k}`` with zero row sums)."""
+    def _xi_solution(self):
+        """``xi^k`` with its method and residual (:func:`~consensus.linalg.solve_left_null`)."""
         lkk = self.L_kk
         rowsum = np.asarray(lkk.sum(axis=1)).ravel()  # = D^k (<= 0)
         ltil = (lkk - sp.diags(rowsum)).tocsr() if sp.issparse(lkk) else lkk - np.diag(rowsum)
-        return left_null_vector(ltil)
+        return solve_left_null(ltil)
+
+    @cached_property
+    def xi(self) -> np.ndarray:
+        """``xi^k``: normalised left null vector of ``L~^{k,k}`` (``L^{k,k}`` with zero row sums)."""
+        return self._xi_solution.xi
+
+    @property
+    def xi_method(self) -> str:
+        """How ``xi^k`` was found: ``"dense"``, ``"power"``, ``"lu"``, ``"gmres"``, ...
+
+        The sparse method follows the block: see :func:`~consensus.linalg.solve_left_null`.
+        """
+        return self._xi_solution.method
+
+    @property
+    def xi_residual(self) -> float:
+        """The achieved ``||(L~^{k,k})^T xi^k||_2`` (0 up to round-off)."""
+        return self._xi_solution.residual
 
     @cached_property
     def _G(self):
@@ -301,6 +319,16 @@ class Diagnostics:
         xi[root.agents] = root.xi
         return xi
 
+    @cached_property
+    def xi_residual(self) -> float:
+        """The achieved ``||L^T xi||_2`` of the whole graph (Lemma 2: 0 in exact arithmetic)."""
+        return float(np.linalg.norm(self.graph.laplacian.T @ self.xi))
+
+    @property
+    def xi_method(self) -> str:
+        """How the root SCC's ``xi`` was found (:attr:`SCCBlock.xi_method`)."""
+        return self.root_block.xi_method
+
     def consensus_value(self, x0) -> float:
         """Predicted agreement ``nu = xi^T x(0)`` (Theorems 1, 4, 9).
 
@@ -454,6 +482,8 @@ class Diagnostics:
             out.update({
                 "xi": self.xi.tolist(),
                 "xi_k": [b.xi.tolist() for b in self.blocks],
+                "xi_method": self.xi_method,
+                "xi_residual": self.xi_residual,
                 "lambda2": self.lambda2,
                 "lambda_m": self.lambda_m,
                 "beta2": self.beta2,

@@ -6,65 +6,190 @@ dense and a sparse method by size.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["left_null_vector", "sym_eigvals", "smallest_eigs", "spectral_norm", "DENSE_LIMIT"]
+__all__ = ["left_null_vector", "solve_left_null", "LeftNullVector", "sym_eigvals", "smallest_eigs",
+           "spectral_norm", "is_symmetric", "DENSE_LIMIT", "FILL_BUDGET"]
 
 #: Up to this size, eigen-problems and null vectors use dense LAPACK.
 DENSE_LIMIT = 1500
+#: The sparse factor of the bordered system may hold at most this many times nnz(L).
+FILL_BUDGET = 20.0
+#: Power iteration's first try: at most this many mat-vecs, and it gives up at once
+#: when its observed rate says it would need more.
+_POWER_TRY = 5_000
+
+
+@dataclass(frozen=True)
+class LeftNullVector:
+    """A normalised left null vector and how it was found.
+
+    Attributes
+    ----------
+    xi : ndarray
+        ``xi^T L = 0``, ``sum(xi) = 1`` (Lemma 1).
+    method : str
+        ``"dense"`` (LAPACK solve), ``"power"`` (power iteration), ``"lu"``
+        (sparse LU of the bordered system), ``"gmres"`` (GMRES on it,
+        preconditioned by the incomplete factor), ``"power (slow)"``
+        (power iteration run to ``max_iter``) or ``"lu (no budget)"`` (the
+        last resort: the full sparse LU, however much it fills in).
+    residual : float
+        The achieved ``||L^T xi||_2``.
+    """
+
+    xi: np.ndarray
+    method: str
+    residual: float
 
 
 def left_null_vector(lap, *, tol: float = 1e-13, max_iter: int = 200_000) -> np.ndarray:
-    """Normalised left null vector ``xi`` of an irreducible Laplacian.
-
-    Solves ``xi^T L = 0`` with ``sum(xi) = 1`` (Lemma 1 of the paper). Small
-    matrices use a direct dense solve with the normalisation replacing one
-    equation. Large sparse ones use power iteration on the stochastic matrix
-    ``P = I + L / (1.05 max_i(-L_ii))``, which needs no factorisation (sparse
-    LU of ``L^T`` suffers catastrophic fill-in on random digraphs), and fall
-    back to a sparse direct solve if the iteration has not converged.
+    """Normalised left null vector ``xi`` of an irreducible Laplacian (see :func:`solve_left_null`).
 
     >>> left_null_vector(np.array([[-1., 1.], [2., -2.]]))
     array([0.66666667, 0.33333333])
     """
+    return solve_left_null(lap, tol=tol, max_iter=max_iter).xi
+
+
+def solve_left_null(lap, *, tol: float = 1e-13, max_iter: int = 200_000,
+                    fill_budget: float = FILL_BUDGET) -> LeftNullVector:
+    """Solve ``xi^T L = 0``, ``sum(xi) = 1`` for an irreducible Laplacian (Lemma 1).
+
+    The method follows the graph. Small matrices (up to :data:`DENSE_LIMIT`)
+    take a dense solve with the normalisation replacing one equation. Large
+    sparse ones first try power iteration on the stochastic matrix
+    ``P = I + L / (1.05 max_i(-L_ii))``: graphs that mix fast (random
+    digraphs, expanders) converge in a few hundred mat-vecs, where a sparse
+    LU fills in catastrophically (measured: 268 s against 0.13 s at
+    20,000 agents). The iteration gives up as soon as its observed rate
+    predicts more than a few thousand mat-vecs; graphs that mix slowly
+    (rings, chains, lattices) have small separators, so the bordered system
+    ``[[L^T, 1], [1^T, 0]] [xi; s] = [0; 1]`` is factored with a COLAMD
+    ordering under a fill budget (the factor holds at most ``fill_budget``
+    times ``nnz(L)``; beyond it the factor is incomplete). An incomplete
+    factor preconditions GMRES on the same system; if that fails too, power
+    iteration runs to ``max_iter``, and last the full LU answers, however slow.
+
+    Parameters
+    ----------
+    lap : ndarray or sparse matrix, shape (n, n)
+        An irreducible Laplacian (zero row sums, non-negative off-diagonal).
+    tol : float
+        Power iteration stops when ``||L^T v|| <= tol max_i(-L_ii) ||v||``;
+        a solve is accepted when its residual is as small.
+    max_iter : int
+        Mat-vecs of the last-resort power iteration.
+    fill_budget : float
+        Largest ``nnz(factor) / nnz(L)`` of the sparse LU.
+
+    Returns
+    -------
+    LeftNullVector
+        ``xi``, the method that found it and the achieved ``||L^T xi||``.
+
+    Examples
+    --------
+    >>> sol = solve_left_null(np.array([[-1., 1.], [2., -2.]]))
+    >>> sol.method, bool(sol.residual < 1e-15)
+    ('dense', True)
+    """
     n = lap.shape[0]
     if n == 1:
-        return np.ones(1)
+        return LeftNullVector(np.ones(1), "dense", 0.0)
     if not sp.issparse(lap) or n <= DENSE_LIMIT:
         dense = lap.toarray() if sp.issparse(lap) else np.asarray(lap, dtype=float)
         mat = dense.T.copy()
         mat[-1, :] = 1.0
         rhs = np.zeros(n)
         rhs[-1] = 1.0
-        xi = np.linalg.solve(mat, rhs)
-    else:
-        xi = _power_left_null(lap, tol=tol, max_iter=max_iter)
-        if xi is None:
-            mat = sp.lil_matrix(lap.T)
-            mat[-1, :] = np.ones(n)
-            rhs = np.zeros(n)
-            rhs[-1] = 1.0
-            xi = spla.spsolve(mat.tocsc(), rhs)
+        return _finish(dense, np.linalg.solve(mat, rhs), "dense")
+    lap = sp.csr_matrix(lap, dtype=float)
+    scale = float(np.max(-lap.diagonal()))
+    v = _power_left_null(lap, tol=tol, max_iter=min(max_iter, _POWER_TRY), give_up=True)
+    if v is not None:
+        return _finish(lap, v, "power")
+    accept = 10.0 * tol * scale / np.sqrt(n)   # about tol * scale * ||xi||, xi ~ 1/n
+    found = _bordered_solve(lap, fill_budget, accept)
+    if found is not None:
+        return _finish(lap, *found)
+    v = _power_left_null(lap, tol=tol, max_iter=max_iter)
+    if v is not None:
+        return _finish(lap, v, "power (slow)")
+    rhs = np.zeros(n + 1)
+    rhs[-1] = 1.0
+    return _finish(lap, spla.splu(_bordered(lap), permc_spec="COLAMD").solve(rhs)[:n], "lu (no budget)")
+
+
+def _finish(lap, xi, method) -> LeftNullVector:
     xi = np.where(np.abs(xi) < 1e-300, 0.0, xi)
-    return xi / xi.sum()
+    xi = xi / xi.sum()
+    return LeftNullVector(xi, method, float(np.linalg.norm(lap.T @ xi)))
 
 
-def _power_left_null(lap, *, tol, max_iter):
+def _bordered(lap):
+    n = lap.shape[0]
+    one = sp.csr_matrix(np.ones((n, 1)))
+    return sp.bmat([[lap.T, one], [one.T, None]], format="csc")
+
+
+def _bordered_solve(lap, fill_budget, accept):
+    """``(xi, method)`` from the bordered system, or None (see :func:`solve_left_null`)."""
+    n = lap.shape[0]
+    mat = _bordered(lap)
+    rhs = np.zeros(n + 1)
+    rhs[-1] = 1.0
+    # SuperLU's ILU with no drop tolerance is the exact LU until the fill bound
+    # stops it; then it keeps the largest entries of each column (an incomplete factor).
+    try:
+        fac = spla.spilu(mat, drop_tol=0.0, fill_factor=fill_budget, permc_spec="COLAMD")
+    except RuntimeError:   # an exactly singular pivot of the incomplete factor
+        return None
+    x = fac.solve(rhs)[:n]
+    if np.all(np.isfinite(x)) and x.sum() != 0 and np.linalg.norm(lap.T @ (x / x.sum())) <= accept:
+        return x, "lu"
+    pre = spla.LinearOperator(mat.shape, matvec=fac.solve, dtype=float)
+    x, _ = spla.gmres(mat, rhs, M=pre, rtol=1e-14, atol=0.0, restart=50, maxiter=20)
+    x = x[:n]
+    if np.all(np.isfinite(x)) and x.sum() != 0 and np.linalg.norm(lap.T @ (x / x.sum())) <= accept:
+        return x, "gmres"
+    return None
+
+
+def _power_left_null(lap, *, tol, max_iter, give_up=False):
+    """Power iteration for ``xi`` (unnormalised), or None when it has not converged.
+
+    With ``give_up``, it stops early once the rate observed so far predicts
+    more than ``max_iter`` iterations.
+    """
     dmax = float(np.max(-lap.diagonal()))
     if dmax <= 0:
         return None
     pt = (sp.identity(lap.shape[0], format="csr") + lap / (1.05 * dmax)).T.tocsr()
     lt = lap.T.tocsr()
     v = np.full(lap.shape[0], 1.0 / lap.shape[0])
+    seen = {}                      # iteration -> residual (for the rate estimate)
     for it in range(max_iter):
         v = pt @ v
         if it % 25 == 0:
             v /= v.sum()
-            if np.linalg.norm(lt @ v) <= tol * dmax * np.linalg.norm(v):
+            res = np.linalg.norm(lt @ v) / (dmax * np.linalg.norm(v))
+            if res <= tol:
                 return v
+            if give_up and it % 200 == 0 and it >= 200:
+                half = seen.get(it // 2)
+                if half is not None and res < half:
+                    rate = (res / half) ** (1.0 / (it - it // 2))
+                    if it + np.log(tol / res) / np.log(rate) > max_iter:
+                        return None
+                elif half is not None:
+                    return None     # no progress over the last half
+            seen[it] = res
     return None
 
 
@@ -87,11 +212,40 @@ def sym_eigvals(mat, which: str = "all", k: int = 1) -> np.ndarray:
     return np.sort(vals)
 
 
+def is_symmetric(mat) -> bool:
+    """Whether ``mat`` equals its transpose exactly (dense array or sparse matrix)."""
+    if sp.issparse(mat):
+        return mat.shape[0] == mat.shape[1] and (mat != mat.T).nnz == 0
+    mat = np.asarray(mat)
+    return mat.ndim == 2 and mat.shape[0] == mat.shape[1] and bool(np.array_equal(mat, mat.T))
+
+
 def spectral_norm(mat) -> float:
-    """The induced 2-norm ``||M||`` (largest singular value)."""
-    if not sp.issparse(mat) or mat.shape[0] <= DENSE_LIMIT:
-        dense = mat.toarray() if sp.issparse(mat) else np.asarray(mat)
-        return float(np.linalg.norm(dense, 2))
+    """The induced 2-norm ``||M||`` (largest singular value), by a symmetric solver.
+
+    A symmetric ``M`` has ``||M|| = max |eig(M)|``: LAPACK's ``syevr`` (dense)
+    or Lanczos (``eigsh``, large sparse). Otherwise ``||M||^2`` is the largest
+    eigenvalue of the symmetric ``M M^T``: dense up to :data:`DENSE_LIMIT`
+    (about 2.5x faster than an SVD at 1,000 agents, the same value to round-off),
+    ``svds`` (Lanczos on ``M^T M``) above.
+
+    >>> spectral_norm(np.array([[-1., 1.], [1., -1.]]))
+    2.0
+    >>> round(spectral_norm(np.array([[0., 2.], [0., 0.]])), 12)
+    2.0
+    """
+    n = mat.shape[0]
+    symmetric = is_symmetric(mat)
+    if not sp.issparse(mat) or n <= DENSE_LIMIT:
+        dense = mat.toarray() if sp.issparse(mat) else np.asarray(mat, dtype=float)
+        if symmetric:
+            vals = sla.eigvalsh(dense)
+            return float(max(abs(vals[0]), abs(vals[-1])))
+        top = sla.eigvalsh(dense @ dense.T, subset_by_index=[n - 1, n - 1])[0]
+        return float(np.sqrt(max(top, 0.0)))
+    if symmetric:
+        val = spla.eigsh(mat, k=1, which="LM", return_eigenvectors=False, tol=1e-10)
+        return float(abs(val[0]))
     val = spla.svds(mat, k=1, return_singular_vectors=False, tol=1e-10)
     return float(val[0])
 

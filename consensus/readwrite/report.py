@@ -33,6 +33,8 @@ def format_info(graph, s: dict) -> str:
         lines.append(f"WARNING     {s['no_consensus_reason']}")
     else:
         lines.append("xi          " + ", ".join(f"{v:.4f}" for v in s["xi"]))
+        if "xi_residual" in s:
+            lines.append(f"  residual  ||L^T xi|| = {s['xi_residual']:.2g}   ({s['xi_method']})")
         lines.append(f"lambda2     {s['lambda2']:.6g}    lambda_m {s['lambda_m']:.6g}")
         lines.append(f"beta_m      {s['beta_m']:.6g}    mu_m {s['mu_m']:.6g}")
         lines.append(f"a default   {s['a_default']:.6g}    admissible 0 < a < {s['a_range'][1]:.6g}")
