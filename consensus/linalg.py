@@ -250,7 +250,8 @@ def spectral_norm(mat) -> float:
     return float(val[0])
 
 
-def smallest_eigs(mat, k: int = 1, null=None, diag=None) -> np.ndarray:
+def smallest_eigs(mat, k: int = 1, null=None, diag=None, *,
+                  fill_budget: float = FILL_BUDGET) -> np.ndarray:
     """The ``k`` smallest eigenvalues of a symmetric positive semi-definite matrix.
 
     ``null`` (optional) is a known null vector, such as ``1`` for the
@@ -258,9 +259,16 @@ def smallest_eigs(mat, k: int = 1, null=None, diag=None) -> np.ndarray:
     ``smallest_eigs(-R, 1, null=ones)`` is ``lambda_2``. Small matrices use
     dense LAPACK. Large sparse ones (or a ``LinearOperator``, with ``diag``
     its diagonal) use LOBPCG constrained to the orthogonal complement of
-    ``null`` with a Jacobi preconditioner: shift-invert Lanczos needs a
-    factorisation whose fill-in on random digraphs costs minutes (measured:
-    519 s against 0.07 s at m = 10^4).
+    ``null``. It starts with a Jacobi preconditioner, which converges fast
+    on graphs that mix fast (random digraphs), where a factorisation fills
+    in for minutes (measured: shift-invert 519 s against 0.07 s at
+    m = 10^4). When that has not converged after :data:`_LOBPCG_TRY`
+    iterations (slow mixing: rings, chains, lattices, whose lambda_2 is
+    small), a sparse matrix shifted by ``1e-6 max|diag|`` is factored with
+    COLAMD under the fill budget, and shift-invert Lanczos (``eigsh``)
+    finds the eigenvalues next to 0 (measured: 4.5 s -> 0.5 s on a
+    10^4-agent ring with chords). A factor cut by the budget is no inverse:
+    LOBPCG with the Jacobi preconditioner then goes on to 3,000 iterations.
     """
     n = mat.shape[0]
     if (not sp.issparse(mat) and not isinstance(mat, spla.LinearOperator)) or n <= DENSE_LIMIT:
@@ -272,10 +280,49 @@ def smallest_eigs(mat, k: int = 1, null=None, diag=None) -> np.ndarray:
     block = max(k + 2, 4)
     x = np.random.default_rng(0).standard_normal((n, block))
     y = None if null is None else (np.asarray(null, dtype=float) / np.linalg.norm(null))[:, None]
-    precond = sp.diags(1.0 / np.maximum(np.abs(diag), 1e-300))
+    jacobi = sp.diags(1.0 / np.maximum(np.abs(diag), 1e-300))
     import warnings
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # LOBPCG warns when it stops at maxiter with a usable answer
-        vals, _ = spla.lobpcg(mat, x, Y=y, M=precond, largest=False, tol=1e-10, maxiter=3000)
+        if not sp.issparse(mat):
+            vals, _ = spla.lobpcg(mat, x, Y=y, M=jacobi, largest=False, tol=1e-10, maxiter=3000)
+            return np.sort(vals)[:k]
+        vals, vecs, res = spla.lobpcg(mat, x, Y=y, M=jacobi, largest=False, tol=1e-10,
+                                      maxiter=_LOBPCG_TRY, retResidualNormsHistory=True)
+        if _lobpcg_converged(res):
+            return np.sort(vals)[:k]
+        shift = 1e-6 * float(np.max(np.abs(diag)))
+        inverse = _shifted_inverse(mat, shift, fill_budget)
+        if inverse is not None:
+            want = k + (null is not None)
+            vals = spla.eigsh(mat, k=want, sigma=-shift, which="LM", OPinv=inverse,
+                              return_eigenvectors=False, tol=1e-12)
+            vals = np.sort(vals)
+            return vals[1:k + 1] if null is not None else vals[:k]
+        vals, _ = spla.lobpcg(mat, vecs, Y=y, M=jacobi, largest=False, tol=1e-10, maxiter=3000)
     return np.sort(vals)[:k]
+
+
+#: LOBPCG iterations with the Jacobi preconditioner before a factorisation is tried.
+_LOBPCG_TRY = 100
+
+
+def _lobpcg_converged(history) -> bool:
+    """Whether LOBPCG stopped before its iteration cap (it then met its tolerance)."""
+    return len(history) < _LOBPCG_TRY
+
+
+def _shifted_inverse(mat, shift, fill_budget):
+    """``(mat + shift I)^-1`` as an operator, through a sparse LU (COLAMD) under the
+    fill budget; None when the factor would hold more (it is then incomplete)."""
+    n = mat.shape[0]
+    shifted = sp.csc_matrix(mat + shift * sp.identity(n))
+    try:
+        fac = spla.spilu(shifted, drop_tol=0.0, fill_factor=fill_budget, permc_spec="COLAMD")
+    except RuntimeError:
+        return None
+    probe = np.random.default_rng(1).standard_normal(n)
+    if not np.linalg.norm(shifted @ fac.solve(probe) - probe) <= 1e-8 * np.linalg.norm(probe):
+        return None   # the fill budget cut entries: not an inverse
+    return spla.LinearOperator((n, n), matvec=fac.solve, dtype=float)
