@@ -17,11 +17,11 @@ import argparse
 import sys
 
 from consensus.cli import Command
-from consensus.cli import _build_parser as _core_parser
+from consensus.cli import build_parser as _core_parser
 from consensus.cli import main as _core_main
 from consensus.errors import ParameterError
 
-__all__ = ["COMMANDS", "main"]
+__all__ = ["COMMANDS", "build_parser", "main"]
 
 
 def _bench_arguments(q):
@@ -67,7 +67,7 @@ COMMANDS = (
 )
 
 
-def _build_parser():
+def build_parser():
     """The full ``etc-consensus`` parser (the package's commands, then ``bench`` and ``serve``)."""
     return _core_parser(COMMANDS)
 

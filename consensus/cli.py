@@ -24,7 +24,7 @@ import numpy as np
 from .errors import ConsensusError, ParameterError
 from .readwrite.spec import parse_graph_spec
 
-__all__ = ["Command", "main", "parse_graph_spec", "parse_vector"]
+__all__ = ["Command", "build_parser", "main", "parse_graph_spec", "parse_vector"]
 
 
 @dataclass(frozen=True)
@@ -89,7 +89,8 @@ def _gamma(text):
         raise ParameterError(f"--gamma: {text!r} is not a number") from None
 
 
-def _build_parser(commands: Sequence[Command] = ()):
+def build_parser(commands: Sequence[Command] = ()):
+    """The argument parser of the package's commands, then ``commands`` (see :class:`Command`)."""
     p = _Parser(prog="etc-consensus",
                 description="Exact event-triggered consensus (Yi, Lu & Chen).")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -317,7 +318,7 @@ def main(argv=None, commands: Sequence[Command] = ()) -> int:
     ``commands`` adds client subcommands (``serve``, ``bench``: :mod:`app.entry`).
     """
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = _build_parser(commands)
+    parser = build_parser(commands)
     args = parser.parse_args(_fix_negative_values(argv))
     handlers = {"info": _cmd_info, "simulate": _cmd_simulate, "reproduce": _cmd_reproduce,
                 "figure": _cmd_figure, **{c.name: c.run for c in commands}}

@@ -220,12 +220,12 @@ def test_request_size_cap(client):
 
 
 def test_safe_defaults_debug_off_and_loopback():
-    from app.entry import _build_parser
+    from app.entry import build_parser
     from app.server import run
 
     params = inspect.signature(run).parameters
     assert params["host"].default == "127.0.0.1" and params["debug"].default is False
-    args = _build_parser().parse_args(["serve"])
+    args = build_parser().parse_args(["serve"])
     assert args.host == "127.0.0.1" and not args.debug
     assert "debug=True" not in (ROOT / "app" / "wsgi.py").read_text()
 
