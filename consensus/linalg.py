@@ -18,7 +18,7 @@ __all__ = ["left_null_vector", "solve_left_null", "LeftNullVector", "sym_eigvals
 
 #: Up to this size, eigen-problems and null vectors use dense LAPACK.
 DENSE_LIMIT = 1500
-#: The sparse factor of the bordered system may hold at most this many times nnz(L).
+#: A sparse factor (xi, shift-invert) may hold at most this many times nnz of its matrix.
 FILL_BUDGET = 20.0
 #: Power iteration's first try: at most this many mat-vecs, and it gives up at once
 #: when its observed rate says it would need more.
@@ -35,7 +35,7 @@ class LeftNullVector:
         ``xi^T L = 0``, ``sum(xi) = 1`` (Lemma 1).
     method : str
         ``"dense"`` (LAPACK solve), ``"power"`` (power iteration), ``"lu"``
-        (sparse LU of the bordered system), ``"gmres"`` (GMRES on it,
+        (sparse LU of the deflated system), ``"gmres"`` (GMRES on it,
         preconditioned by the incomplete factor), ``"power (slow)"``
         (power iteration run to ``max_iter``) or ``"lu (no budget)"`` (the
         last resort: the full sparse LU, however much it fills in).
@@ -69,10 +69,13 @@ def solve_left_null(lap, *, tol: float = 1e-13, max_iter: int = 200_000,
     LU fills in catastrophically (measured: 268 s against 0.13 s at
     20,000 agents). The iteration gives up as soon as its observed rate
     predicts more than a few thousand mat-vecs; graphs that mix slowly
-    (rings, chains, lattices) have small separators, so the bordered system
-    ``[[L^T, 1], [1^T, 0]] [xi; s] = [0; 1]`` is factored with a COLAMD
-    ordering under a fill budget (the factor holds at most ``fill_budget``
-    times ``nnz(L)``; beyond it the factor is incomplete). An incomplete
+    (rings, chains, lattices) have small separators, so the system with the
+    normalisation ``xi_n = 1`` put in, ``L^T`` without its last row and
+    column (a non-singular M-matrix), is factored with a COLAMD ordering
+    under a fill budget (the factor holds at most ``fill_budget`` times
+    ``nnz(L)``; beyond it the factor is incomplete). The bordered system
+    ``[[L^T, 1], [1^T, 0]]`` would do too, but its dense row and column cost
+    6 s against 0.3 s at 10^5 agents (ring with chords). An incomplete
     factor preconditions GMRES on the same system; if that fails too, power
     iteration runs to ``max_iter``, and last the full LU answers, however slow.
 
@@ -115,15 +118,15 @@ def solve_left_null(lap, *, tol: float = 1e-13, max_iter: int = 200_000,
     if v is not None:
         return _finish(lap, v, "power")
     accept = 10.0 * tol * scale / np.sqrt(n)   # about tol * scale * ||xi||, xi ~ 1/n
-    found = _bordered_solve(lap, fill_budget, accept)
+    found = _deflated_solve(lap, fill_budget, accept)
     if found is not None:
         return _finish(lap, *found)
     v = _power_left_null(lap, tol=tol, max_iter=max_iter)
     if v is not None:
         return _finish(lap, v, "power (slow)")
-    rhs = np.zeros(n + 1)
-    rhs[-1] = 1.0
-    return _finish(lap, spla.splu(_bordered(lap), permc_spec="COLAMD").solve(rhs)[:n], "lu (no budget)")
+    mat, rhs = _deflated(lap)
+    return _finish(lap, np.append(spla.splu(mat, permc_spec="COLAMD").solve(rhs), 1.0),
+                   "lu (no budget)")
 
 
 def _finish(lap, xi, method) -> LeftNullVector:
@@ -132,33 +135,41 @@ def _finish(lap, xi, method) -> LeftNullVector:
     return LeftNullVector(xi, method, float(np.linalg.norm(lap.T @ xi)))
 
 
-def _bordered(lap):
+def _deflated(lap):
+    """``(A, b)``: ``xi^T L = 0`` with ``xi_n = 1`` is ``A xi[:-1] = b``.
+
+    ``A`` is ``L^T`` without its last row and column, a proper principal
+    submatrix of an irreducible Laplacian's transpose: ``-A`` is a
+    non-singular M-matrix, diagonally dominant by columns, so its LU needs
+    no pivoting for stability and keeps the graph's sparsity.
+    """
     n = lap.shape[0]
-    one = sp.csr_matrix(np.ones((n, 1)))
-    return sp.bmat([[lap.T, one], [one.T, None]], format="csc")
+    mt = lap.T.tocsc()
+    return mt[:n - 1, :n - 1].tocsc(), -mt[:n - 1, n - 1].toarray().ravel()
 
 
-def _bordered_solve(lap, fill_budget, accept):
-    """``(xi, method)`` from the bordered system, or None (see :func:`solve_left_null`)."""
-    n = lap.shape[0]
-    mat = _bordered(lap)
-    rhs = np.zeros(n + 1)
-    rhs[-1] = 1.0
+def _deflated_solve(lap, fill_budget, accept):
+    """``(xi, method)`` from the deflated system, or None (see :func:`solve_left_null`)."""
+    mat, rhs = _deflated(lap)
+
+    def found(y):
+        xi = np.append(y, 1.0)
+        ok = np.all(np.isfinite(xi)) and xi.sum() != 0
+        return ok and np.linalg.norm(lap.T @ (xi / xi.sum())) <= accept, xi
+
     # SuperLU's ILU with no drop tolerance is the exact LU until the fill bound
     # stops it; then it keeps the largest entries of each column (an incomplete factor).
     try:
         fac = spla.spilu(mat, drop_tol=0.0, fill_factor=fill_budget, permc_spec="COLAMD")
     except RuntimeError:   # an exactly singular pivot of the incomplete factor
         return None
-    x = fac.solve(rhs)[:n]
-    if np.all(np.isfinite(x)) and x.sum() != 0 and np.linalg.norm(lap.T @ (x / x.sum())) <= accept:
-        return x, "lu"
+    ok, xi = found(fac.solve(rhs))
+    if ok:
+        return xi, "lu"
     pre = spla.LinearOperator(mat.shape, matvec=fac.solve, dtype=float)
-    x, _ = spla.gmres(mat, rhs, M=pre, rtol=1e-14, atol=0.0, restart=50, maxiter=20)
-    x = x[:n]
-    if np.all(np.isfinite(x)) and x.sum() != 0 and np.linalg.norm(lap.T @ (x / x.sum())) <= accept:
-        return x, "gmres"
-    return None
+    y, _ = spla.gmres(mat, rhs, M=pre, rtol=1e-14, atol=0.0, restart=50, maxiter=20)
+    ok, xi = found(y)
+    return (xi, "gmres") if ok else None
 
 
 def _power_left_null(lap, *, tol, max_iter, give_up=False):
