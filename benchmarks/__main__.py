@@ -32,7 +32,7 @@ from consensus import make_rule, simulate  # noqa: E402
 from consensus.presets import (EXAMPLE1_X0, EXAMPLE2_X0, example1, example2,  # noqa: E402
                                random_strongly_connected)
 
-from . import montecarlo, peers, sparse, startup  # noqa: E402
+from . import montecarlo, nullvector, peers, sparse, startup  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = ROOT / "docs" / "PERFORMANCE.md"
@@ -203,7 +203,7 @@ def _itemised_diagnostics(graph):
     d = g.diagnostics
     items = {}
     for name, fn in [("sccs (condensation)", lambda: d.sccs),
-                     ("blocks + xi (power iteration)", lambda: d.xi),
+                     ("blocks + xi", lambda: d.xi),
                      ("lambda2 (rho2 of every SCC)", lambda: [b.rho2 for b in d.blocks]),
                      ("beta_m (rho_hat of every SCC)", lambda: [b.rho_hat for b in d.blocks]),
                      ("lambda_m", lambda: d.lambda_m), ("norm_L", lambda: d.norm_L),
@@ -265,8 +265,13 @@ def bench_startup(quick, reps):
     return res
 
 
+def bench_numerics(quick):
+    """xi and the spectral quantities on three graph families (benchmarks/nullvector.py)."""
+    return nullvector.measure(sizes=(2_000,) if quick else (10_000, 100_000))
+
+
 def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, reps, wall,
-           browser_rows=None, browser_why="not measured", startup_res=None):
+           browser_rows=None, browser_why="not measured", startup_res=None, numerics_rows=None):
     L = []
     L.append("# Performance\n")
     L.append(f"Written by `python -m benchmarks{' --quick' if quick else ''}` "
@@ -435,6 +440,21 @@ def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, r
         L.append("Not measured in this run (skipped).\n")
     else:
         L += startup.render(startup_res)
+    L.append("## 7. Large-graph numerics: xi and the spectra\n")
+    if not numerics_rows:
+        L.append("Not measured in this run (skipped).\n")
+    else:
+        L.append("`benchmarks/nullvector.py`, one run each. *xi method*: what "
+                 "`consensus.linalg.solve_left_null` chose for the root SCC -- power iteration, "
+                 "which gives up when its rate predicts more than 5,000 mat-vecs, then the sparse "
+                 "LU (COLAMD, fill budget 20 x nnz) of L^T without its last row and column, then "
+                 "GMRES preconditioned by the incomplete factor; *||L^T xi||* the achieved "
+                 "residual (`graph.diagnostics.xi_residual`); *power alone* the former method, "
+                 f"capped at {nullvector.POWER_CAP:,} mat-vecs; spectra as `graph.diagnostics` "
+                 "computes them (lambda2: LOBPCG, then shift-invert Lanczos through a sparse LU "
+                 "where LOBPCG is slow; beta_m, norm_L: Lanczos).\n")
+        L += nullvector.render(numerics_rows)
+        L.append("")
     L.append("## How to reproduce\n")
     L.append("`python -m benchmarks` (full, a few minutes; writes this file) or "
              "`python -m benchmarks --quick` (smoke, seconds; prints only). OPENBLAS_CORETYPE was "
@@ -451,7 +471,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None, help="write the report here (default docs/PERFORMANCE.md "
                                                   "in full mode, nothing in quick mode)")
     ap.add_argument("--skip", default="", help="comma list of sections to skip: "
-                                          "peers,mc,sparse,dashboard,browser,startup")
+                                          "peers,mc,sparse,dashboard,browser,startup,numerics")
     args = ap.parse_args(argv)
     reps = args.reps or (1 if args.quick else 5)
     skip = {s.strip() for s in args.skip.split(",") if s.strip()}
@@ -468,9 +488,11 @@ def main(argv=None) -> int:
         dash_rows, why = bench_dashboard(args.quick, min(reps, 3))
     browser_rows, browser_why = (None, "skipped") if args.quick or "browser" in skip else bench_browser()
     startup_res = bench_startup(args.quick, reps) if "startup" not in skip else None
+    numerics_rows = bench_numerics(args.quick) if "numerics" not in skip else None
     info = machine_info()
     text = render(info, peer_rows, mc, sparse_rows, diag, dash_rows, why, args.quick, reps,
-                  time.perf_counter() - start, browser_rows, browser_why, startup_res)
+                  time.perf_counter() - start, browser_rows, browser_why, startup_res,
+                  numerics_rows)
     print()
     print(text)
     out = args.out or (None if args.quick else str(DEFAULT_OUT))

@@ -99,7 +99,9 @@ class SCCBlock:
         if self.size == 1:
             return float(-(qmat.toarray() if sp.issparse(qmat) else qmat)[0, 0])
         null = np.ones(self.size) if self.is_root else None  # R^K 1 = 0 (zero row sums)
-        return float(smallest_eigs(-qmat, 1, null=null)[0])
+        # a block whose xi power iteration gave up on mixes slowly: LOBPCG would crawl too
+        slow = self.xi_method not in ("dense", "power")
+        return float(smallest_eigs(-qmat, 1, null=null, slow_mixing=slow)[0])
 
     @cached_property
     def rho_hat(self) -> float:

@@ -261,7 +261,7 @@ def spectral_norm(mat) -> float:
     return float(val[0])
 
 
-def smallest_eigs(mat, k: int = 1, null=None, diag=None, *,
+def smallest_eigs(mat, k: int = 1, null=None, diag=None, *, slow_mixing: bool = False,
                   fill_budget: float = FILL_BUDGET) -> np.ndarray:
     """The ``k`` smallest eigenvalues of a symmetric positive semi-definite matrix.
 
@@ -280,6 +280,8 @@ def smallest_eigs(mat, k: int = 1, null=None, diag=None, *,
     finds the eigenvalues next to 0 (measured: 4.5 s -> 0.5 s on a
     10^4-agent ring with chords). A factor cut by the budget is no inverse:
     LOBPCG with the Jacobi preconditioner then goes on to 3,000 iterations.
+    ``slow_mixing=True`` (known already, e.g. from ``xi``'s method) goes to
+    the factorisation at once.
     """
     n = mat.shape[0]
     if (not sp.issparse(mat) and not isinstance(mat, spla.LinearOperator)) or n <= DENSE_LIMIT:
@@ -299,10 +301,12 @@ def smallest_eigs(mat, k: int = 1, null=None, diag=None, *,
         if not sp.issparse(mat):
             vals, _ = spla.lobpcg(mat, x, Y=y, M=jacobi, largest=False, tol=1e-10, maxiter=3000)
             return np.sort(vals)[:k]
-        vals, vecs, res = spla.lobpcg(mat, x, Y=y, M=jacobi, largest=False, tol=1e-10,
-                                      maxiter=_LOBPCG_TRY, retResidualNormsHistory=True)
-        if _lobpcg_converged(res):
-            return np.sort(vals)[:k]
+        vecs = x
+        if not slow_mixing:
+            vals, vecs, res = spla.lobpcg(mat, x, Y=y, M=jacobi, largest=False, tol=1e-10,
+                                          maxiter=_LOBPCG_TRY, retResidualNormsHistory=True)
+            if _lobpcg_converged(res):
+                return np.sort(vals)[:k]
         shift = 1e-6 * float(np.max(np.abs(diag)))
         inverse = _shifted_inverse(mat, shift, fill_budget)
         if inverse is not None:

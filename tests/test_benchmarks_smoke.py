@@ -19,7 +19,8 @@ def test_quick_benchmark_runs_and_writes_its_report(tmp_path):
     text = out.read_text()
     for needle in ("## Machine", "CPU model", "solve_ivp DOP853", "Euler dt=0.0001",
                    "ours (exact)", "## 2. Vectorised Monte Carlo", "## 3. Large sparse graphs",
-                   "## 6. Start-up of the command line", "`etc-consensus --help`"):
+                   "## 6. Start-up of the command line", "`etc-consensus --help`",
+                   "## 7. Large-graph numerics", "| ring+chords | 2,000 |"):
         assert needle in text, needle
     assert "| Example 1, thm5 | ours (exact) |" in proc.stdout
 
