@@ -28,7 +28,6 @@ import io as _io
 import json
 from pathlib import Path
 
-import networkx as nx
 import numpy as np
 
 from ..errors import GraphError, GraphFormatError, LimitExceededError
@@ -265,6 +264,8 @@ def _read_graphml(text, where):
                                "DTDs and entities are not allowed)") from None
     except Exception as exc:  # ParseError
         raise GraphFormatError(f"{where}: malformed XML ({exc})") from None
+    import networkx as nx   # the XML, GML and JSON formats only: CSV never loads it
+
     try:
         g = nx.parse_graphml(text)
     except Exception as exc:
@@ -273,6 +274,8 @@ def _read_graphml(text, where):
 
 
 def _read_gml(text, where):
+    import networkx as nx
+
     try:
         g = nx.parse_gml(text.splitlines(), label="label")
     except Exception:
@@ -358,6 +361,8 @@ def _read_json(text, where, kind):
         for end in ("source", "target"):
             if not isinstance(link.get(end), (str, int, float)) or link.get(end) not in ids:
                 raise GraphFormatError(f"{where}: {edges_key}[{k}]: unknown node id {link.get(end)!r}")
+    import networkx as nx
+
     try:
         g = nx.node_link_graph(data, directed=bool(data.get("directed", True)),
                                multigraph=bool(data.get("multigraph", False)), edges=edges_key)
@@ -378,6 +383,8 @@ def dumps_graph(graph: Graph, format: str = "csv") -> str:
         lines = ["source,target,weight"]
         lines += [f"{graph.labels[s]},{graph.labels[t]},{w!r}" for s, t, w in graph.edges()]
         return "\n".join(lines) + "\n"
+    import networkx as nx
+
     g = _labelled_nx(graph)
     if fmt == "graphml":
         return "\n".join(nx.generate_graphml(g))
@@ -390,6 +397,8 @@ def dumps_graph(graph: Graph, format: str = "csv") -> str:
 
 
 def _labelled_nx(graph):
+    import networkx as nx
+
     g = nx.DiGraph(name=graph.name) if graph.name else nx.DiGraph()
     for lab in graph.labels:
         attrs = {}
