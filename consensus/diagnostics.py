@@ -17,13 +17,13 @@ asymmetric and reducible topologies".
 
 from __future__ import annotations
 
+import heapq
 from functools import cached_property
 
-import networkx as nx
 import numpy as np
 import scipy.sparse as sp
 
-from .linalg import left_null_vector, smallest_eigs, spectral_norm, sym_eigvals
+from .linalg import smallest_eigs, solve_left_null, spectral_norm, sym_eigvals
 
 __all__ = ["Diagnostics", "SCCBlock", "tau0_bound"]
 
@@ -59,12 +59,30 @@ class SCCBlock:
         self.L_kk = L_kk
 
     @cached_property
-    def xi(self) -> np.ndarray:
-        """``xi^k``: normalised left null vector of ``L~^{k,k}`` (``L^{k,k}`` with zero row sums)."""
+    def _xi_solution(self):
+        """``xi^k`` with its method and residual (:func:`~consensus.linalg.solve_left_null`)."""
         lkk = self.L_kk
         rowsum = np.asarray(lkk.sum(axis=1)).ravel()  # = D^k (<= 0)
         ltil = (lkk - sp.diags(rowsum)).tocsr() if sp.issparse(lkk) else lkk - np.diag(rowsum)
-        return left_null_vector(ltil)
+        return solve_left_null(ltil)
+
+    @cached_property
+    def xi(self) -> np.ndarray:
+        """``xi^k``: normalised left null vector of ``L~^{k,k}`` (``L^{k,k}`` with zero row sums)."""
+        return self._xi_solution.xi
+
+    @property
+    def xi_method(self) -> str:
+        """How ``xi^k`` was found: ``"dense"``, ``"power"``, ``"lu"``, ``"gmres"``, ...
+
+        The sparse method follows the block: see :func:`~consensus.linalg.solve_left_null`.
+        """
+        return self._xi_solution.method
+
+    @property
+    def xi_residual(self) -> float:
+        """The achieved ``||(L~^{k,k})^T xi^k||_2`` (0 up to round-off)."""
+        return self._xi_solution.residual
 
     @cached_property
     def _G(self):
@@ -81,7 +99,9 @@ class SCCBlock:
         if self.size == 1:
             return float(-(qmat.toarray() if sp.issparse(qmat) else qmat)[0, 0])
         null = np.ones(self.size) if self.is_root else None  # R^K 1 = 0 (zero row sums)
-        return float(smallest_eigs(-qmat, 1, null=null)[0])
+        # a block whose xi power iteration gave up on mixes slowly: LOBPCG would crawl too
+        slow = self.xi_method not in ("dense", "power")
+        return float(smallest_eigs(-qmat, 1, null=null, slow_mixing=slow)[0])
 
     @cached_property
     def rho_hat(self) -> float:
@@ -176,29 +196,40 @@ class Diagnostics:
         return labels
 
     @cached_property
-    def _condensation(self) -> nx.DiGraph:
-        """Condensation DAG (networkx): node = SCC label, edge c -> d when d listens to c."""
+    def _condensation(self) -> tuple[list[np.ndarray], np.ndarray]:
+        """Condensation DAG: the members of each SCC label (ascending agents) and its
+        edges ``(c, d)``, one per ordered pair, when SCC ``d`` listens to SCC ``c``."""
         labels = self._scc_labels
         coo = sp.coo_matrix(self.graph.adjacency)
         mask = (coo.data != 0) & (labels[coo.row] != labels[coo.col])
         pairs = np.unique(np.column_stack([labels[coo.col[mask]], labels[coo.row[mask]]]), axis=0)
-        cond = nx.DiGraph()
         order = np.argsort(labels, kind="stable")
         bounds = np.flatnonzero(np.diff(labels[order])) + 1
-        for group in np.split(order, bounds):
-            cond.add_node(int(labels[group[0]]), members=group)
-        cond.add_edges_from(pairs.tolist())
-        return cond
+        members = np.split(order, bounds)    # members[c]: the agents of label c
+        return members, pairs.reshape(-1, 2)
 
     @cached_property
     def sccs(self) -> tuple[np.ndarray, ...]:
         """SCCs in PF order (eq. PF): each listens only to later ones; roots last."""
-        cond = self._condensation
-        first = {c: int(cond.nodes[c]["members"][0]) for c in cond.nodes}
+        members, pairs = self._condensation
         # Followers before the SCCs they listen to: a topological order of the
-        # reversed condensation, lowest agent index first among the free ones.
-        order = nx.lexicographical_topological_sort(cond.reverse(copy=False), key=first.__getitem__)
-        return tuple(np.asarray(cond.nodes[c]["members"], dtype=int) for c in order)
+        # reversed condensation (Kahn's), lowest first agent among the free ones.
+        listened = [[] for _ in members]     # reversed edges d -> c
+        waiting = np.zeros(len(members), dtype=int)  # in-degree in the reversed DAG
+        for c, d in pairs.tolist():
+            listened[d].append(c)
+            waiting[c] += 1
+        heap = [(int(members[c][0]), c) for c in range(len(members)) if waiting[c] == 0]
+        heapq.heapify(heap)
+        order = []
+        while heap:
+            _, d = heapq.heappop(heap)
+            order.append(d)
+            for c in listened[d]:
+                waiting[c] -= 1
+                if waiting[c] == 0:
+                    heapq.heappush(heap, (int(members[c][0]), c))
+        return tuple(np.asarray(members[c], dtype=int) for c in order)
 
     @cached_property
     def permutation(self) -> np.ndarray:
@@ -213,9 +244,11 @@ class Diagnostics:
     @cached_property
     def root_sccs(self) -> tuple[int, ...]:
         """PF indices of the SCCs that no link enters (sources of the condensation)."""
-        cond = self._condensation
+        _, pairs = self._condensation
+        entered = set(pairs[:, 1].tolist())
         index = {int(self.sccs[k][0]): k for k in range(self.n_scc)}
-        roots = [index[int(cond.nodes[c]["members"][0])] for c in cond.nodes if cond.in_degree(c) == 0]
+        labels = self._scc_labels
+        roots = [k for first, k in index.items() if int(labels[first]) not in entered]
         return tuple(sorted(roots))
 
     @property
@@ -287,6 +320,16 @@ class Diagnostics:
         root = self.root_block
         xi[root.agents] = root.xi
         return xi
+
+    @cached_property
+    def xi_residual(self) -> float:
+        """The achieved ``||L^T xi||_2`` of the whole graph (Lemma 2: 0 in exact arithmetic)."""
+        return float(np.linalg.norm(self.graph.laplacian.T @ self.xi))
+
+    @property
+    def xi_method(self) -> str:
+        """How the root SCC's ``xi`` was found (:attr:`SCCBlock.xi_method`)."""
+        return self.root_block.xi_method
 
     def consensus_value(self, x0) -> float:
         """Predicted agreement ``nu = xi^T x(0)`` (Theorems 1, 4, 9).
@@ -441,6 +484,8 @@ class Diagnostics:
             out.update({
                 "xi": self.xi.tolist(),
                 "xi_k": [b.xi.tolist() for b in self.blocks],
+                "xi_method": self.xi_method,
+                "xi_residual": self.xi_residual,
                 "lambda2": self.lambda2,
                 "lambda_m": self.lambda_m,
                 "beta2": self.beta2,

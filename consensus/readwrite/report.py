@@ -7,8 +7,10 @@ from __future__ import annotations
 
 import json
 import math
+from typing import TYPE_CHECKING
 
-import pandas as pd
+if TYPE_CHECKING:  # tables arrive as DataFrames; pandas itself is not needed here
+    import pandas as pd
 
 __all__ = ["format_info", "format_result", "format_table", "latex_booktabs", "table_json"]
 
@@ -31,6 +33,8 @@ def format_info(graph, s: dict) -> str:
         lines.append(f"WARNING     {s['no_consensus_reason']}")
     else:
         lines.append("xi          " + ", ".join(f"{v:.4f}" for v in s["xi"]))
+        if "xi_residual" in s:
+            lines.append(f"  residual  ||L^T xi|| = {s['xi_residual']:.2g}   ({s['xi_method']})")
         lines.append(f"lambda2     {s['lambda2']:.6g}    lambda_m {s['lambda_m']:.6g}")
         lines.append(f"beta_m      {s['beta_m']:.6g}    mu_m {s['mu_m']:.6g}")
         lines.append(f"a default   {s['a_default']:.6g}    admissible 0 < a < {s['a_range'][1]:.6g}")
@@ -130,7 +134,7 @@ def latex_booktabs(df: pd.DataFrame, caption: str = "") -> str:
 
 
 def _tex_rule(rule_id):
-    from .rules import RULES
+    from ..rules import RULES
 
     cls = RULES.get(rule_id)
     if cls is None:
