@@ -25,6 +25,7 @@ def plots_panel(figs=None, stats=None):
                                                  {"name": "value", "id": "value"}],
         style_cell={"fontFamily": "inherit", "fontSize": 15, "padding": "6px 10px",
                     "textAlign": "left"},
+        style_data={"whiteSpace": "normal", "height": "auto"},  # a stop reason wraps in its cell
         style_header={"fontWeight": 600, "backgroundColor": "#f5f7fa"},
         style_cell_conditional=[{"if": {"column_id": "value"}, "textAlign": "right",
                                  "fontVariantNumeric": "tabular-nums"}],

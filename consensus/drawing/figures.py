@@ -309,11 +309,11 @@ def statistics_table(res) -> pd.DataFrame:
 def arithmetic_note(res) -> str:
     """How exact the run is: float64 in deviation coordinates, or the mpmath oracle's digits."""
     if res.is_continuous:
-        return "float64, matrix exponential"
+        return "float64 · expm"
     digits = res.extras.get("digits")
     if digits:
-        return f"mpmath, {digits} digits (the oracle)"
-    return "float64, deviation coordinates x − ν1: exact to round-off"
+        return f"mpmath · {digits} digits"
+    return "float64 · exact (x − ν1)"
 
 
 # ---------------------------------------------------------------- compare

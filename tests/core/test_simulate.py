@@ -224,7 +224,7 @@ def test_single_agent_symmetric_rules_are_refused_not_crashing():
 def test_continuous_control_keeps_the_wall_time_budget():
     # A 200-agent directed ring with t_end = 1e12: the T1 search walks doubling windows and
     # stops at the budget (status "budget"), instead of bracketing [0, 1e12] on one grid.
-    from consensus.cli import parse_graph_spec
+    from consensus.readwrite.spec import parse_graph_spec
 
     g = parse_graph_spec("ring:200")
     res = simulate(g, "continuous", seed=0, t_end=1e12, max_wall_time=0.2)
