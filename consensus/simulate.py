@@ -38,13 +38,18 @@ from .stepping import run_events
 __all__ = ["simulate", "check_x0", "random_x0"]
 
 
+#: Largest ``|x_i(0)|`` accepted: ``nu`` and ``x - nu 1`` then stay finite in float64. Any
+#: smaller scale, however large or small, keeps every digit (deviation coordinates).
+X0_LIMIT = 1e300
+
+
 def random_x0(n_agents: int, seed=None, low: float = -5.0, high: float = 5.0) -> np.ndarray:
     """``x(0) ~ U[low, high]^m`` (the paper's protocol: U[-5, 5])."""
     return np.random.default_rng(seed).uniform(low, high, size=n_agents)
 
 
 def check_x0(x0, n_agents: int) -> np.ndarray:
-    """Validate an initial state: a finite vector with one value per agent."""
+    """Validate an initial state: a finite vector with one value per agent, ``|x_i| <= 1e300``."""
     try:
         x = np.asarray(x0, dtype=float)
     except (TypeError, ValueError):
@@ -61,6 +66,10 @@ def check_x0(x0, n_agents: int) -> np.ndarray:
     bad = np.flatnonzero(~np.isfinite(x))
     if len(bad):
         raise ParameterError(f"x0: value {int(bad[0]) + 1} is not finite ({x[bad[0]]})")
+    big = np.flatnonzero(np.abs(x) > X0_LIMIT)
+    if len(big):
+        raise ParameterError(f"x0: value {int(big[0]) + 1} ({x[big[0]]:g}) is outside the supported "
+                             f"range |x_i| <= {X0_LIMIT:g} (x - nu 1 must stay finite)")
     return x.copy()
 
 

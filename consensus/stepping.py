@@ -100,6 +100,12 @@ class _Scaler:
             if len(self.off_rb) else np.zeros((0, 2), dtype=int)
         self.m = lap.shape[0]
 
+    def max_abs(self, Y):
+        """``max |y^k|`` per run and SCC, shape ``(r, K)`` (never overflows)."""
+        if not Y.shape[1]:
+            return np.zeros((len(Y), self.K))
+        return np.maximum.reduceat(np.abs(Y[:, self.by_block]), self.starts, axis=1)
+
     def magnitudes(self, Y):
         """A size of each SCC's mantissa per run, shape ``(r, K)``: ``||y||_2`` for ``K = 1``
         (one dot product), ``max |y^k|`` otherwise. Either is a lower bound of ``||y^k||_2``."""
@@ -246,7 +252,17 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
 
     iterations = 0
     run_ids, run_r = None, None
-    Mrun = None if exact else _scaler_max(scaler, Y)
+    Mrun = None
+    if not exact:  # start inside [2^-64, 2^64] per SCC, whatever the scale of x(0)
+        M = scaler.max_abs(Y)
+        out_of_range = (M > 0) & ((M < _LO) | (M > _HI))
+        if out_of_range.any():
+            shift = np.where(out_of_range, np.frexp(M)[1], 0)
+            Y = np.ldexp(Y, -shift[:, block_of])
+            P = P + shift
+            scaled = P.any(axis=1)
+            M = np.ldexp(M, -shift)
+        Mrun = scaler.magnitudes(Y).max(axis=1) if m else np.zeros(R)
     while len(ids):
         iterations += 1
         r = len(ids)
@@ -271,8 +287,15 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
         if run_ids is not ids:
             run_r, run_ids = run.take(ids), ids
         tau = rule.intervals(E, U, state, run_r)
+        gone = np.zeros(r, dtype=bool)
         if not exact:
-            tau = np.where(tau >= 0, tau, 0.0)  # NaN -> 0 (then Zeno or overflow below)
+            bad = np.isnan(tau)  # a quadratic form overflowed: not a time at all
+            if bad.any():
+                e_bad, x_bad = x_of(np.flatnonzero(bad), Y[bad], P[bad])
+                finish(bad, t[bad], (e_bad, x_bad), "overflow")
+                gone |= bad
+                tau = np.where(bad, np.inf, tau)
+            tau = np.where(tau >= 0, tau, 0.0)
         # T1: first entry into the ball ||e(t)|| <= tol on this segment
         if has_nu and not t1_known.all():
             look = ~t1_known
@@ -296,7 +319,6 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
                     stop_at[wh] = np.minimum(stop_at[wh], T1[wh] + margin) if not exact else \
                         np.array([min(a, b + margin) for a, b in zip(stop_at[wh], T1[wh])],
                                  dtype=object)
-        gone = np.zeros(r, dtype=bool)
         end = (stop_at <= t + tau) & ~gone
         if end.any():
             idx = np.flatnonzero(end)
@@ -408,10 +430,6 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
     out.iterations = iterations
     out.status = out.status.astype(str)
     return out
-
-
-def _scaler_max(scaler, Y):
-    return scaler.magnitudes(Y).max(axis=1) if Y.shape[1] else np.zeros(len(Y))
 
 
 def _le(a, b):

@@ -231,3 +231,22 @@ def test_continuous_control_keeps_the_wall_time_budget():
     assert res.status == "budget" and np.isnan(res.T1)
     assert 0 < res.t_final < 1e12 and np.all(np.isfinite(res.x_final))
     assert "budget" in res.message
+
+
+@pytest.mark.parametrize("x0", [[1e200, -1e200, 1.0, 2.0], [1e100, -1e100, 1.0, 2.0],
+                                [1e-200, -1e-200, 0.0, 3e-250]])
+def test_huge_and_tiny_initial_states_follow_the_oracle(x0):
+    # The first version called x(0) = (1e200, -1e200, 1, 2) "converged at T1 = 0" (and 1e100
+    # "zeno"): cancellation in x - nu. Every scale is now exact; the 50-digit oracle agrees.
+    res = simulate(example1(), "thm5", x0, t_end=1e4)
+    ref = simulate(example1(), "thm5", x0, t_end=1e4, digits=50)
+    assert res.status == ref.status == "converged"
+    assert res.metrics.n_events == ref.metrics.n_events
+    assert res.T1 == pytest.approx(ref.T1, rel=1e-12, abs=1e-300)
+    if max(abs(v) for v in x0) > 1:
+        assert res.T1 > 10 and res.metrics.n_events > 100   # tol 1e-4 from a scale of 1e100+
+
+
+def test_initial_state_beyond_the_supported_range_is_refused():
+    with pytest.raises(ValueError, match=r"x0: value 1 .* supported range"):
+        simulate(example1(), "thm5", [1e305, 1.0, 2.0, 3.0])
