@@ -1,0 +1,788 @@
+"""Kernels of the asynchronous exact engine (:mod:`consensus.async_engine`).
+
+This file is loaded twice by :func:`consensus.async_engine.kernels`: once as
+plain Python (the reference fallback) and, when numba is installed, once with
+every function compiled by ``numba.njit``. The two variants run the same
+source, so they take the same branches and do the same IEEE operations; the
+tests check that they give identical event logs.
+
+Conventions (see :mod:`consensus.rules.distributed`): agent ``i`` holds its
+deviation state ``y_i`` at its last change time ``tau_i``, its last broadcast
+value ``xh_i`` and its control ``u_i = sum_j a_ij (xh_j - xh_i)``; between
+changes ``e_i(tau_i + s) = e0 - u_i s`` with ``e0 = xh_i - y_i(tau_i)``.
+Only the *roots* of the triggering functions are computed; there is no time
+grid. ``w`` is a small work vector describing one agent's current segment::
+
+    w = [e0, u, t0, k, c0, c1, alpha, eta0, beta, theta]
+"""
+
+import math
+
+import numpy as np
+
+USE_NUMBA = globals().get("USE_NUMBA", False)
+
+if USE_NUMBA:  # pragma: no cover - exercised when numba is installed
+    import numba
+
+    def _jit(fn):
+        return numba.njit(cache=True, nogil=True)(fn)
+else:
+    def _jit(fn):
+        return fn
+
+EPS = 2.220446049250313e-16
+INF = math.inf
+
+DFJ = 0
+SEY = 1
+DFJ_DYN = 2
+SEY_DYN = 3
+
+# status codes returned by run_chunk
+RUNNING = 0
+ST_T_END = 1
+ST_MAX = 2
+ST_CONVERGED = 3
+ST_ZENO = 4
+ST_CHUNK = 5
+ST_QUIET = 6  # no agent will ever broadcast again
+
+
+# ------------------------------------------------------------------ slack and eta
+@_jit
+def slack(kind, w, s):
+    """Static slack ``S(s)`` (>= 0 means no broadcast) at ``s`` after ``t0``."""
+    e = w[0] - w[1] * s
+    if kind == DFJ or kind == DFJ_DYN:
+        ku = w[3] * w[1]
+        return ku * ku - e * e
+    return w[4] + w[5] * math.exp(-w[6] * (w[2] + s)) - abs(e)
+
+
+@_jit
+def _poly_conv(A, B, C, beta, s):
+    """``int_0^s exp(-beta (s - r)) (A + B r + C r^2) dr`` in closed form."""
+    q0 = A / beta - B / (beta * beta) + 2.0 * C / (beta * beta * beta)
+    qs = (A + B * s + C * s * s) / beta - (B + 2.0 * C * s) / (beta * beta) \
+        + 2.0 * C / (beta * beta * beta)
+    return qs - q0 * math.exp(-beta * s)
+
+
+@_jit
+def _sey_eta_piece(c0, c1t, alpha, beta, e0, u, sign, eta0, s):
+    """eta after ``s`` on a piece where ``e = e0 - u r`` keeps the sign ``sign``.
+
+    ``c1t`` is ``c1 exp(-alpha t0)``; slack ``c0 + c1t exp(-alpha r) - sign (e0 - u r)``.
+    """
+    eb = math.exp(-beta * s)
+    out = eta0 * eb + _poly_conv(c0 - sign * e0, sign * u, 0.0, beta, s)
+    if c1t != 0.0:
+        if abs(beta - alpha) > 1e-12 * beta:
+            out += c1t * (math.exp(-alpha * s) - eb) / (beta - alpha)
+        else:
+            out += c1t * s * eb
+    return out
+
+
+@_jit
+def eta_at(kind, w, s):
+    """Closed-form ``eta(t0 + s)`` of the dynamic rules (eta' = -beta eta + S)."""
+    e0 = w[0]
+    u = w[1]
+    beta = w[8]
+    if kind == DFJ_DYN:
+        ku = w[3] * u
+        return w[7] * math.exp(-beta * s) + _poly_conv(ku * ku - e0 * e0, 2.0 * e0 * u,
+                                                         -u * u, beta, s)
+    # SEY_DYN: |e| has a kink at s_v = e0 / u
+    c0 = w[4]
+    alpha = w[6]
+    c1t = w[5] * math.exp(-alpha * w[2])
+    sign = 1.0 if e0 > 0 else (-1.0 if e0 < 0 else (1.0 if u < 0 else -1.0))
+    sv = e0 / u if u != 0.0 else INF
+    if sv > 0.0 and s > sv:
+        eta_v = _sey_eta_piece(c0, c1t, alpha, beta, e0, u, sign, w[7], sv)
+        c1v = c1t * math.exp(-alpha * sv)
+        return _sey_eta_piece(c0, c1v, alpha, beta, 0.0, u, -sign, eta_v, s - sv)
+    return _sey_eta_piece(c0, c1t, alpha, beta, e0, u, sign, w[7], s)
+
+
+@_jit
+def trig(kind, w, s):
+    """The triggering function ``F`` (broadcast when ``F <= 0``; ``F(0) < 0`` now)."""
+    if kind == DFJ or kind == SEY:
+        return slack(kind, w, s)
+    return eta_at(kind, w, s) + w[9] * slack(kind, w, s)
+
+
+# ------------------------------------------------------------------ Brent (scipy port)
+@_jit
+def brent(kind, w, use_slack, xa, xb, xtol, rtol, maxiter):
+    """Root of ``S`` (``use_slack``) or ``F`` in ``[xa, xb]``: a line-by-line port of
+    scipy's ``brentq`` (``scipy/optimize/Zeros/brentq.c``), so both backends and
+    ``scipy.optimize.brentq`` agree to the last bit."""
+    xpre = xa
+    xcur = xb
+    xblk = 0.0
+    fblk = 0.0
+    spre = 0.0
+    scur = 0.0
+    if use_slack:
+        fpre = slack(kind, w, xpre)
+        fcur = slack(kind, w, xcur)
+    else:
+        fpre = trig(kind, w, xpre)
+        fcur = trig(kind, w, xcur)
+    if fpre == 0.0:
+        return xpre
+    if fcur == 0.0:
+        return xcur
+    for _ in range(maxiter):
+        if fpre != 0.0 and fcur != 0.0 and ((fpre < 0.0) != (fcur < 0.0)):
+            xblk = xpre
+            fblk = fpre
+            spre = xcur - xpre
+            scur = spre
+        if abs(fblk) < abs(fcur):
+            xpre = xcur
+            xcur = xblk
+            xblk = xpre
+            fpre = fcur
+            fcur = fblk
+            fblk = fpre
+        delta = (xtol + rtol * abs(xcur)) / 2.0
+        sbis = (xblk - xcur) / 2.0
+        if fcur == 0.0 or abs(sbis) < delta:
+            return xcur
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
+                spre = scur
+                scur = stry
+            else:
+                spre = sbis
+                scur = sbis
+        else:
+            spre = sbis
+            scur = sbis
+        xpre = xcur
+        fpre = fcur
+        if abs(scur) > delta:
+            xcur += scur
+        else:
+            xcur += delta if sbis > 0 else -delta
+        if use_slack:
+            fcur = slack(kind, w, xcur)
+        else:
+            fcur = trig(kind, w, xcur)
+    return xcur
+
+
+# ------------------------------------------------------------------ sampling helpers
+@_jit
+def first_sample(t, h):
+    """Smallest sample instant ``n h >= t`` (``n`` integer)."""
+    n = math.ceil(t / h)
+    tn = n * h
+    while tn < t:
+        n += 1
+        tn = n * h
+    while n > 0 and (n - 1) * h >= t:
+        n -= 1
+        tn = n * h
+    return tn
+
+
+# ------------------------------------------------------------------ pieces of S
+@_jit
+def pieces(kind, w, out_b, out_d):
+    """Split ``[0, inf)`` into pieces on which ``S`` is monotone.
+
+    Writes breakpoints into ``out_b`` (``out_b[0] = 0``, last ``inf``) and the
+    direction of ``S`` on each piece into ``out_d`` (-1 non-increasing, +1
+    increasing); returns the number of pieces.
+    """
+    e0 = w[0]
+    u = w[1]
+    out_b[0] = 0.0
+    if u == 0.0:
+        out_b[1] = INF
+        out_d[0] = -1
+        return 1
+    sv = e0 / u
+    n = 0
+    if kind == DFJ or kind == DFJ_DYN:
+        if sv > 0.0:
+            out_d[n] = 1
+            n += 1
+            out_b[n] = sv
+        out_d[n] = -1
+        n += 1
+        out_b[n] = INF
+        return n
+    # Seyboth: before the kink S' = -alpha c1t e^{-alpha s} + |u| changes sign once
+    if sv > 0.0:
+        alpha = w[6]
+        c1t = w[5] * math.exp(-alpha * w[2])
+        sm = 0.0
+        if c1t > 0.0 and alpha * c1t > abs(u):
+            sm = math.log(alpha * c1t / abs(u)) / alpha
+        if sm > 0.0:
+            if sm >= sv:
+                out_d[n] = -1
+                n += 1
+                out_b[n] = sv
+            else:
+                out_d[n] = -1
+                n += 1
+                out_b[n] = sm
+                out_d[n] = 1
+                n += 1
+                out_b[n] = sv
+        else:
+            out_d[n] = 1
+            n += 1
+            out_b[n] = sv
+    out_d[n] = -1
+    n += 1
+    out_b[n] = INF
+    return n
+
+
+@_jit
+def _tail_hi(kind, w, p, extra):
+    """A finite ``hi > p`` with ``S(hi) <= -extra`` on the decreasing tail (analytic)."""
+    e0 = w[0]
+    u = w[1]
+    if u != 0.0:
+        sv = e0 / u
+        if kind == DFJ or kind == DFJ_DYN:
+            k = w[3]
+            hi = sv + math.sqrt(k * k + extra / (u * u))
+        else:
+            c1p = w[5] * math.exp(-w[6] * (w[2] + max(p, sv)))
+            hi = max(sv, 0.0) + (w[4] + c1p + extra) / abs(u)
+        hi = max(hi, p)
+        hi = hi + 4.0 * EPS * (abs(hi) + w[2])
+        # round-off guard: widen until the sign is right
+        for _ in range(200):
+            if slack(kind, w, hi) <= -extra:
+                break
+            hi = hi + (hi - p) + 1e-300
+        return hi
+    # u == 0: S = c0 + c1t e^{-alpha s} - |e0| (DFJ: -e0^2), decreasing to its limit
+    if kind == DFJ or kind == DFJ_DYN:
+        return INF if e0 * e0 < extra or e0 == 0.0 else p + 1.0
+    lim = w[4] - abs(e0)
+    if lim > -extra or lim >= 0.0:
+        return INF
+    c1t = w[5] * math.exp(-w[6] * w[2])
+    target = abs(e0) - w[4] - extra  # c1t e^{-alpha s} <= target
+    if c1t <= target:
+        return p + 1e-300 + 4.0 * EPS * (p + w[2])
+    hi = math.log(c1t / target) / w[6]
+    hi = max(hi, p) * (1.0 + 4.0 * EPS) + 1e-300
+    for _ in range(200):
+        if slack(kind, w, hi) <= -extra:
+            break
+        hi = hi * 2.0 + 1e-300
+    return hi
+
+
+@_jit
+def _fdecr_hi(kind, w, p, eta_p):
+    """Finite ``hi`` with ``F(hi) <= 0`` on a piece where ``S < 0`` decreases (F decreasing)."""
+    if kind == DFJ or kind == SEY:
+        return _tail_hi(kind, w, p, 0.0)
+    if w[1] == 0.0:
+        # S constant (DFJ) or decreasing to a limit: double until F <= 0
+        hi = p + 1.0 / w[8]
+        for _ in range(400):
+            if trig(kind, w, hi) <= 0.0:
+                return hi
+            hi = p + 2.0 * (hi - p)
+        return INF
+    # eta decreases from eta_p, so F <= eta_p + theta S: S(hi) <= -eta_p / theta suffices
+    hi = _tail_hi(kind, w, p, eta_p / w[9])
+    for _ in range(200):
+        if trig(kind, w, hi) <= 0.0:
+            break
+        hi = p + 2.0 * (hi - p)
+    return hi
+
+
+# ------------------------------------------------------------------ first violation
+@_jit
+def _root_in(kind, w, use_slack, a, b, t0):
+    xtol = 4.0 * EPS * (abs(t0) + abs(b)) + 1e-300
+    return brent(kind, w, use_slack, a, b, xtol, 4.0 * EPS, 200)
+
+
+@_jit
+def _first_sample_in(t0, a, b, h):
+    """First sample instant in ``[t0 + a, t0 + b]`` (absolute), or ``inf``."""
+    ts = first_sample(t0 + a, h)
+    if ts <= t0 + b:
+        return ts
+    return INF
+
+
+@_jit
+def _increasing_piece(kind, w, a0, b0, t0, h, stack):
+    """First violation of F on ``[a0, b0]`` where eta decreases and S < 0 increases.
+
+    Interval subdivision with the bounds ``eta(b) + theta S(a) <= F <= ...`` on
+    ``[a, b]``; leftmost interval first, so the first violation is found.
+    Returns the absolute time or ``inf``.
+    """
+    theta = w[9]
+    top = 0
+    stack[0] = a0
+    stack[1] = b0
+    top = 1
+    count = 0
+    while top > 0 and count < 20000:
+        count += 1
+        top -= 1
+        a = stack[2 * top]
+        b = stack[2 * top + 1]
+        lower = eta_at(kind, w, b) + theta * slack(kind, w, a)
+        if lower > 0.0:
+            continue
+        if h > 0.0:
+            ta = first_sample(t0 + a, h)
+            if ta > t0 + b:
+                continue
+            tb = first_sample(t0 + b, h)
+            if tb > t0 + b:
+                tb -= h
+            if ta >= tb:  # one sample in [a, b]
+                if trig(kind, w, ta - t0) <= 0.0:
+                    return ta
+                continue
+        else:
+            fa = trig(kind, w, a)
+            if fa <= 0.0:
+                return t0 + a
+            fb = trig(kind, w, b)
+            if b - a <= 8.0 * EPS * (abs(t0) + abs(b)) + 1e-300:
+                if fb <= 0.0:
+                    return t0 + b
+                continue
+            if fb <= 0.0 and eta_at(kind, w, a) + theta * slack(kind, w, a) > 0.0 \
+                    and b - a <= 1e-9 * (abs(t0) + abs(b) + 1.0):
+                return t0 + _root_in(kind, w, False, a, b, t0)
+        if top + 2 > stack.shape[0] // 2:
+            break
+        mid = 0.5 * (a + b)
+        # push right first so the left half is processed first
+        stack[2 * top] = mid
+        stack[2 * top + 1] = b
+        top += 1
+        stack[2 * top] = a
+        stack[2 * top + 1] = mid
+        top += 1
+    return INF
+
+
+@_jit
+def next_event(kind, w, h, stack, pb, pd):
+    """Absolute time of agent's next broadcast (``inf``: none) from segment ``w``.
+
+    ``h > 0`` selects the periodic variant: the first sample instant
+    ``n h >= t0`` inside the violation set ``{F <= 0}``.
+    """
+    t0 = w[2]
+    e0 = w[0]
+    u = w[1]
+    dynamic = kind == DFJ_DYN or kind == SEY_DYN
+    # DFJ static: closed form, |e| >= k |u|  <=>  |s - s_v| >= k
+    if kind == DFJ:
+        if u == 0.0:
+            if e0 != 0.0:
+                return first_sample(t0, h) if h > 0.0 else t0
+            return INF
+        sv = e0 / u
+        k = w[3]
+        sa = sv - k
+        sb = sv + k
+        if h > 0.0:
+            ts = first_sample(t0, h)
+            if sa >= 0.0 and ts - t0 <= sa:
+                return ts
+            return first_sample(t0 + max(sb, 0.0), h)
+        if sa > 0.0:
+            return t0
+        return t0 + max(sb, 0.0)
+    # generic: scan the monotone pieces of S
+    if h <= 0.0 and trig(kind, w, 0.0) < 0.0:
+        return t0
+    npc = pieces(kind, w, pb, pd)
+    for j in range(npc):
+        p = pb[j]
+        q = pb[j + 1]
+        sp_ = slack(kind, w, p)
+        if pd[j] < 0:
+            # S non-increasing on [p, q]
+            if q < INF and slack(kind, w, q) > 0.0:
+                continue
+            if q == INF and w[1] == 0.0 and (kind == SEY or kind == SEY_DYN) \
+                    and w[4] - abs(e0) >= 0.0:
+                continue  # S stays >= c0 - |e0| >= 0
+            if q == INF and w[1] == 0.0 and (kind == DFJ_DYN) and e0 == 0.0:
+                continue
+            # p' = first point of the piece with S <= 0
+            if sp_ <= 0.0:
+                pp = p
+            else:
+                qq = q if q < INF else _tail_hi(kind, w, p, 0.0)
+                if qq == INF:
+                    continue
+                pp = _root_in(kind, w, True, p, qq, t0)
+            if not dynamic:
+                if h > 0.0:
+                    ts = _first_sample_in(t0, pp, q, h)
+                    if ts < INF:
+                        return ts
+                    continue
+                return t0 + pp
+            eta_p = eta_at(kind, w, pp)
+            fp = eta_p + w[9] * slack(kind, w, pp)
+            if fp <= 0.0:
+                r = pp
+            else:
+                if q < INF:
+                    if trig(kind, w, q) > 0.0:
+                        continue
+                    hi = q
+                else:
+                    hi = _fdecr_hi(kind, w, pp, eta_p)
+                    if hi == INF:
+                        continue
+                r = _root_in(kind, w, False, pp, hi, t0)
+            if h > 0.0:
+                ts = _first_sample_in(t0, r, q, h)
+                if ts < INF:
+                    return ts
+                continue
+            return t0 + r
+        else:
+            # S increasing on [p, q]: violation can only be where S < 0, at the left
+            if sp_ >= 0.0:
+                continue
+            if slack(kind, w, q) < 0.0:
+                rs = q
+            else:
+                rs = _root_in(kind, w, True, p, q, t0)
+            if not dynamic:
+                if h > 0.0:
+                    ts = _first_sample_in(t0, p, rs, h)
+                    if ts < INF:
+                        return ts
+                    continue
+                return t0 + p
+            ts = _increasing_piece(kind, w, p, rs, t0, h, stack)
+            if ts < INF:
+                return ts
+    return INF
+
+
+# ------------------------------------------------------------------ heap (time, agent)
+@_jit
+def _less(t1, a1, t2, a2):
+    return t1 < t2 or (t1 == t2 and a1 < a2)
+
+
+@_jit
+def heap_push(ht, ha, hv, n, t, a, v):
+    i = n
+    while i > 0:
+        par = (i - 1) >> 1
+        if _less(t, a, ht[par], ha[par]):
+            ht[i] = ht[par]
+            ha[i] = ha[par]
+            hv[i] = hv[par]
+            i = par
+        else:
+            break
+    ht[i] = t
+    ha[i] = a
+    hv[i] = v
+    return n + 1
+
+
+@_jit
+def heap_pop(ht, ha, hv, n):
+    """Remove the root (caller reads it first); returns the new size."""
+    n -= 1
+    if n == 0:
+        return 0
+    t = ht[n]
+    a = ha[n]
+    v = hv[n]
+    i = 0
+    while True:
+        c = 2 * i + 1
+        if c >= n:
+            break
+        if c + 1 < n and _less(ht[c + 1], ha[c + 1], ht[c], ha[c]):
+            c += 1
+        if _less(ht[c], ha[c], t, a):
+            ht[i] = ht[c]
+            ha[i] = ha[c]
+            hv[i] = hv[c]
+            i = c
+        else:
+            break
+    ht[i] = t
+    ha[i] = a
+    hv[i] = v
+    return n
+
+
+@_jit
+def heap_rebuild(ht, ha, hv, nxt, ver):
+    """Drop stale entries: one entry per agent with a finite next time."""
+    n = 0
+    m = nxt.shape[0]
+    for i in range(m):
+        if nxt[i] < INF:
+            n = heap_push(ht, ha, hv, n, nxt[i], i, ver[i])
+    return n
+
+
+# ------------------------------------------------------------------ the event loop
+@_jit
+def _fill_w(kind, P, i, y, xh, u, tau, eta, w):
+    w[0] = xh[i] - y[i]
+    w[1] = u[i]
+    w[2] = tau[i]
+    w[3] = P[i, 0]
+    w[4] = P[i, 1]
+    w[5] = P[i, 2]
+    w[6] = P[i, 3]
+    w[7] = eta[i]
+    w[8] = P[i, 4]
+    w[9] = P[i, 5]
+
+
+@_jit
+def _advance(kind, P, i, t, y, xh, u, tau, eta, w):
+    """Move agent ``i``'s segment origin to ``t`` (exact piecewise-linear state)."""
+    dt = t - tau[i]
+    if dt != 0.0:
+        if kind == DFJ_DYN or kind == SEY_DYN:
+            _fill_w(kind, P, i, y, xh, u, tau, eta, w)
+            eta[i] = eta_at(kind, w, dt)
+        y[i] = y[i] + u[i] * dt
+        tau[i] = t
+
+
+@_jit
+def _control(i, indptr, indices, data, xh):
+    acc = 0.0
+    xi = xh[i]
+    for p in range(indptr[i], indptr[i + 1]):
+        acc += data[p] * (xh[indices[p]] - xi)
+    return acc
+
+
+@_jit
+def _reschedule(kind, P, h, i, y, xh, u, tau, eta, nxt, ver, ht, ha, hv, n, w, stack, pb, pd):
+    _fill_w(kind, P, i, y, xh, u, tau, eta, w)
+    t = next_event(kind, w, h, stack, pb, pd)
+    ver[i] += 1
+    nxt[i] = t
+    if t < INF:
+        n = heap_push(ht, ha, hv, n, t, i, ver[i])
+    return n
+
+
+@_jit
+def init_schedule(kind, P, h, y, xh, u, tau, eta, nxt, ver, ht, ha, hv,
+                  indptr, indices, data, agg):
+    """Controls, aggregates and the first crossing of every agent at ``t = 0``."""
+    m = y.shape[0]
+    w = np.zeros(10)
+    stack = np.zeros(256)
+    pb = np.zeros(6)
+    pd = np.zeros(6, dtype=np.int64)
+    n = 0
+    q0 = 0.0
+    q1 = 0.0
+    q2 = 0.0
+    for i in range(m):
+        u[i] = _control(i, indptr, indices, data, xh)
+        q0 += y[i] * y[i]
+        q1 += y[i] * u[i]
+        q2 += u[i] * u[i]
+    agg[0] = q0
+    agg[1] = q1
+    agg[2] = q2
+    for i in range(m):
+        n = _reschedule(kind, P, h, i, y, xh, u, tau, eta, nxt, ver, ht, ha, hv, n, w,
+                        stack, pb, pd)
+    return n
+
+
+@_jit
+def _norm_aggregates(y, u, tau, t, agg):
+    """Exact ``sum y(t)^2``, ``sum y(t) u``, ``sum u^2`` (re-sync of the running sums)."""
+    q0 = 0.0
+    q1 = 0.0
+    q2 = 0.0
+    for i in range(y.shape[0]):
+        yi = y[i] + u[i] * (t - tau[i])
+        q0 += yi * yi
+        q1 += yi * u[i]
+        q2 += u[i] * u[i]
+    agg[0] = q0
+    agg[1] = q1
+    agg[2] = q2
+
+
+@_jit
+def _t1_root(q0, q1, q2, tol2, dt):
+    """First ``s in [0, dt]`` with ``q0 + 2 q1 s + q2 s^2 <= tol2``, or -1."""
+    if q0 <= tol2:
+        return 0.0
+    if q2 <= 0.0:
+        return -1.0
+    disc = q1 * q1 - q2 * (q0 - tol2)
+    if disc < 0.0:
+        return -1.0
+    sq = math.sqrt(disc)
+    # smaller root of q2 s^2 + 2 q1 s + (q0 - tol2), stable form
+    if q1 <= 0.0:
+        s = (q0 - tol2) / (-q1 + sq)
+    else:
+        return -1.0  # increasing norm: no entry on this segment
+    if 0.0 <= s <= dt:
+        return s
+    return -1.0
+
+
+@_jit
+def run_chunk(kind, P, h, y, xh, u, tau, eta, nxt, ver, ht, ha, hv, hsize,
+              indptr, indices, data, rptr, rind, diag_deg,
+              log_a, log_t, log_v, nlog, n_stop, t_end, tol2, check_t1,
+              last_t, last_d, zcnt, zeno_patience, zeno_ratio, agg, scal, out_i):
+    """Process broadcasts until a stop; returns a status code.
+
+    ``scal = [t_now, T1, zeno_time, since_resync]``; ``out_i = [hsize, nlog,
+    zeno_agent]``. The heap keeps stale entries (lazy invalidation by version
+    counters) and is rebuilt when it grows past ``4 m + 1024`` entries.
+    """
+    m = y.shape[0]
+    w = np.zeros(10)
+    stack = np.zeros(256)
+    pb = np.zeros(6)
+    pd = np.zeros(6, dtype=np.int64)
+    cap = ht.shape[0]
+    tnow = scal[0]
+    status = RUNNING
+    while True:
+        if nlog >= n_stop:
+            status = ST_CHUNK
+            break
+        # pop the earliest valid crossing
+        found = False
+        t = INF
+        i = -1
+        while hsize > 0:
+            t = ht[0]
+            i = ha[0]
+            v = hv[0]
+            hsize = heap_pop(ht, ha, hv, hsize)
+            if v == ver[i]:
+                found = True
+                break
+        if not found:
+            t = INF
+        # consensus within tol on [tnow, min(t, t_end)]
+        if check_t1:
+            tseg = min(t, t_end)
+            s1 = _t1_root(agg[0], agg[1], agg[2], tol2, tseg - tnow)
+            if s1 >= 0.0:
+                scal[1] = tnow + s1
+                if found:
+                    hsize = heap_push(ht, ha, hv, hsize, t, i, ver[i])
+                status = ST_CONVERGED
+                break
+        if not found:
+            status = ST_QUIET
+            break
+        if t > t_end:
+            hsize = heap_push(ht, ha, hv, hsize, t, i, ver[i])
+            status = ST_T_END
+            break
+        # running norm aggregates to time t
+        dt = t - tnow
+        agg[0] += (2.0 * agg[1] + agg[2] * dt) * dt
+        agg[1] += agg[2] * dt
+        tnow = t
+        # broadcast of agent i at t
+        _advance(kind, P, i, t, y, xh, u, tau, eta, w)
+        xh[i] = y[i]
+        log_a[nlog] = i
+        log_t[nlog] = t
+        log_v[nlog] = y[i]
+        nlog += 1
+        # Zeno: geometric accumulation of one agent's broadcast times
+        if last_t[i] > -INF:
+            d = t - last_t[i]
+            if d <= zeno_ratio * last_d[i] or (d == 0.0 and last_d[i] == 0.0):
+                zcnt[i] += 1
+            else:
+                zcnt[i] = 0
+            ld = last_d[i]
+            last_d[i] = d
+            if zcnt[i] >= zeno_patience:
+                r = d / ld if ld > 0.0 else 0.0
+                scal[2] = t + d * r / (1.0 - r) if r < 1.0 else t
+                out_i[2] = i
+                last_t[i] = t
+                status = ST_ZENO
+                break
+        last_t[i] = t
+        # new controls of i and of every agent that listens to i
+        uo = u[i]
+        un = _control(i, indptr, indices, data, xh)
+        u[i] = un
+        agg[1] += y[i] * (un - uo)
+        agg[2] += un * un - uo * uo
+        for p in range(rptr[i], rptr[i + 1]):
+            r_ = rind[p]
+            if r_ == i:
+                continue
+            _advance(kind, P, r_, t, y, xh, u, tau, eta, w)
+            uo = u[r_]
+            un = _control(r_, indptr, indices, data, xh)
+            u[r_] = un
+            agg[1] += y[r_] * (un - uo)
+            agg[2] += un * un - uo * uo
+        # heap room: rebuild if the stale entries pile up
+        if hsize + (rptr[i + 1] - rptr[i]) + 2 >= cap:
+            hsize = heap_rebuild(ht, ha, hv, nxt, ver)
+        hsize = _reschedule(kind, P, h, i, y, xh, u, tau, eta, nxt, ver, ht, ha, hv, hsize, w,
+                            stack, pb, pd)
+        for p in range(rptr[i], rptr[i + 1]):
+            r_ = rind[p]
+            if r_ == i:
+                continue
+            hsize = _reschedule(kind, P, h, r_, y, xh, u, tau, eta, nxt, ver, ht, ha, hv, hsize,
+                                w, stack, pb, pd)
+        scal[3] += 1.0
+        if scal[3] >= m:
+            _norm_aggregates(y, u, tau, tnow, agg)
+            scal[3] = 0.0
+    scal[0] = tnow
+    out_i[0] = hsize
+    out_i[1] = nlog
+    return status

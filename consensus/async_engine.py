@@ -1,0 +1,395 @@
+"""Asynchronous exact engine for per-agent (distributed) triggering.
+
+A discrete-event simulation with no time grid. Each agent's next broadcast
+is the first root of its triggering function on its current segment
+(:func:`consensus._async_kernels.next_event`); a binary heap of ``(time,
+agent)`` holds these crossings with lazy invalidation (a version counter per
+agent; stale entries are skipped when popped and the heap is rebuilt when
+they pile up). After agent ``j`` broadcasts, only ``j`` and the agents that
+listen to ``j`` (rows ``i`` with ``a_ij > 0``) get new controls and crossings:
+``O(sum of their degrees + deg(j) log m)`` per broadcast.
+
+States are kept in deviation coordinates ``y = x - c`` with the fixed
+reference ``c = xi^T x(0)`` (the mean on undirected graphs). Since
+``xi^T L = 0``, ``xi^T x(t)`` is invariant under ``u = L xh`` whatever the
+broadcast times, so ``c`` is also the value consensus must reach; the
+result reports the drift actually measured.
+
+The log (agent, time, broadcast value) defines the whole trajectory
+exactly: :meth:`DistributedResult.state_at` replays it.
+
+>>> from consensus.presets import random_symmetric as sym
+>>> res = simulate_distributed(sym(6, seed=2), "seyboth", seed=0, c1=0.5, t_end=200)
+>>> res.status, abs(res.drift) < 1e-12
+('converged', True)
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ParameterError
+from .rules.distributed import DistributedRule, adjacency_csr, make_distributed_rule
+
+__all__ = ["simulate_distributed", "DistributedResult", "kernels", "numba_available",
+           "prepare_arrays"]
+
+_KERNELS: dict = {}
+
+STATUS = {1: "t_end", 2: "max_events", 3: "converged", 4: "zeno", 6: "quiet"}
+
+
+def numba_available() -> bool:
+    if os.environ.get("ETC_NO_NUMBA"):
+        return False
+    return importlib.util.find_spec("numba") is not None
+
+
+def kernels(backend: str = "auto"):
+    """The kernel module: ``"numba"`` (compiled), ``"python"`` (same source, plain)."""
+    if backend == "auto":
+        backend = "numba" if numba_available() else "python"
+    if backend not in ("numba", "python"):
+        raise ParameterError(f"backend: 'auto', 'numba' or 'python', got {backend!r}")
+    if backend == "numba" and not numba_available():
+        raise ParameterError("backend: numba is not installed (pip install numba)")
+    if backend not in _KERNELS:
+        path = Path(__file__).with_name("_async_kernels.py")
+        name = f"consensus._async_kernels_{backend}"
+        spec = importlib.util.spec_from_file_location(name, path)
+        mod = importlib.util.module_from_spec(spec)
+        mod.USE_NUMBA = backend == "numba"
+        sys.modules[name] = mod  # numba's cache pickles the module name
+        spec.loader.exec_module(mod)
+        _KERNELS[backend] = mod
+    return _KERNELS[backend]
+
+
+@dataclass(frozen=True, eq=False)
+class DistributedResult:
+    """One exact asynchronous run of a per-agent rule.
+
+    Attributes
+    ----------
+    broadcast_agents, broadcast_times, broadcast_values : ndarray
+        The exact event log in time order: agent (0-based), time, and the
+        broadcast value ``x_i(t)`` (absolute coordinates).
+    reference : float
+        ``c = xi^T x(0)`` (the mean on undirected graphs), the fixed reference
+        of the deviation coordinates.
+    consensus_value : float
+        The value actually reached: ``xi^T x(t_final)``; :attr:`drift` is its
+        distance from ``xi^T x(0)``.
+    T1 : float
+        First ``t`` with ``||x(t) - c 1|| <= tol`` (exact root; NaN if not reached).
+    status : str
+        ``converged``, ``t_end``, ``max_events``, ``budget`` (wall time), ``zeno``
+        or ``quiet`` (no agent will broadcast again).
+    """
+
+    graph: object
+    rule: DistributedRule
+    params: dict
+    x0: np.ndarray
+    reference: float
+    xi: np.ndarray
+    broadcast_agents: np.ndarray
+    broadcast_times: np.ndarray
+    broadcast_values: np.ndarray
+    x_final: np.ndarray
+    t_final: float
+    status: str
+    message: str
+    T1: float
+    tol: float
+    wall_time: float
+    backend: str
+    zeno_agent: int | None = None
+    zeno_time: float = float("nan")
+    extras: dict = field(default_factory=dict)
+
+    @property
+    def n_agents(self) -> int:
+        return len(self.x0)
+
+    @property
+    def n_broadcasts(self) -> int:
+        return len(self.broadcast_times)
+
+    @property
+    def per_agent_events(self) -> np.ndarray:
+        return np.bincount(self.broadcast_agents, minlength=self.n_agents)
+
+    @property
+    def event_times(self) -> np.ndarray:
+        """The distinct broadcast instants, in order."""
+        return np.unique(self.broadcast_times)
+
+    @property
+    def min_inter_event(self) -> np.ndarray:
+        """Per agent, the smallest time between two of its broadcasts (inf: < 2)."""
+        out = np.full(self.n_agents, np.inf)
+        if self.n_broadcasts < 2:
+            return out
+        order = np.lexsort((self.broadcast_times, self.broadcast_agents))
+        a = self.broadcast_agents[order]
+        t = self.broadcast_times[order]
+        same = a[1:] == a[:-1]
+        gaps = np.diff(t)[same]
+        np.minimum.at(out, a[1:][same], gaps)
+        return out
+
+    @property
+    def consensus_value(self) -> float:
+        return float(self.xi @ self.x_final)
+
+    @property
+    def drift(self) -> float:
+        """Reached value minus ``xi^T x(0)`` (exact up to round-off)."""
+        return float(self.xi @ (self.x_final - self.reference))
+
+    @property
+    def disagreement(self) -> float:
+        """``max_i |x_i(t_final) - xi^T x(t_final)|``."""
+        return float(np.max(np.abs(self.x_final - self.consensus_value)))
+
+    def broadcasts_until(self, t: float) -> int:
+        return int(np.searchsorted(self.broadcast_times, t, side="right"))
+
+    def state_at(self, t: float) -> np.ndarray:
+        """Exact ``x(t)`` for ``0 <= t <= t_final``, replayed from the log."""
+        if not (0.0 <= t <= self.t_final):
+            raise ParameterError(f"t: must lie in [0, {self.t_final:g}], got {t!r}")
+        A = adjacency_csr(self.graph)
+        x = self.x0 - self.reference
+        xh = x.copy()
+        t_prev = 0.0
+        n = self.broadcasts_until(t)
+        u = A @ xh - np.asarray(A.sum(axis=1)).ravel() * xh
+        deg = np.asarray(A.sum(axis=1)).ravel()
+        AT = A.T.tocsr()
+        for k in range(n):
+            tk = self.broadcast_times[k]
+            x = x + u * (tk - t_prev)
+            t_prev = tk
+            i = self.broadcast_agents[k]
+            x[i] = self.broadcast_values[k] - self.reference
+            xh[i] = x[i]
+            rows = np.append(AT.indices[AT.indptr[i]:AT.indptr[i + 1]], i)
+            u[rows] = A[rows] @ xh - deg[rows] * xh[rows]
+        return x + u * (t - t_prev) + self.reference
+
+    def to_dict(self, summary: bool = False) -> dict:
+        """The ``simulate --json`` contract (``summary`` leaves out the lists)."""
+        def f(v):
+            v = float(v)
+            return v if np.isfinite(v) else None
+
+        mie = self.min_inter_event
+        out = {
+            "rule": self.rule.id, "source": self.rule.source, "mode": "distributed",
+            "parameters": _plain(self.params),
+            "graph": getattr(self.graph, "name", "") or None, "n_agents": self.n_agents,
+            "status": self.status, "message": self.message, "tol": self.tol, "T1": f(self.T1),
+            "consensus_value": self.consensus_value, "reference": self.reference,
+            "drift": self.drift, "n_broadcasts": self.n_broadcasts,
+            "n_events": int(len(self.event_times)), "t_final": self.t_final,
+            "min_inter_event": f(mie.min()) if len(mie) else None,
+            "zeno_agent": self.zeno_agent, "zeno_time": f(self.zeno_time),
+            "backend": self.backend, "wall_time": self.wall_time,
+        }
+        if not summary:
+            out["x0"] = [float(v) for v in self.x0]
+            out["x_final"] = [float(v) for v in self.x_final]
+            out["per_agent_events"] = self.per_agent_events.tolist()
+            out["per_agent_min_inter_event"] = [f(v) for v in mie]
+            out["event_times"] = self.event_times.tolist()
+            out["broadcasts"] = [[int(a), float(t)] for a, t in
+                                 zip(self.broadcast_agents, self.broadcast_times)]
+        return out
+
+    def __repr__(self) -> str:
+        return (f"<DistributedResult {self.rule.id}: {self.status}, "
+                f"{self.n_broadcasts} broadcasts, T1={self.T1:.4g}>")
+
+
+def _plain(d):
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, np.ndarray):
+            if v.size and np.all(v == v.flat[0]):
+                v = float(v.flat[0])
+            elif v.size <= 64:
+                v = [float(x) for x in v]
+            else:
+                v = {"min": float(v.min()), "max": float(v.max())}
+        elif isinstance(v, (np.floating, np.integer)):
+            v = v.item()
+        out[k] = v
+    return out
+
+
+def prepare_arrays(A, x0, reference, P, eta0):
+    """The engine's state arrays (CSR of ``A`` and of its transpose, agent state)."""
+    m = A.shape[0]
+    AT = A.T.tocsr()
+    st = {
+        "indptr": A.indptr.astype(np.int64), "indices": A.indices.astype(np.int64),
+        "data": A.data.astype(float),
+        "rptr": AT.indptr.astype(np.int64), "rind": AT.indices.astype(np.int64),
+        "deg": np.asarray(A.sum(axis=1)).ravel(),
+        "y": np.asarray(x0, float) - reference, "u": np.zeros(m), "tau": np.zeros(m),
+        "eta": np.asarray(eta0, float).copy(), "nxt": np.full(m, np.inf),
+        "ver": np.zeros(m, dtype=np.int64), "P": P,
+    }
+    st["xh"] = st["y"].copy()
+    cap = 4 * m + 1024
+    st["ht"] = np.empty(cap)
+    st["ha"] = np.empty(cap, dtype=np.int64)
+    st["hv"] = np.empty(cap, dtype=np.int64)
+    st["last_t"] = np.full(m, -np.inf)
+    st["last_d"] = np.full(m, np.inf)
+    st["zcnt"] = np.zeros(m, dtype=np.int64)
+    st["agg"] = np.zeros(3)
+    return st
+
+
+def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0,
+                         tol: float = 1e-4, max_events: int = 100_000,
+                         max_wall_time: float | None = None, zeno_patience: int = 40,
+                         zeno_ratio: float = 0.9, backend: str = "auto", check: bool = True,
+                         check_t1: bool = True, **params) -> DistributedResult:
+    """Simulate a per-agent rule exactly and asynchronously.
+
+    Parameters
+    ----------
+    graph : Graph
+    rule : DistributedRule or str
+        A rule, or an id of :data:`~consensus.rules.distributed.DIST_RULES`
+        (then ``params`` build it: ``sigma``, ``a``, ``c0``, ``c1``, ``alpha``,
+        ``beta``, ``theta``, ``eta0``, ``period``).
+    x0 : array_like, optional
+        Initial state; ``U[-5, 5]^m`` drawn with ``seed`` when omitted.
+    t_end, tol, max_events, max_wall_time
+        Stops: end time, consensus tolerance of ``T1`` (``||x - c 1|| <= tol``; the
+        run stops there with status ``converged``), broadcasts, wall seconds.
+    zeno_patience, zeno_ratio
+        Zeno is declared when one agent's inter-broadcast times shrink by a
+        factor ``<= zeno_ratio`` ``zeno_patience`` times in a row; the
+        accumulation point is estimated from the last ratio (geometric tail).
+    backend : {"auto", "numba", "python"}
+        The compiled kernel or its plain-Python twin (same source, same events).
+    check : bool
+        Check the graph class (connectivity, symmetry) and parameter ranges.
+    check_t1 : bool
+        Track ``||x(t) - c 1||`` exactly (three running sums, O(1) per change).
+    """
+    from .simulate import check_x0, random_x0
+
+    if isinstance(rule, str):
+        rule = make_distributed_rule(rule, **params)
+    elif params:
+        raise ParameterError(f"{sorted(params)[0]}: give parameters either in the rule or here")
+    m = graph.n_agents
+    x0 = random_x0(m, seed) if x0 is None else check_x0(x0, m)
+    for name, v in (("t_end", t_end), ("tol", tol)):
+        if not (float(v) > 0):
+            raise ParameterError(f"{name}: must be positive, got {v!r}")
+    if int(max_events) < 1:
+        raise ParameterError(f"max_events: must be >= 1, got {max_events!r}")
+    A = adjacency_csr(graph)
+    resolved = rule.resolve(graph, A, check=check)
+    P = rule.kernel_params(resolved, m)
+    xi = _xi(graph, A, m)
+    reference = float(xi @ x0)
+    K = kernels(backend)
+    be = "numba" if getattr(K, "USE_NUMBA", False) else "python"
+    st = prepare_arrays(A, x0, reference, P, rule.eta_initial(resolved, m) if rule.dynamic else np.zeros(m))
+    h = float(rule.period or 0.0)
+    kind = int(rule.kernel)
+    t0 = time.perf_counter()
+    hsize = K.init_schedule(kind, P, h, st["y"], st["xh"], st["u"], st["tau"], st["eta"],
+                            st["nxt"], st["ver"], st["ht"], st["ha"], st["hv"],
+                            st["indptr"], st["indices"], st["data"], st["agg"])
+    max_events = int(max_events)
+    cap = min(max_events, 1 << 16)
+    log_a = np.empty(cap, dtype=np.int64)
+    log_t = np.empty(cap)
+    log_v = np.empty(cap)
+    scal = np.array([0.0, np.nan, np.nan, 0.0])
+    out_i = np.zeros(3, dtype=np.int64)
+    nlog = 0
+    chunk = max(1000, min(1_000_000, 20 * m)) if be == "numba" else 2000
+    status = None
+    while True:
+        if nlog >= cap and cap < max_events:
+            cap = min(max_events, cap * 2)
+            log_a, log_t, log_v = (np.resize(log_a, cap), np.resize(log_t, cap),
+                                   np.resize(log_v, cap))
+        n_stop = min(cap, max_events, nlog + chunk)
+        code = K.run_chunk(kind, P, h, st["y"], st["xh"], st["u"], st["tau"], st["eta"],
+                           st["nxt"], st["ver"], st["ht"], st["ha"], st["hv"], hsize,
+                           st["indptr"], st["indices"], st["data"], st["rptr"], st["rind"],
+                           st["deg"], log_a, log_t, log_v, nlog, n_stop, float(t_end),
+                           float(tol) ** 2, bool(check_t1), st["last_t"], st["last_d"],
+                           st["zcnt"], int(zeno_patience), float(zeno_ratio), st["agg"],
+                           scal, out_i)
+        hsize, nlog = int(out_i[0]), int(out_i[1])
+        if code == 5:  # chunk done
+            if nlog >= max_events:
+                status = "max_events"
+                break
+            if max_wall_time is not None and time.perf_counter() - t0 > max_wall_time:
+                status = "budget"
+                break
+            continue
+        status = STATUS[int(code)]
+        break
+    wall = time.perf_counter() - t0
+    tnow = float(scal[0])
+    T1 = float(scal[1])
+    if status == "converged":
+        t_fin = T1
+    elif status in ("t_end", "quiet"):
+        t_fin = float(t_end)
+    else:
+        t_fin = tnow
+    y_fin = st["y"] + st["u"] * (t_fin - st["tau"])
+    zeno_agent = int(out_i[2]) if status == "zeno" else None
+    msg = _message(status, T1, tol, t_fin, nlog, zeno_agent, float(scal[2]))
+    return DistributedResult(
+        graph=graph, rule=rule, params=resolved, x0=x0, reference=reference, xi=xi,
+        broadcast_agents=log_a[:nlog].copy(), broadcast_times=log_t[:nlog].copy(),
+        broadcast_values=log_v[:nlog] + reference, x_final=y_fin + reference, t_final=t_fin,
+        status=status, message=msg, T1=T1, tol=float(tol), wall_time=wall, backend=be,
+        zeno_agent=zeno_agent, zeno_time=float(scal[2]) if status == "zeno" else float("nan"))
+
+
+def _xi(graph, A, m):
+    """Left null vector of ``L`` (sum 1): the mean for symmetric graphs."""
+    d = A - A.T
+    if d.nnz == 0 or float(abs(d).max()) == 0.0:
+        return np.full(m, 1.0 / m)
+    return np.asarray(graph.diagnostics.xi, dtype=float)
+
+
+def _message(status, T1, tol, t_fin, n, agent, tz):
+    if status == "converged":
+        return f"||x - c 1|| <= {tol:g} at T1 = {T1:.6g} after {n} broadcasts"
+    if status == "zeno":
+        return (f"Zeno: broadcast times of agent {agent} accumulate (estimated "
+                f"accumulation point t* = {tz:.12g}) after {n} broadcasts")
+    if status == "t_end":
+        return f"reached t_end = {t_fin:g} after {n} broadcasts"
+    if status == "quiet":
+        return f"no agent broadcasts again after {n} broadcasts (state frozen or settled)"
+    if status == "budget":
+        return f"wall-time budget exhausted at t = {t_fin:g} after {n} broadcasts"
+    return f"stopped after max_events = {n} broadcasts at t = {t_fin:g}"
