@@ -170,10 +170,24 @@ class DistributedRule:
 
 
 def _lambda2(graph, A):
+    """Smallest non-zero real part of the eigenvalues of ``-L`` (the algebraic
+    connectivity on undirected graphs); ``None`` above :data:`SPECTRUM_LIMIT` agents.
+
+    Not the paper's ``lambda_2`` of ``-R = -(Xi L + L^T Xi)/2`` (that one carries
+    the ``xi`` weights, ``1/m`` on undirected graphs): Seyboth et al. state their
+    bound ``alpha < lambda_2`` for the Laplacian itself.
+    """
     m = A.shape[0]
-    if m > SPECTRUM_LIMIT:
+    if m > SPECTRUM_LIMIT or m < 2:
         return None
-    return float(graph.diagnostics.lambda2)
+    Ad = A.toarray()
+    L = np.diag(Ad.sum(axis=1)) - Ad   # the usual sign: eigenvalues with Re >= 0
+    if _is_symmetric(A):
+        ev = np.linalg.eigvalsh(L)
+    else:
+        ev = np.linalg.eigvals(L).real
+    ev = np.sort(ev)
+    return float(ev[1])
 
 
 @dataclass(frozen=True)
@@ -250,7 +264,7 @@ class Seyboth(DistributedRule):
     consensus (a neighbourhood of the agreement value); ``c0 = 0``: exact,
     exponential consensus. Undirected graphs and digraphs with a spanning tree.
     Defaults: ``c0 = 0``, ``c1 = 1``, ``alpha = lambda_2 / 2`` (``lambda_2`` of the
-    graph diagnostics; above 5000 agents give ``alpha`` yourself, it is not checked).
+    Laplacian, :func:`_lambda2`; above 5000 agents give ``alpha`` yourself, it is not checked).
     """
 
     c0: float = 0.0
