@@ -118,6 +118,9 @@ def _build_parser():
                    help="run the multiprecision oracle: the same rule and event loop in mpmath "
                         "at D decimal digits (graphs of up to ~50 agents; slow)")
     q.add_argument("--csv", default=None, metavar="FILE", help="write event times and states")
+    from .distributed_cli import add_arguments as _add_distributed_arguments
+
+    _add_distributed_arguments(q)
 
     q = sub.add_parser("reproduce", help="reproduce Table N of Section 5")
     q.add_argument("--table", required=True, help="1, 2, 3, 4 or 5")
@@ -161,7 +164,7 @@ def _fix_negative_values(argv):
     out, i = [], 0
     while i < len(argv):
         tok = argv[i]
-        if tok in ("--x0", "--a", "--gamma") and i + 1 < len(argv) and argv[i + 1].startswith("-") \
+        if tok in ("--x0", "--a", "--gamma", "--c0", "--c1", "--alpha") and i + 1 < len(argv) and argv[i + 1].startswith("-") \
                 and _is_float(argv[i + 1].split(",")[0]):
             out.append(f"{tok}={argv[i + 1]}")
             i += 2
@@ -231,6 +234,10 @@ def _scenario_from_args(args):
 
 
 def _cmd_simulate(args):
+    from .distributed_cli import is_distributed, run_simulate
+
+    if args.rule is not None and is_distributed(args.rule):
+        return run_simulate(args)
     from .simulate import simulate
 
     sc = _scenario_from_args(args)

@@ -1,0 +1,76 @@
+"""``simulate --rule dfj-dist|seyboth|dfj-dyn|seyboth-dyn``: the issue-13 JSON contract."""
+
+import json
+
+import numpy as np
+import pytest
+
+from consensus.cli import main
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("rule,extra", [
+    ("dfj-dist", []), ("seyboth", []), ("dfj-dyn", ["--beta", "0.5", "--theta", "2"]),
+    ("seyboth-dyn", []), ("seyboth", ["--c0", "0.01", "--c1", "0.5", "--period", "0.05"]),
+    ("dfj-dist", ["--sigma", "0.9", "--a", "0.05", "--period", "0.02"]),
+])
+def test_simulate_json_has_the_contract_keys(capsys, rule, extra):
+    code, out, err = _run(capsys, "simulate", "--graph", "sym:8:3", "--rule", rule,
+                          "--seed", "4", "--json", *extra)
+    assert code == 0, err
+    d = json.loads(out)
+    for key in ("status", "T1", "consensus_value", "event_times", "broadcasts",
+                "n_broadcasts", "per_agent_events", "parameters"):
+        assert key in d, key
+    assert d["n_broadcasts"] == len(d["broadcasts"]) == sum(d["per_agent_events"])
+    times = [t for _, t in d["broadcasts"]]
+    assert times == sorted(times)
+    assert all(0 <= a < 8 for a, _ in d["broadcasts"])
+    assert d["event_times"] == sorted(set(times))
+    assert len(d["per_agent_events"]) == 8
+    if rule.startswith("dfj"):
+        assert 0 < d["parameters"]["a"] < d["parameters"]["a_max"]
+        assert d["parameters"]["sigma"] == (0.9 if "--sigma" in extra else 0.5)
+    else:
+        assert 0 < d["parameters"]["alpha"] < d["parameters"]["lambda2"]
+
+
+def test_summary_leaves_the_lists_out(capsys):
+    code, out, _ = _run(capsys, "simulate", "--graph", "example1", "--rule", "seyboth",
+                        "--json", "--summary")
+    d = json.loads(out)
+    assert code == 0 and "broadcasts" not in d and "event_times" not in d
+    assert d["n_broadcasts"] > 0 and "status" in d
+
+
+def test_x0_and_text_output(capsys):
+    code, out, _ = _run(capsys, "simulate", "--graph", "path:4", "--rule", "seyboth",
+                        "--x0", "-1,2,0.5,3")
+    assert code == 0 and "broadcasts" in out and "drift" in out
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["--graph", "example1", "--rule", "dfj-dist"], "undirected"),
+    (["--graph", "sym:6:1", "--rule", "seyboth", "--sigma", "0.3"], "--sigma"),
+    (["--graph", "sym:6:1", "--rule", "dfj-dist", "--sigma", "2"], "--sigma"),
+    (["--graph", "sym:6:1", "--rule", "dfj-dist", "--a", "100"], "--a"),
+    (["--graph", "sym:6:1", "--rule", "seyboth", "--alpha", "1000"], "--alpha"),
+    (["--graph", "sym:6:1", "--rule", "seyboth", "--period", "-1"], "--period"),
+    (["--graph", "sym:6:1", "--rule", "seyboth", "--c1", "x"], "--c1"),
+    (["--graph", "sym:6:1", "--rule", "seyboth", "--gamma", "0.5"], "--gamma"),
+])
+def test_errors_are_one_line_exit_2(capsys, argv, needle):
+    code, out, err = _run(capsys, "simulate", *argv)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and needle in err
+
+
+def test_centralised_rules_still_work(capsys):
+    code, out, _ = _run(capsys, "simulate", "--graph", "example1", "--rule", "thm5", "--json")
+    assert code == 0 and json.loads(out)["rule"] == "thm5"
+    assert np.isfinite(json.loads(out)["T1"])
