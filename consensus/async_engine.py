@@ -374,6 +374,8 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
 
 def _xi(graph, A, m):
     """Left null vector of ``L`` (sum 1): the mean for symmetric graphs."""
+    if getattr(graph, "symmetric", None) is True:
+        return np.full(m, 1.0 / m)
     d = A - A.T
     if d.nnz == 0 or float(abs(d).max()) == 0.0:
         return np.full(m, 1.0 / m)

@@ -30,7 +30,7 @@ import scipy.sparse as sp
 
 from ..errors import ParameterError, RuleNotApplicableError, UnknownRuleError
 
-__all__ = ["DistributedRule", "DFJDistributed", "Seyboth", "DFJDynamic", "SeybothDynamic",
+__all__ = ["SparseNetwork", "DistributedRule", "DFJDistributed", "Seyboth", "DFJDynamic", "SeybothDynamic",
            "DIST_RULES", "make_distributed_rule", "is_distributed", "adjacency_csr"]
 
 #: Above this many agents, spectra (lambda_2) are not computed for defaults/checks.
@@ -40,8 +40,52 @@ SPECTRUM_LIMIT = 5000
 _DFJ, _SEY, _DFJ_DYN, _SEY_DYN = 0, 1, 2, 3
 
 
+class SparseNetwork:
+    """A bare network for the asynchronous engine, beyond :class:`~consensus.graph.Graph`'s cap.
+
+    Holds only the CSR adjacency ``A`` (``a_ij >= 0``: ``i`` listens to ``j``).
+    ``symmetric`` declares an undirected network (then ``xi`` is the mean and no
+    check is made; pass ``None`` to test it).
+
+    >>> import scipy.sparse as sp
+    >>> net = SparseNetwork(sp.csr_matrix([[0, 1.0], [1.0, 0]]))
+    >>> net.n_agents, net.symmetric
+    (2, True)
+    """
+
+    def __init__(self, adjacency, name: str = "", symmetric: bool | None = None):
+        A = sp.csr_matrix(adjacency, dtype=float)
+        if A.shape[0] != A.shape[1]:
+            raise ParameterError(f"adjacency: must be square, got shape {A.shape}")
+        if A.nnz and A.data.min() < 0:
+            raise ParameterError("adjacency: weights must be >= 0")
+        A.setdiag(0.0)
+        A.eliminate_zeros()
+        A.sort_indices()
+        self.adjacency = A
+        self.name = name
+        self.symmetric = _is_symmetric(A) if symmetric is None else bool(symmetric)
+
+    @property
+    def n_agents(self) -> int:
+        return self.adjacency.shape[0]
+
+    @property
+    def laplacian(self):
+        deg = np.asarray(self.adjacency.sum(axis=1)).ravel()
+        return (self.adjacency - sp.diags(deg)).tocsr()
+
+    @property
+    def diagnostics(self):
+        from ..graph import Graph
+
+        return Graph(self.laplacian).diagnostics
+
+
 def adjacency_csr(graph) -> sp.csr_matrix:
     """``A`` (``a_ij > 0``: ``i`` listens to ``j``) as CSR, diagonal dropped."""
+    if isinstance(graph, SparseNetwork):
+        return graph.adjacency
     lap = graph.laplacian
     A = sp.csr_matrix(lap, dtype=float, copy=True)
     A.setdiag(0.0)
