@@ -61,6 +61,7 @@ def run_scale(m: int, n: int, rid: str, seed: int = 0) -> dict:
 
     # compile (or load the cache) on a small graph first: not part of the timing
     simulate_distributed(sparse_graph(100), _rule(rid), seed=1, max_events=100, check=False)
+    load0 = os.getloadavg()[0]
     t0 = time.perf_counter()
     g = sparse_graph(m, seed)
     t_graph = time.perf_counter() - t0
@@ -71,7 +72,8 @@ def run_scale(m: int, n: int, rid: str, seed: int = 0) -> dict:
     mean_deg = float(np.diff(g.adjacency.indptr).mean())
     t_floor = floor_time(g, res.broadcast_agents)
     return {"m": m, "rule": rid, "broadcasts": res.n_broadcasts, "status": res.status,
-            "sim_s": res.wall_time, "graph_s": t_graph, "t_reached": res.t_final,
+            "sim_s": res.wall_time, "cpu_s": res.extras["cpu_time"], "graph_s": t_graph,
+            "load_before": load0, "load_after": os.getloadavg()[0], "t_reached": res.t_final,
             "per_broadcast_us": 1e6 * res.wall_time / max(res.n_broadcasts, 1),
             "floor_s": t_floor, "ratio": res.wall_time / t_floor, "peak_rss_mb": peak,
             "mean_degree": mean_deg, "backend": res.backend,
@@ -84,26 +86,25 @@ def _floor_kernel():
     from consensus.async_engine import kernels
 
     K = kernels("numba")
-    push, pop = K.heap_push, K.heap_pop
+    hset = K.heap_set
 
     @numba.njit(cache=False)
     def floor(indptr, indices, agents, m):
         val = np.zeros(m)
-        ht = np.empty(m + 16)
-        ha = np.empty(m + 16, dtype=np.int64)
-        hv = np.empty(m + 16, dtype=np.int64)
+        H = np.empty((m, 2))
+        pos = np.full(m, -1, dtype=np.int64)
         n = 0
         for i in range(m):
-            n = push(ht, ha, hv, n, 1.0 + (i * 0.618033988749895) % 1.0, i, 0)
+            n = hset(H, pos, n, i, 1.0 + (i * 0.618033988749895) % 1.0)
         acc = 0.0
         for k in range(agents.shape[0]):
             j = agents[k]
-            t = ht[0]
-            n = pop(ht, ha, hv, n)
+            t = H[0, 0]
             for p in range(indptr[j], indptr[j + 1]):
                 r = indices[p]
                 val[r] = val[r] * 0.5 + t
-            n = push(ht, ha, hv, n, t + 1.0 + val[j] * 1e-9, j, k)
+            # one heap operation: agent j's key moves from the root to a later time
+            n = hset(H, pos, n, int(H[0, 1]), t + 1.0 + val[j] * 1e-9)
             acc += val[j]
         return acc
 
@@ -212,13 +213,15 @@ def section(data: dict, quick: bool) -> str:
              "neighbours' entries (a multiply-add each) plus one heap pop and push; *ratio* = "
              "ours / floor.\n")
     rows = ["| agents | rule | broadcasts | status | sim [s] | per broadcast [us] | floor [s] | "
-            "ratio | peak RSS [MB] | graph build [s] | simulated t | min inter-event |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+            "ratio | peak RSS [MB] | graph build [s] | simulated t | min inter-event | CPU [s] | "
+            "load avg before/after |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in data["scale"]:
         rows.append(f"| {r['m']:,} | {r['rule']} | {r['broadcasts']:,} | {r['status']} | "
                     f"{_f(r['sim_s'])} | {_f(r['per_broadcast_us'])} | {_f(r['floor_s'])} | "
                     f"{_f(r['ratio'])} | {r['peak_rss_mb']:.0f} | {_f(r['graph_s'])} | "
-                    f"{_f(r['t_reached'])} | {_f(r['min_inter_event'])} |")
+                    f"{_f(r['t_reached'])} | {_f(r['min_inter_event'])} | {_f(r['cpu_s'])} | "
+                    f"{r['load_before']:.1f} / {r['load_after']:.1f} |")
     L.append("\n".join(rows))
     L.append("")
     L.append("Euler peer (`benchmarks/distributed_peer.py`, h = 1e-3, every agent's condition "

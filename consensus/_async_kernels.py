@@ -493,95 +493,132 @@ def next_event(kind, w, h, stack, pb, pd):
     return INF
 
 
+# ------------------------------------------------------------------ packed agent state
+# One row of S (64 bytes, one cache line) per agent:
+CY = 0      # deviation state y_i at tau_i
+CU = 1      # control u_i
+CTAU = 2    # last change time tau_i
+CETA = 3    # eta_i at tau_i (dynamic rules)
+CNXT = 4    # next crossing time (inf: none)
+CVER = 5    # version counter (lazy invalidation of heap entries)
+CK = 6      # k_i (dfj rules)
+NCOL = 8
+
 # ------------------------------------------------------------------ heap (time, agent)
+# An indexed 4-ary min-heap of rows (t, agent) in one (m, 2) float array, with
+# pos[agent] = row (-1: not queued). A rescheduled agent's entry is moved in
+# place (sift up or down), so the heap never holds stale entries; ties in t
+# are broken by the agent index, which makes the event order a total order.
+HD = 4
+
+
 @_jit
 def _less(t1, a1, t2, a2):
     return t1 < t2 or (t1 == t2 and a1 < a2)
 
 
 @_jit
-def heap_push(ht, ha, hv, n, t, a, v):
-    i = n
+def _sift_up(H, pos, i):
+    t = H[i, 0]
+    a = H[i, 1]
     while i > 0:
-        par = (i - 1) >> 1
-        if _less(t, a, ht[par], ha[par]):
-            ht[i] = ht[par]
-            ha[i] = ha[par]
-            hv[i] = hv[par]
+        par = (i - 1) // HD
+        if _less(t, a, H[par, 0], H[par, 1]):
+            H[i, 0] = H[par, 0]
+            H[i, 1] = H[par, 1]
+            pos[int(H[i, 1])] = i
             i = par
         else:
             break
-    ht[i] = t
-    ha[i] = a
-    hv[i] = v
-    return n + 1
+    H[i, 0] = t
+    H[i, 1] = a
+    pos[int(a)] = i
 
 
 @_jit
-def heap_pop(ht, ha, hv, n):
-    """Remove the root (caller reads it first); returns the new size."""
-    n -= 1
-    if n == 0:
-        return 0
-    t = ht[n]
-    a = ha[n]
-    v = hv[n]
-    i = 0
+def _sift_down(H, pos, i, n):
+    t = H[i, 0]
+    a = H[i, 1]
     while True:
-        c = 2 * i + 1
+        c = HD * i + 1
         if c >= n:
             break
-        if c + 1 < n and _less(ht[c + 1], ha[c + 1], ht[c], ha[c]):
-            c += 1
-        if _less(ht[c], ha[c], t, a):
-            ht[i] = ht[c]
-            ha[i] = ha[c]
-            hv[i] = hv[c]
-            i = c
+        best = c
+        end = min(c + HD, n)
+        for j in range(c + 1, end):
+            if _less(H[j, 0], H[j, 1], H[best, 0], H[best, 1]):
+                best = j
+        if _less(H[best, 0], H[best, 1], t, a):
+            H[i, 0] = H[best, 0]
+            H[i, 1] = H[best, 1]
+            pos[int(H[i, 1])] = i
+            i = best
         else:
             break
-    ht[i] = t
-    ha[i] = a
-    hv[i] = v
-    return n
+    H[i, 0] = t
+    H[i, 1] = a
+    pos[int(a)] = i
 
 
 @_jit
-def heap_rebuild(ht, ha, hv, nxt, ver):
-    """Drop stale entries: one entry per agent with a finite next time."""
-    n = 0
-    m = nxt.shape[0]
-    for i in range(m):
-        if nxt[i] < INF:
-            n = heap_push(ht, ha, hv, n, nxt[i], i, ver[i])
+def heap_set(H, pos, n, agent, t):
+    """Set ``agent``'s key to ``t`` (``inf`` removes it); returns the new size."""
+    i = pos[agent]
+    if i < 0:
+        if t == INF:
+            return n
+        H[n, 0] = t
+        H[n, 1] = agent
+        pos[agent] = n
+        _sift_up(H, pos, n)
+        return n + 1
+    if t == INF:
+        n -= 1
+        pos[agent] = -1
+        if i == n:
+            return n
+        H[i, 0] = H[n, 0]
+        H[i, 1] = H[n, 1]
+        a2 = int(H[i, 1])
+        pos[a2] = i
+        _sift_up(H, pos, i)
+        _sift_down(H, pos, pos[a2], n)
+        return n
+    old = H[i, 0]
+    H[i, 0] = t
+    if _less(t, agent, old, agent):
+        _sift_up(H, pos, i)
+    else:
+        _sift_down(H, pos, i, n)
     return n
 
 
 # ------------------------------------------------------------------ the event loop
 @_jit
-def _fill_w(kind, P, i, y, xh, u, tau, eta, w):
-    w[0] = xh[i] - y[i]
-    w[1] = u[i]
-    w[2] = tau[i]
-    w[3] = P[i, 0]
-    w[4] = P[i, 1]
-    w[5] = P[i, 2]
-    w[6] = P[i, 3]
-    w[7] = eta[i]
-    w[8] = P[i, 4]
-    w[9] = P[i, 5]
+def _fill_w(kind, P, S, xh, i, w):
+    w[0] = xh[i] - S[i, CY]
+    w[1] = S[i, CU]
+    w[2] = S[i, CTAU]
+    w[3] = S[i, CK]
+    w[7] = S[i, CETA]
+    if kind != DFJ:
+        w[4] = P[i, 1]
+        w[5] = P[i, 2]
+        w[6] = P[i, 3]
+        w[8] = P[i, 4]
+        w[9] = P[i, 5]
 
 
 @_jit
-def _advance(kind, P, i, t, y, xh, u, tau, eta, w):
+def _advance(kind, P, S, xh, i, t, w):
     """Move agent ``i``'s segment origin to ``t`` (exact piecewise-linear state)."""
-    dt = t - tau[i]
+    dt = t - S[i, CTAU]
     if dt != 0.0:
         if kind == DFJ_DYN or kind == SEY_DYN:
-            _fill_w(kind, P, i, y, xh, u, tau, eta, w)
-            eta[i] = eta_at(kind, w, dt)
-        y[i] = y[i] + u[i] * dt
-        tau[i] = t
+            _fill_w(kind, P, S, xh, i, w)
+            S[i, CETA] = eta_at(kind, w, dt)
+        S[i, CY] = S[i, CY] + S[i, CU] * dt
+        S[i, CTAU] = t
 
 
 @_jit
@@ -594,21 +631,18 @@ def _control(i, indptr, indices, data, xh):
 
 
 @_jit
-def _reschedule(kind, P, h, i, y, xh, u, tau, eta, nxt, ver, ht, ha, hv, n, w, stack, pb, pd):
-    _fill_w(kind, P, i, y, xh, u, tau, eta, w)
+def _reschedule(kind, P, h, S, xh, i, H, pos, n, w, stack, pb, pd):
+    _fill_w(kind, P, S, xh, i, w)
     t = next_event(kind, w, h, stack, pb, pd)
-    ver[i] += 1
-    nxt[i] = t
-    if t < INF:
-        n = heap_push(ht, ha, hv, n, t, i, ver[i])
-    return n
+    S[i, CVER] += 1.0
+    S[i, CNXT] = t
+    return heap_set(H, pos, n, i, t)
 
 
 @_jit
-def init_schedule(kind, P, h, y, xh, u, tau, eta, nxt, ver, ht, ha, hv,
-                  indptr, indices, data, agg):
+def init_schedule(kind, P, h, S, xh, H, pos, indptr, indices, data, agg):
     """Controls, aggregates and the first crossing of every agent at ``t = 0``."""
-    m = y.shape[0]
+    m = S.shape[0]
     w = np.zeros(10)
     stack = np.zeros(256)
     pb = np.zeros(6)
@@ -618,30 +652,32 @@ def init_schedule(kind, P, h, y, xh, u, tau, eta, nxt, ver, ht, ha, hv,
     q1 = 0.0
     q2 = 0.0
     for i in range(m):
-        u[i] = _control(i, indptr, indices, data, xh)
-        q0 += y[i] * y[i]
-        q1 += y[i] * u[i]
-        q2 += u[i] * u[i]
+        ui = _control(i, indptr, indices, data, xh)
+        S[i, CU] = ui
+        yi = S[i, CY]
+        q0 += yi * yi
+        q1 += yi * ui
+        q2 += ui * ui
     agg[0] = q0
     agg[1] = q1
     agg[2] = q2
     for i in range(m):
-        n = _reschedule(kind, P, h, i, y, xh, u, tau, eta, nxt, ver, ht, ha, hv, n, w,
-                        stack, pb, pd)
+        n = _reschedule(kind, P, h, S, xh, i, H, pos, n, w, stack, pb, pd)
     return n
 
 
 @_jit
-def _norm_aggregates(y, u, tau, t, agg):
+def _norm_aggregates(S, t, agg):
     """Exact ``sum y(t)^2``, ``sum y(t) u``, ``sum u^2`` (re-sync of the running sums)."""
     q0 = 0.0
     q1 = 0.0
     q2 = 0.0
-    for i in range(y.shape[0]):
-        yi = y[i] + u[i] * (t - tau[i])
+    for i in range(S.shape[0]):
+        ui = S[i, CU]
+        yi = S[i, CY] + ui * (t - S[i, CTAU])
         q0 += yi * yi
-        q1 += yi * u[i]
-        q2 += u[i] * u[i]
+        q1 += yi * ui
+        q2 += ui * ui
     agg[0] = q0
     agg[1] = q1
     agg[2] = q2
@@ -669,57 +705,57 @@ def _t1_root(q0, q1, q2, tol2, dt):
 
 
 @_jit
-def run_chunk(kind, P, h, y, xh, u, tau, eta, nxt, ver, ht, ha, hv, hsize,
-              indptr, indices, data, rptr, rind, diag_deg,
+def _retune(kind, P, S, xh, r, t, w, indptr, indices, data, agg):
+    """Advance agent ``r`` to ``t`` and recompute its control (exact sum over its row)."""
+    _advance(kind, P, S, xh, r, t, w)
+    uo = S[r, CU]
+    un = _control(r, indptr, indices, data, xh)
+    S[r, CU] = un
+    agg[1] += S[r, CY] * (un - uo)
+    agg[2] += un * un - uo * uo
+
+
+@_jit
+def run_chunk(kind, P, h, S, xh, H, pos, hsize, indptr, indices, data, rptr, rind, rdata,
               log_a, log_t, log_v, nlog, n_stop, t_end, tol2, check_t1,
-              last_t, last_d, zcnt, zeno_patience, zeno_ratio, agg, scal, out_i):
+              Z, zeno_patience, zeno_ratio, agg, scal, out_i):
     """Process broadcasts until a stop; returns a status code.
 
+    ``Z[i] = [last broadcast time, last interval, shrink count]`` per agent;
     ``scal = [t_now, T1, zeno_time, since_resync]``; ``out_i = [hsize, nlog,
-    zeno_agent]``. The heap keeps stale entries (lazy invalidation by version
-    counters) and is rebuilt when it grows past ``4 m + 1024`` entries.
+    zeno_agent]``. Each agent has at most one heap entry, moved in place when
+    its crossing is recomputed (``S[:, CVER]`` counts these recomputations).
     """
-    m = y.shape[0]
+    m = S.shape[0]
     w = np.zeros(10)
     stack = np.zeros(256)
     pb = np.zeros(6)
     pd = np.zeros(6, dtype=np.int64)
-    cap = ht.shape[0]
     tnow = scal[0]
     status = RUNNING
     while True:
         if nlog >= n_stop:
             status = ST_CHUNK
             break
-        # pop the earliest valid crossing
-        found = False
+        # the earliest crossing is the heap's root (it stays queued until rescheduled)
+        found = hsize > 0
         t = INF
         i = -1
-        while hsize > 0:
-            t = ht[0]
-            i = ha[0]
-            v = hv[0]
-            hsize = heap_pop(ht, ha, hv, hsize)
-            if v == ver[i]:
-                found = True
-                break
-        if not found:
-            t = INF
+        if found:
+            t = H[0, 0]
+            i = int(H[0, 1])
         # consensus within tol on [tnow, min(t, t_end)]
         if check_t1:
             tseg = min(t, t_end)
             s1 = _t1_root(agg[0], agg[1], agg[2], tol2, tseg - tnow)
             if s1 >= 0.0:
                 scal[1] = tnow + s1
-                if found:
-                    hsize = heap_push(ht, ha, hv, hsize, t, i, ver[i])
                 status = ST_CONVERGED
                 break
         if not found:
             status = ST_QUIET
             break
         if t > t_end:
-            hsize = heap_push(ht, ha, hv, hsize, t, i, ver[i])
             status = ST_T_END
             break
         # running norm aggregates to time t
@@ -728,59 +764,52 @@ def run_chunk(kind, P, h, y, xh, u, tau, eta, nxt, ver, ht, ha, hv, hsize,
         agg[1] += agg[2] * dt
         tnow = t
         # broadcast of agent i at t
-        _advance(kind, P, i, t, y, xh, u, tau, eta, w)
-        xh[i] = y[i]
+        _advance(kind, P, S, xh, i, t, w)
+        yi = S[i, CY]
+        dxh = yi - xh[i]
+        xh[i] = yi
         log_a[nlog] = i
         log_t[nlog] = t
-        log_v[nlog] = y[i]
+        log_v[nlog] = yi
         nlog += 1
         # Zeno: geometric accumulation of one agent's broadcast times
-        if last_t[i] > -INF:
-            d = t - last_t[i]
-            if d <= zeno_ratio * last_d[i] or (d == 0.0 and last_d[i] == 0.0):
-                zcnt[i] += 1
+        if Z[i, 0] > -INF:
+            d = t - Z[i, 0]
+            ld = Z[i, 1]
+            if d <= zeno_ratio * ld or (d == 0.0 and ld == 0.0):
+                Z[i, 2] += 1.0
             else:
-                zcnt[i] = 0
-            ld = last_d[i]
-            last_d[i] = d
-            if zcnt[i] >= zeno_patience:
+                Z[i, 2] = 0.0
+            Z[i, 1] = d
+            if Z[i, 2] >= zeno_patience:
                 r = d / ld if ld > 0.0 else 0.0
                 scal[2] = t + d * r / (1.0 - r) if r < 1.0 else t
                 out_i[2] = i
-                last_t[i] = t
+                Z[i, 0] = t
                 status = ST_ZENO
                 break
-        last_t[i] = t
-        # new controls of i and of every agent that listens to i
-        uo = u[i]
-        un = _control(i, indptr, indices, data, xh)
-        u[i] = un
-        agg[1] += y[i] * (un - uo)
-        agg[2] += un * un - uo * uo
+        Z[i, 0] = t
+        # new controls: i's own is summed afresh over its row (so no error carries over
+        # from one of its broadcasts to the next); a listener r's changes by a_ri * dxh
+        _retune(kind, P, S, xh, i, t, w, indptr, indices, data, agg)
         for p in range(rptr[i], rptr[i + 1]):
             r_ = rind[p]
-            if r_ == i:
-                continue
-            _advance(kind, P, r_, t, y, xh, u, tau, eta, w)
-            uo = u[r_]
-            un = _control(r_, indptr, indices, data, xh)
-            u[r_] = un
-            agg[1] += y[r_] * (un - uo)
-            agg[2] += un * un - uo * uo
-        # heap room: rebuild if the stale entries pile up
-        if hsize + (rptr[i + 1] - rptr[i]) + 2 >= cap:
-            hsize = heap_rebuild(ht, ha, hv, nxt, ver)
-        hsize = _reschedule(kind, P, h, i, y, xh, u, tau, eta, nxt, ver, ht, ha, hv, hsize, w,
-                            stack, pb, pd)
+            if r_ != i:
+                _advance(kind, P, S, xh, r_, t, w)
+                du = rdata[p] * dxh
+                uo = S[r_, CU]
+                un = uo + du
+                S[r_, CU] = un
+                agg[1] += S[r_, CY] * du
+                agg[2] += un * un - uo * uo
+        hsize = _reschedule(kind, P, h, S, xh, i, H, pos, hsize, w, stack, pb, pd)
         for p in range(rptr[i], rptr[i + 1]):
             r_ = rind[p]
-            if r_ == i:
-                continue
-            hsize = _reschedule(kind, P, h, r_, y, xh, u, tau, eta, nxt, ver, ht, ha, hv, hsize,
-                                w, stack, pb, pd)
+            if r_ != i:
+                hsize = _reschedule(kind, P, h, S, xh, r_, H, pos, hsize, w, stack, pb, pd)
         scal[3] += 1.0
         if scal[3] >= m:
-            _norm_aggregates(y, u, tau, tnow, agg)
+            _norm_aggregates(S, tnow, agg)
             scal[3] = 0.0
     scal[0] = tnow
     out_i[0] = hsize

@@ -237,28 +237,26 @@ def _plain(d):
 
 
 def prepare_arrays(A, x0, reference, P, eta0):
-    """The engine's state arrays (CSR of ``A`` and of its transpose, agent state)."""
+    """The engine's arrays: CSR of ``A`` and of its transpose, the packed agent
+    state ``S`` (one 64-byte row per agent), broadcast values, heap, Zeno tracker."""
     m = A.shape[0]
     AT = A.T.tocsr()
-    st = {
+    S = np.zeros((m, 8))
+    S[:, 0] = np.asarray(x0, float) - reference
+    S[:, 3] = np.asarray(eta0, float)
+    S[:, 4] = np.inf
+    S[:, 6] = P[:, 0]
+    Z = np.zeros((m, 3))
+    Z[:, 0] = -np.inf
+    Z[:, 1] = np.inf
+    return {
         "indptr": A.indptr.astype(np.int64), "indices": A.indices.astype(np.int64),
         "data": A.data.astype(float),
         "rptr": AT.indptr.astype(np.int64), "rind": AT.indices.astype(np.int64),
-        "deg": np.asarray(A.sum(axis=1)).ravel(),
-        "y": np.asarray(x0, float) - reference, "u": np.zeros(m), "tau": np.zeros(m),
-        "eta": np.asarray(eta0, float).copy(), "nxt": np.full(m, np.inf),
-        "ver": np.zeros(m, dtype=np.int64), "P": P,
+        "rdata": AT.data.astype(float), "S": S, "xh": S[:, 0].copy(), "P": P, "H": np.empty((m, 2)),
+        "pos": np.full(m, -1, dtype=np.int64), "Z": Z,
+        "agg": np.zeros(3),
     }
-    st["xh"] = st["y"].copy()
-    cap = 4 * m + 1024
-    st["ht"] = np.empty(cap)
-    st["ha"] = np.empty(cap, dtype=np.int64)
-    st["hv"] = np.empty(cap, dtype=np.int64)
-    st["last_t"] = np.full(m, -np.inf)
-    st["last_d"] = np.full(m, np.inf)
-    st["zcnt"] = np.zeros(m, dtype=np.int64)
-    st["agg"] = np.zeros(3)
-    return st
 
 
 def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0,
@@ -315,9 +313,9 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
     h = float(rule.period or 0.0)
     kind = int(rule.kernel)
     t0 = time.perf_counter()
-    hsize = K.init_schedule(kind, P, h, st["y"], st["xh"], st["u"], st["tau"], st["eta"],
-                            st["nxt"], st["ver"], st["ht"], st["ha"], st["hv"],
-                            st["indptr"], st["indices"], st["data"], st["agg"])
+    c0 = time.process_time()
+    hsize = K.init_schedule(kind, P, h, st["S"], st["xh"], st["H"], st["pos"], st["indptr"],
+                            st["indices"], st["data"], st["agg"])
     max_events = int(max_events)
     cap = min(max_events, 1 << 16)
     log_a = np.empty(cap, dtype=np.int64)
@@ -334,13 +332,10 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
             log_a, log_t, log_v = (np.resize(log_a, cap), np.resize(log_t, cap),
                                    np.resize(log_v, cap))
         n_stop = min(cap, max_events, nlog + chunk)
-        code = K.run_chunk(kind, P, h, st["y"], st["xh"], st["u"], st["tau"], st["eta"],
-                           st["nxt"], st["ver"], st["ht"], st["ha"], st["hv"], hsize,
-                           st["indptr"], st["indices"], st["data"], st["rptr"], st["rind"],
-                           st["deg"], log_a, log_t, log_v, nlog, n_stop, float(t_end),
-                           float(tol) ** 2, bool(check_t1), st["last_t"], st["last_d"],
-                           st["zcnt"], int(zeno_patience), float(zeno_ratio), st["agg"],
-                           scal, out_i)
+        code = K.run_chunk(kind, P, h, st["S"], st["xh"], st["H"], st["pos"], hsize, st["indptr"],
+                           st["indices"], st["data"], st["rptr"], st["rind"], st["rdata"], log_a, log_t, log_v,
+                           nlog, n_stop, float(t_end), float(tol) ** 2, bool(check_t1), st["Z"],
+                           int(zeno_patience), float(zeno_ratio), st["agg"], scal, out_i)
         hsize, nlog = int(out_i[0]), int(out_i[1])
         if code == 5:  # chunk done
             if nlog >= max_events:
@@ -353,6 +348,7 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
         status = STATUS[int(code)]
         break
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     tnow = float(scal[0])
     T1 = float(scal[1])
     if status == "converged":
@@ -361,7 +357,8 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
         t_fin = float(t_end)
     else:
         t_fin = tnow
-    y_fin = st["y"] + st["u"] * (t_fin - st["tau"])
+    S = st["S"]
+    y_fin = S[:, 0] + S[:, 1] * (t_fin - S[:, 2])
     zeno_agent = int(out_i[2]) if status == "zeno" else None
     msg = _message(status, T1, tol, t_fin, nlog, zeno_agent, float(scal[2]))
     return DistributedResult(
@@ -369,7 +366,8 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
         broadcast_agents=log_a[:nlog].copy(), broadcast_times=log_t[:nlog].copy(),
         broadcast_values=log_v[:nlog] + reference, x_final=y_fin + reference, t_final=t_fin,
         status=status, message=msg, T1=T1, tol=float(tol), wall_time=wall, backend=be,
-        zeno_agent=zeno_agent, zeno_time=float(scal[2]) if status == "zeno" else float("nan"))
+        zeno_agent=zeno_agent, zeno_time=float(scal[2]) if status == "zeno" else float("nan"),
+        extras={"cpu_time": cpu})
 
 
 def _xi(graph, A, m):
