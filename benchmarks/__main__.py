@@ -256,7 +256,7 @@ def bench_browser(n=10):
 
 # --------------------------------------------------------------------------- report
 def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, reps, wall,
-           browser_rows=None, browser_why="not measured"):
+           browser_rows=None, browser_why="not measured", distributed_text=None):
     L = []
     L.append("# Performance\n")
     L.append(f"Written by `python -m benchmarks{' --quick' if quick else ''}` "
@@ -420,6 +420,8 @@ def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, r
                          "all plots, median [ms]", "all plots, max [ms]", "last response, median [ms]"],
                         rows))
         L.append("\nIssue 3's target: a control change redraws in well under half a second.\n")
+    if distributed_text:
+        L.append(distributed_text)
     L.append("## How to reproduce\n")
     L.append("`python -m benchmarks` (full, a few minutes; writes this file) or "
              "`python -m benchmarks --quick` (smoke, seconds; prints only). OPENBLAS_CORETYPE was "
@@ -435,7 +437,8 @@ def main(argv=None) -> int:
     ap.add_argument("--reps", type=int, default=None, help="repetitions per case (default 5; quick 1)")
     ap.add_argument("--out", default=None, help="write the report here (default docs/PERFORMANCE.md "
                                                   "in full mode, nothing in quick mode)")
-    ap.add_argument("--skip", default="", help="comma list of sections to skip: peers,mc,sparse,dashboard,browser")
+    ap.add_argument("--skip", default="", help="comma list of sections to skip: peers,mc,sparse,dashboard,browser,"
+                                       "distributed")
     args = ap.parse_args(argv)
     reps = args.reps or (1 if args.quick else 5)
     skip = {s.strip() for s in args.skip.split(",") if s.strip()}
@@ -451,9 +454,14 @@ def main(argv=None) -> int:
     else:
         dash_rows, why = bench_dashboard(args.quick, min(reps, 3))
     browser_rows, browser_why = (None, "skipped") if args.quick or "browser" in skip else bench_browser()
+    dist_text = None
+    if "distributed" not in skip:
+        from . import distributed
+
+        dist_text = distributed.section(distributed.measure(args.quick), args.quick)
     info = machine_info()
     text = render(info, peer_rows, mc, sparse_rows, diag, dash_rows, why, args.quick, reps,
-                  time.perf_counter() - start, browser_rows, browser_why)
+                  time.perf_counter() - start, browser_rows, browser_why, dist_text)
     print()
     print(text)
     out = args.out or (None if args.quick else str(DEFAULT_OUT))

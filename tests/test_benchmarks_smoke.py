@@ -18,7 +18,8 @@ def test_quick_benchmark_runs_and_writes_its_report(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     text = out.read_text()
     for needle in ("## Machine", "CPU model", "solve_ivp DOP853", "Euler dt=0.0001",
-                   "ours (exact)", "## 2. Vectorised Monte Carlo", "## 3. Large sparse graphs"):
+                   "ours (exact)", "## 2. Vectorised Monte Carlo", "## 3. Large sparse graphs",
+                   "## 6. Distributed (per-agent) triggering"):
         assert needle in text, needle
     assert "| Example 1, thm5 | ours (exact) |" in proc.stdout
 
