@@ -145,6 +145,8 @@ def euler_vs_exact(m: int, rid: str = "seyboth", h: float = 1e-3, T: float = 1.0
     g = sparse_graph(m, 1)
     x0 = np.random.default_rng(2).uniform(-5, 5, m)
     rule = _rule(rid)
+    # compile (or load the cache) first: not part of the timing
+    simulate_distributed(sparse_graph(100), rule, seed=1, max_events=100, check=False)
     res = simulate_distributed(g, rule, x0, t_end=T, tol=1e-300, max_events=10 ** 8, check=False)
     t0 = time.perf_counter()
     a, t = euler_peer(g, rule, x0, h, T, resolved=res.params)
@@ -210,8 +212,8 @@ def section(data: dict, quick: bool) -> str:
              "(numba kernel compiled or loaded from cache before the clock starts); *peak RSS* is "
              "its `ru_maxrss` (graph build, event log of agent/time/value and all state included). "
              "*floor* = a numba loop over the same broadcast sequence that only updates the deg(j) "
-             "neighbours' entries (a multiply-add each) plus one heap pop and push; *ratio* = "
-             "ours / floor.\n")
+             "neighbours' entries (a multiply-add each) plus one heap operation (the root's key "
+             "moved later, as the engine does); *ratio* = ours / floor.\n")
     rows = ["| agents | rule | broadcasts | status | sim [s] | per broadcast [us] | floor [s] | "
             "ratio | peak RSS [MB] | graph build [s] | simulated t | min inter-event | CPU [s] | "
             "load avg before/after |",

@@ -74,3 +74,25 @@ def test_centralised_rules_still_work(capsys):
     code, out, _ = _run(capsys, "simulate", "--graph", "example1", "--rule", "thm5", "--json")
     assert code == 0 and json.loads(out)["rule"] == "thm5"
     assert np.isfinite(json.loads(out)["T1"])
+
+
+def test_comparison_counts_a_centralised_instant_as_m_broadcasts():
+    from consensus.distributed_compare import (centralised_broadcasts, compare_table,
+                                               distributed_broadcasts)
+    from consensus.async_engine import simulate_distributed
+    from consensus.presets import example1
+    from consensus.simulate import simulate
+
+    g = example1()
+    x0 = np.array([3.147, 4.058, -3.73, 4.134])
+    c = simulate(g, "thm6", x0, gamma=0.9)
+    inst, bc = centralised_broadcasts(c)
+    assert bc == 4 * inst and inst == int(np.sum(c.event_times <= c.T1))
+    d = simulate_distributed(g, "seyboth", x0)
+    dinst, dbc = distributed_broadcasts(d)
+    assert dbc == np.sum(d.broadcast_times <= d.T1) + 4      # + the initial broadcasts
+    df = compare_table(4, runs=2)
+    assert {"thm5", "cor3", "thm6", "thm9", "seyboth", "dfj-dist"} <= set(df["rule"])
+    row = df[df["rule"] == "thm6"].iloc[0]
+    assert row["broadcasts"] == 4 * row["instants"]
+    assert np.isnan(df[df["rule"] == "dfj-dist"].iloc[0]["broadcasts"])   # digraph: n/a
