@@ -16,7 +16,7 @@ periodic (sampled) variant: the condition is checked only at ``t = n h``.
 >>> from consensus.presets import random_symmetric as sym
 >>> g = sym(6, seed=1)
 >>> r = DFJDistributed().resolve(g)
->>> r["sigma"], 0 < r["a"] < 1 / max(r["degree"])
+>>> r["sigma"], bool(0 < r["a"] < 1 / r["degree"].max())
 (0.5, True)
 """
 
