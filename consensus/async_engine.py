@@ -2,12 +2,13 @@
 
 A discrete-event simulation with no time grid. Each agent's next broadcast
 is the first root of its triggering function on its current segment
-(:func:`consensus._async_kernels.next_event`); a binary heap of ``(time,
-agent)`` holds these crossings with lazy invalidation (a version counter per
-agent; stale entries are skipped when popped and the heap is rebuilt when
-they pile up). After agent ``j`` broadcasts, only ``j`` and the agents that
-listen to ``j`` (rows ``i`` with ``a_ij > 0``) get new controls and crossings:
-``O(sum of their degrees + deg(j) log m)`` per broadcast.
+(:func:`consensus._async_kernels.next_event`); an indexed 4-ary min-heap of
+``(time, agent)`` holds one entry per agent, moved in place when the
+crossing is recomputed (a version counter per agent counts these; a heap
+with lazy invalidation was measured first and lost to its stale pops, see
+docs/DISTRIBUTED.md). After agent ``j`` broadcasts, only ``j`` and the agents
+that listen to ``j`` (rows ``i`` with ``a_ij > 0``) get new controls and crossings:
+``O(deg(j) + deg(j) log m)`` per broadcast.
 
 States are kept in deviation coordinates ``y = x - c`` with the fixed
 reference ``c = xi^T x(0)`` (the mean on undirected graphs). Since
