@@ -74,6 +74,8 @@ def run_simulate(args) -> int:
         raise ParameterError("--graph: required for the per-agent rules")
     if args.scenario:
         raise ParameterError("--scenario: not supported for the per-agent rules yet")
+    if getattr(args, "digits", None) is not None:
+        raise ParameterError("--digits: the multiprecision oracle covers the centralised rules only")
     rule_id = str(args.rule).strip().lower()
     g = read_graph(args.graph, kind=args.kind) if getattr(args, "kind", None) else \
         parse_graph_spec(args.graph)
