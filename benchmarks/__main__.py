@@ -32,7 +32,7 @@ from consensus import make_rule, simulate  # noqa: E402
 from consensus.presets import (EXAMPLE1_X0, EXAMPLE2_X0, example1, example2,  # noqa: E402
                                random_strongly_connected)
 
-from . import montecarlo, nullvector, peers, sparse, startup  # noqa: E402
+from . import engine_floor, montecarlo, nullvector, peers, sparse, startup  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = ROOT / "docs" / "PERFORMANCE.md"
@@ -271,7 +271,8 @@ def bench_numerics(quick):
 
 
 def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, reps, wall,
-           browser_rows=None, browser_why="not measured", startup_res=None, numerics_rows=None):
+           browser_rows=None, browser_why="not measured", startup_res=None, numerics_rows=None,
+           distributed_text=None, exact_rows=None):
     L = []
     L.append("# Performance\n")
     L.append(f"Written by `python -m benchmarks{' --quick' if quick else ''}` "
@@ -455,6 +456,13 @@ def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, r
                  "where LOBPCG is slow; beta_m, norm_L: Lanczos).\n")
         L += nullvector.render(numerics_rows)
         L.append("")
+    if distributed_text:
+        L.append(distributed_text)
+    L.append("## 9. The exact engine: its floor at scale, and the multiprecision oracle\n")
+    if not exact_rows:
+        L.append("Not measured in this run (skipped).\n")
+    else:
+        L += engine_floor.render(exact_rows)
     L.append("## How to reproduce\n")
     L.append("`python -m benchmarks` (full, a few minutes; writes this file) or "
              "`python -m benchmarks --quick` (smoke, seconds; prints only). OPENBLAS_CORETYPE was "
@@ -471,7 +479,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None, help="write the report here (default docs/PERFORMANCE.md "
                                                   "in full mode, nothing in quick mode)")
     ap.add_argument("--skip", default="", help="comma list of sections to skip: "
-                                          "peers,mc,sparse,dashboard,browser,startup,numerics")
+                                          "peers,mc,sparse,dashboard,browser,startup,numerics,"
+                                          "distributed,exact")
     args = ap.parse_args(argv)
     reps = args.reps or (1 if args.quick else 5)
     skip = {s.strip() for s in args.skip.split(",") if s.strip()}
@@ -489,10 +498,16 @@ def main(argv=None) -> int:
     browser_rows, browser_why = (None, "skipped") if args.quick or "browser" in skip else bench_browser()
     startup_res = bench_startup(args.quick, reps) if "startup" not in skip else None
     numerics_rows = bench_numerics(args.quick) if "numerics" not in skip else None
+    dist_text = None
+    if "distributed" not in skip:
+        from . import distributed
+
+        dist_text = distributed.section(distributed.measure(args.quick), args.quick)
+    exact_rows = engine_floor.measure(args.quick) if "exact" not in skip else None
     info = machine_info()
     text = render(info, peer_rows, mc, sparse_rows, diag, dash_rows, why, args.quick, reps,
                   time.perf_counter() - start, browser_rows, browser_why, startup_res,
-                  numerics_rows)
+                  numerics_rows, dist_text, exact_rows)
     print()
     print(text)
     out = args.out or (None if args.quick else str(DEFAULT_OUT))

@@ -104,3 +104,42 @@ def main():
 
 if __name__ == "__main__":
     main()
+
+
+def measure(quick=False):
+    """The rows of the report's section 9 (engine floor, BLAS under load, the oracle)."""
+    from .oracle import oracle_rows
+
+    m = 2_000 if quick else 20_000
+    return {"floor": floor_row(m=m, reps=1 if quick else 3),
+            "blas": None if quick else blas_under_load(m=m),
+            "oracle": oracle_rows(quick=quick, max_events=100 if quick else 400)}
+
+
+def render(rows) -> list[str]:
+    f, b, o = rows["floor"], rows["blas"], rows["oracle"]
+    L = [f"*Marginal* cost per event of `simulate` under Theorem 6 on a {f['m']:,}-agent strongly "
+         "connected digraph (mean in-degree 5), against the minimal loop of one sparse mat-vec "
+         "and two dot products, both with one BLAS thread (the engine pins it itself on graphs "
+         "of 5,000 agents or more; `benchmarks/engine_floor.py`):\n",
+         "| agents | minimal loop [us] | engine, marginal [us] | ratio | target |",
+         "|---|---|---|---|---|",
+         f"| {f['m']:,} | {f['minimal_us']:.0f} | {f['engine_us']:.0f} | {f['ratio']:.2f}x | "
+         f"<= 2.5x: **{'met' if f['ratio'] <= 2.5 else 'not met'}** |", ""]
+    if b:
+        L += ["With a busy process on the other core: the minimal loop takes "
+              f"{b['threaded_us']:.0f} us per iteration with numpy's threaded BLAS and "
+              f"{b['single_us']:.0f} us with one BLAS thread; the engine takes "
+              f"{b['engine_us']:.0f} us per event.\n"]
+    L += ["The multiprecision oracle, `simulate(..., digits=50)`, beside the float64 engine in "
+          "the same process (`benchmarks/oracle.py`; set-up = every graph quantity at 50 "
+          "digits):\n",
+          "| case | m | rule | events | float64 [ms/event] | oracle [ms/event] | ratio | "
+          "oracle set-up [s] | oracle total [s] |",
+          "|---|---|---|---|---|---|---|---|---|"]
+    for r in o:
+        L.append(f"| {r['case']} | {r['m']} | {r['rule']} | {r['events']} | "
+                 f"{r['float_ms_per_event']:.3f} | {r['oracle_ms_per_event']:.2f} | "
+                 f"{r['ratio']:.0f}x | {r['oracle_setup_s']:.2f} | {r['oracle_total_s']:.2f} |")
+    L.append("")
+    return L
