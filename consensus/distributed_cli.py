@@ -67,7 +67,7 @@ def run_simulate(args) -> int:
     """``simulate`` for a per-agent rule: exact asynchronous engine, JSON or text."""
     from .async_engine import simulate_distributed
     from .cli import parse_graph_spec, parse_vector
-    from .io import read_graph
+    from .readwrite.io import read_graph
     from .simulate import random_x0
 
     if args.graph is None:

@@ -55,7 +55,7 @@ def compare_table(table: int, runs: int = 50, seed: int = 0, tol: float = 1e-4,
     minimum over agents and runs), ``converged`` (runs that reached ``T1``).
     """
     from .async_engine import simulate_distributed
-    from .experiments import initial_states
+    from .analysis.experiments import initial_states
     from .presets import example1, example2
     from .simulate import simulate
 
