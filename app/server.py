@@ -20,7 +20,7 @@ import dash
 
 from consensus.readwrite.io import MAX_FILE_BYTES
 
-__all__ = ["create_app", "run", "ASSETS", "HEALTH_PATH", "MAX_UPLOAD_BYTES", "MAX_REQUEST_BYTES",
+__all__ = ["create_app", "run", "check_listen_address", "ASSETS", "HEALTH_PATH", "MAX_UPLOAD_BYTES", "MAX_REQUEST_BYTES",
            "content_security_policy", "security_headers"]
 
 #: The repository's top-level ``assets/`` folder (CSS).
@@ -160,7 +160,33 @@ def create_app(**kwargs) -> dash.Dash:
     return app
 
 
+def check_listen_address(host, port) -> None:
+    """Refuse, with one :class:`~consensus.ParameterError` line, an address we cannot serve on.
+
+    The port must be a whole number from 1 to 65535, the host must resolve, and
+    the address must be free (checked by binding it once, then letting it go).
+    """
+    import socket
+
+    from consensus import ParameterError
+
+    if isinstance(port, bool) or not isinstance(port, int) or not 1 <= port <= 65535:
+        raise ParameterError(f"--port: must be a whole number from 1 to 65535, got {port!r}")
+    try:
+        infos = socket.getaddrinfo(str(host), port, type=socket.SOCK_STREAM)
+    except (socket.gaierror, UnicodeError, ValueError) as exc:
+        raise ParameterError(f"--host: cannot use {host!r} ({exc})") from None
+    family, kind, proto, _, addr = infos[0]
+    with socket.socket(family, kind, proto) as sock:
+        try:
+            sock.bind(addr)
+        except OSError as exc:
+            raise ParameterError(f"--port: cannot listen on {host}:{port} "
+                                 f"({exc.strerror or exc}; is another server using it?)") from None
+
+
 def run(host: str = "127.0.0.1", port: int = 8050, debug: bool = False) -> None:
     """Serve the dashboard (debug off unless asked)."""
+    check_listen_address(host, port)
     app = create_app()
     app.run(host=host, port=port, debug=bool(debug))

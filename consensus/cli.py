@@ -187,7 +187,9 @@ def _cmd_info(args):
     d = g.diagnostics
     if d.has_spanning_tree and a is not None:
         resolve_a(a, d)
-    summary = d.summary(gamma, a if not isinstance(a, tuple) else None)
+    from .infobudget import bounded_summary
+
+    summary = bounded_summary(d, gamma, a if not isinstance(a, tuple) else None)
     if args.json:
         print(json.dumps(summary))
         return 0
@@ -306,6 +308,8 @@ def _cmd_reproduce(args):
     from .readwrite.report import format_table
 
     spec = table_spec(args.table)
+    if not 0 <= args.seed < 2**63:
+        raise ParameterError(f"--seed: must be a whole number from 0 to 2^63 - 1, got {args.seed}")
     if args.runs < 1:
         raise ParameterError(f"--runs: must be >= 1, got {args.runs}")
     try:
@@ -332,7 +336,7 @@ def main(argv=None, commands: Sequence[Command] = ()) -> int:
     handler = handlers[args.command]
     try:
         return handler(args)
-    except ConsensusError as exc:
+    except (ConsensusError, OverflowError, FloatingPointError) as exc:
         print(f"etc-consensus: error: {exc}", file=sys.stderr)
         return 2
     except (OSError, MemoryError) as exc:

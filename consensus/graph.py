@@ -68,6 +68,22 @@ def _as_float_matrix(matrix, what: str):
     return mat
 
 
+def _check_weight_range(mat, what):
+    """Weights (off-diagonal entries) must be 0 or in the range of :mod:`consensus.limits`."""
+    from .limits import check_weights
+
+    if sp.issparse(mat):
+        coo = mat.tocoo()
+        keep = coo.row != coo.col
+        rows, cols, vals = coo.row[keep], coo.col[keep], coo.data[keep]
+    else:
+        rows, cols = np.nonzero(mat)
+        keep = rows != cols
+        rows, cols = rows[keep], cols[keep]
+        vals = mat[rows, cols]
+    check_weights(vals, what, where=lambda k: f"weight ({int(rows[k])}, {int(cols[k])})")
+
+
 def _first_offdiag_negative(adj):
     if sp.issparse(adj):
         coo = adj.tocoo()
@@ -148,6 +164,7 @@ class Graph:
                 f"laplacian: off-diagonal entry ({i}, {j}) = {v:g} is negative; "
                 "weights must be >= 0 (L = A - D)"
             )
+        _check_weight_range(lap, "laplacian")
         rowsum = np.asarray(lap.sum(axis=1)).ravel()
         scale = np.asarray(abs(lap).sum(axis=1)).ravel() + 1.0
         off = np.flatnonzero(np.abs(rowsum) > _RTOL * scale)
@@ -209,6 +226,7 @@ class Graph:
         if bad is not None:
             i, j, v = bad
             raise GraphError(f"adjacency: weight ({i}, {j}) = {v:g} is negative")
+        _check_weight_range(adj, "adjacency")
         deg = np.asarray(adj.sum(axis=1)).ravel()
         lap = adj - (sp.diags(deg, format="csr") if sp.issparse(adj) else np.diag(deg))
         return cls(lap, **kwargs)

@@ -317,12 +317,9 @@ def _depth(obj):
 
 
 def _read_json(text, where, kind):
-    try:
-        data = json.loads(text)
-    except RecursionError:
-        raise GraphFormatError(f"{where}: JSON nesting is too deep") from None
-    except json.JSONDecodeError as exc:
-        raise GraphFormatError(f"{where}: invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}") from None
+    from .limits import loads_bounded
+
+    data = loads_bounded(text, where)   # refuses huge integers, 1e400, NaN/Infinity
     if _depth(data) > MAX_JSON_DEPTH:
         raise GraphFormatError(f"{where}: JSON nesting deeper than {MAX_JSON_DEPTH} levels")
     if not isinstance(data, dict):

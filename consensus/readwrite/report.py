@@ -23,26 +23,37 @@ def _f(v, digits=4):
     return str(v)
 
 
+def _g(v, spec=".6g"):
+    """A number for the info text, or "/" where the quantity is undefined (None, NaN)."""
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "/"
+    return format(v, spec)
+
+
 def format_info(graph, s: dict) -> str:
     lines = [f"graph       {graph.name or '(unnamed)'}: {s['n_agents']} agents, {s['n_edges']} links",
              f"class       {s['graph_class']}"]
     labels = graph.labels
     sccs = " < ".join("{" + ",".join(labels[i] for i in c) + "}" for c in s["sccs"])
     lines.append(f"SCCs (PF)   {sccs}   (root last)")
+    a_range = s.get("a_range") or [None, None]
     if s["no_consensus_reason"]:
         lines.append(f"WARNING     {s['no_consensus_reason']}")
     else:
-        lines.append("xi          " + ", ".join(f"{v:.4f}" for v in s["xi"]))
+        lines.append("xi          " + ", ".join(f"{v:.4f}" for v in s["xi"] or ()))
         if "xi_residual" in s:
             lines.append(f"  residual  ||L^T xi|| = {s['xi_residual']:.2g}   ({s['xi_method']})")
-        lines.append(f"lambda2     {s['lambda2']:.6g}    lambda_m {s['lambda_m']:.6g}")
-        lines.append(f"beta_m      {s['beta_m']:.6g}    mu_m {s['mu_m']:.6g}")
-        lines.append(f"a default   {s['a_default']:.6g}    admissible 0 < a < {s['a_range'][1]:.6g}")
-        if len(s["a_k"]) > 1:
-            lines.append("a^k         " + ", ".join(f"{v:.4f}" for v in s["a_k"]))
-        lines.append(f"tau0        {_f(s['tau0'])}   (Theorem 2, gamma={s['gamma']:g}, a={s['a']:.4g})")
-    lines.append(f"T0          {s['T0']:.6g}   (Theorem 9, gamma={s['gamma']:g})")
+        lines.append(f"lambda2     {_g(s.get('lambda2'))}    lambda_m {_g(s.get('lambda_m'))}")
+        lines.append(f"beta_m      {_g(s.get('beta_m'))}    mu_m {_g(s.get('mu_m'))}")
+        lines.append(f"a default   {_g(s.get('a_default'))}    admissible 0 < a < {_g(a_range[1])}")
+        if len(s.get("a_k") or ()) > 1:
+            lines.append("a^k         " + ", ".join(_g(v, ".4f") for v in s["a_k"]))
+        lines.append(f"tau0        {_f(s.get('tau0'))}   (Theorem 2, gamma={s['gamma']:g}, "
+                     f"a={_g(s.get('a'), '.4g')})")
+    lines.append(f"T0          {_g(s['T0'])}   (Theorem 9, gamma={s['gamma']:g})")
     lines.append(f"symmetric   {s['symmetric']}")
+    if s.get("skipped"):
+        lines.append(f"skipped     {s['skipped']}")
     return "\n".join(lines)
 
 

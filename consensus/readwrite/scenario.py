@@ -74,6 +74,9 @@ class Scenario:
                 raise ParameterError("scenario x0: values must be numbers") from None
             if not all(np.isfinite(x0)):
                 raise ParameterError("scenario x0: values must be finite")
+            from .limits import check_values
+
+            check_values(x0, "scenario x0")
             object.__setattr__(self, "x0", x0)
         if self.seed is not None:
             try:
@@ -177,11 +180,9 @@ class Scenario:
                 text = text.decode("utf-8")
             except UnicodeDecodeError:
                 raise ParameterError("scenario: not UTF-8 text") from None
-        try:
-            data = json.loads(text)
-        except (json.JSONDecodeError, RecursionError) as exc:
-            raise ParameterError(f"scenario: invalid JSON ({exc})") from None
-        return cls.from_dict(data)
+        from .limits import loads_bounded
+
+        return cls.from_dict(loads_bounded(text, "scenario", error=ParameterError))
 
     @classmethod
     def read(cls, path) -> "Scenario":
@@ -230,7 +231,12 @@ class Scenario:
                 pad = "=" * (-len(q["g"]) % 4)
                 raw = zlib.decompressobj().decompress(
                     base64.urlsafe_b64decode(q["g"] + pad), MAX_SCENARIO_BYTES)
-                kw["graph"] = json.loads(raw)
+                from .limits import loads_bounded
+
+                kw["graph"] = loads_bounded(raw, "scenario URL: the graph parameter 'g' is corrupt",
+                                            error=ParameterError)
+            except ParameterError:
+                raise
             except (ValueError, zlib.error, RecursionError):
                 raise ParameterError("scenario URL: the graph parameter 'g' is corrupt") from None
         elif "graph" in q:

@@ -40,7 +40,8 @@ def parse_graph_spec(spec: str):
     Raises
     ------
     ParameterError
-        When generator arguments are not integers or too many (named ``--graph``).
+        When generator arguments are not integers, too many, a size below 1 or a
+        negative seed (named ``--graph``).
     GraphError, GraphFormatError, LimitExceededError
         From the preset, the generator or :func:`~consensus.readwrite.io.read_graph`.
     """
@@ -56,6 +57,11 @@ def parse_graph_spec(spec: str):
         except ValueError:
             raise ParameterError(f"--graph: generator arguments must be integers, got {rest!r}") from None
         fn = presets.GENERATORS[head]
+        if args[0] < 1:
+            raise ParameterError(f"--graph: {head} needs at least 1 agent, got {args[0]}")
+        if len(args) == 2 and not 0 <= args[1] < 2**63:
+            raise ParameterError(f"--graph: the seed of {spec!r} must be a whole number from 0 to "
+                                 f"2^63 - 1, got {args[1]}")
         if len(args) == 1:
             return fn(args[0])
         if len(args) == 2 and head in presets.SEEDED:

@@ -41,6 +41,20 @@ FILE_CASES = [
     ("deep-json", "g.json", DEEP_JSON, [], "deeper"),
     ("json-not-object", "g.json", b'"just a string"', [], "JSON object"),
     ("bad-gml", "g.gml", b"graph [ node [ id 0 ", [], "GML"),
+    # issue 11: numbers outside the finite range of consensus.limits
+    ("weight-1e308", "g.csv", b"0,1e308,0\n0,0,1e308\n1e308,0,0\n", [], "outside the accepted range"),
+    ("weight-subnormal", "g.csv", b"0,5e-324\n1,0\n", [], "outside the accepted range"),
+    ("edgelist-weight-1e100", "g.csv", b"source,target,weight\na,b,1e100\nb,a,1\n", [],
+     "outside the accepted range"),
+    ("json-huge-integer", "g.json",
+     b'{"nodes": [{"id": 1}, {"id": 2}], "links": [{"source": 1, "target": 2, "weight": '
+     + b"9" * 5000 + b"}]}", [], "digits"),
+    ("json-1e400", "g.json",
+     b'{"nodes": [{"id": 1}, {"id": 2}], "links": [{"source": 1, "target": 2, "weight": 1e400}]}',
+     [], "not a finite"),
+    ("json-infinity", "g.json", b'{"adjacency": [[0, Infinity], [1, 0]]}', [], "Infinity"),
+    ("json-matrix-1e200", "g.json", b'{"adjacency": [[0, 1e200], [1, 0]]}', [],
+     "outside the accepted range"),
 ]
 
 
@@ -96,12 +110,57 @@ PARAM_CASES = [
      lambda: simulate(example1(), "thm5", seed=0, t_end=-1), "t_end"),
     ("bad-generator", ["info", "--graph", "ring:1"],
      lambda: parse_graph_spec("ring:1"), "size must be"),
+    # issue 11
+    ("generator-negative-seed", ["info", "--graph", "tree:5:-1"],
+     lambda: parse_graph_spec("tree:5:-1"), "seed"),
+    ("generator-zero-agents", ["info", "--graph", "ring:0"],
+     lambda: parse_graph_spec("ring:0"), "at least 1 agent"),
+    ("reproduce-negative-seed", ["reproduce", "--table", "4", "--seed", "-1"],
+     lambda: _reproduce_seed(-1), "--seed"),
+    ("serve-port-99999", ["serve", "--port", "99999"],
+     lambda: _check_listen("127.0.0.1", 99999), "--port"),
+    ("serve-bad-host", ["serve", "--host", "999.1.1.1", "--port", "8123"],
+     lambda: _check_listen("999.1.1.1", 8123), "--host"),
+    ("x0-1e300", ["simulate", "--graph", "example1", "--rule", "thm5", "--x0=1e300,2,3,4"],
+     lambda: _scenario_x0((1e300, 2, 3, 4)), "outside the accepted range"),
+    ("x0-subnormal", ["simulate", "--graph", "example1", "--rule", "thm5", "--x0=5e-324,2,3,4"],
+     lambda: _scenario_x0((5e-324, 2, 3, 4)), "outside the accepted range"),
+    ("scenario-huge-integer", None,
+     lambda: _scenario_json('{"rule": "thm5", "seed": ' + "1" * 5000 + "}"), "digits"),
 ]
+
+
+def _reproduce_seed(seed):
+    from argparse import Namespace
+
+    from consensus.cli import _cmd_reproduce
+
+    return _cmd_reproduce(Namespace(table="4", runs=1, seed=seed, format="text", tol="1e-4"))
+
+
+def _check_listen(host, port):
+    from app.server import check_listen_address
+
+    check_listen_address(host, port)
+
+
+def _scenario_x0(x0):
+    from consensus.scenario import Scenario
+
+    return Scenario(graph="example1", rule="thm5", x0=x0)
+
+
+def _scenario_json(text):
+    from consensus.scenario import Scenario
+
+    return Scenario.from_json(text)
 
 
 @pytest.mark.parametrize("case", PARAM_CASES, ids=[c[0] for c in PARAM_CASES])
 def test_bad_parameter_cli(case, capsys):
     _, argv, _, fragment = case
+    if argv is None:
+        pytest.skip("API-only case")
     code = main(argv)
     err = capsys.readouterr().err
     lines = err.strip().splitlines()
@@ -118,3 +177,42 @@ def test_bad_parameter_api(case):
 
 def test_the_table_is_at_least_25_cases():
     assert len(FILE_CASES) + len(PARAM_CASES) >= 25
+
+
+def test_serve_on_a_port_in_use_exits_2(capsys):
+    import socket
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        code = main(["serve", "--port", str(port)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "in use" in err[0], err
+
+
+@pytest.mark.parametrize("spec", ["star:5", "star:2", "tree:6:3"])
+def test_info_on_graphs_with_a_one_agent_root_scc(spec, capsys):
+    """format_info once crashed (a_range None) for any graph whose root SCC is one agent."""
+    code = main(["info", "--graph", spec])
+    out = capsys.readouterr()
+    assert code == 0 and "Traceback" not in out.err and "T0" in out.out, out
+
+
+def test_info_on_large_sparse_graphs_skips_the_dense_spectra(capsys):
+    """ring:3000 took 21-24 s and path:5000 126 s: now the spectral part is skipped, and said so."""
+    for spec in ("ring:3000", "path:5000"):
+        assert main(["info", "--graph", spec]) == 0
+        out = capsys.readouterr().out
+        assert "skipped" in out and "lambda2" in out and "3000" in out or "5000" in out
+    assert main(["info", "--graph", "ring:3000", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["lambda2"] is None and "dense eigenvalue" in s["skipped"] and len(s["xi"]) == 3000
+
+
+def test_simulate_with_weights_1e308_is_refused_not_called_consensus(tmp_path, capsys):
+    path = tmp_path / "big.csv"
+    path.write_text("0,1e308,0\n0,0,1e308\n1e308,0,0\n")
+    code = main(["simulate", "--graph", str(path), "--rule", "thm9"])
+    out = capsys.readouterr()
+    assert code == 2 and "converged" not in out.out and "outside the accepted range" in out.err
