@@ -15,7 +15,9 @@ from consensus import ParameterError, RULES, make_rule, random_x0, simulate
 from consensus import presets
 from consensus.analysis.bounds import lyapunov_rate
 from consensus.drawing import figures as F
+from consensus.limits import check_values
 
+from .budget import FIGURE_POINTS, MARKER_POINTS, cap_figure, playback_frames
 from .limits import MAX_EDGES, MAX_NODES, check_size
 from .state import paper_x0
 
@@ -78,6 +80,8 @@ def parse_a(text):
         raise ParameterError(f"a: must be 'auto', a number or one number per SCC, got {text!r}") from None
     if not vals:
         return None
+    if not all(math.isfinite(v) for v in vals):
+        raise ParameterError(f"a: must be finite, got {text!r}")
     return vals[0] if len(vals) == 1 else tuple(vals)
 
 
@@ -97,6 +101,7 @@ def make_x0(graph, mode: str, seed, text: str | None):
             raise ParameterError(f"x0: has {len(vals)} values but the graph has {m} agents")
         if not all(math.isfinite(v) for v in vals):
             raise ParameterError("x0: values must be finite")
+        check_values(vals, "x0")            # |x| in [1e-60, 1e60] or 0 (consensus.limits)
         return vals, None
     if mode == "paper":
         x0 = paper_x0(graph.name, m)
@@ -188,25 +193,23 @@ def _tau0(res):
     return t if np.isfinite(t) else None
 
 
-def simulation_outputs(res) -> dict:
-    """The four panels of the Simulate tab for one result."""
+def simulation_outputs(res, points: int = FIGURE_POINTS, markers: int = MARKER_POINTS) -> dict:
+    """The four panels of the Simulate tab for one result, thinned to the point budgets
+    (:func:`app.budget.cap_figure`)."""
     d = res.graph.diagnostics
     a = res.extras.get("a")
     rate = lyapunov_rate(res.rule, d, a=None if a is None else np.atleast_1d(a))
     t_range = [0.0, float(res.t_final)]
     stats = F.statistics_table(res).to_dict("records")
     return {
-        "traj": F.trajectories_figure(res, t_range=t_range),
-        "lyap": F.lyapunov_figure(res, rate, t_range=t_range),
-        "int": F.intervals_figure(res, _tau0(res), t_range=t_range),
+        "traj": cap_figure(F.trajectories_figure(res, t_range=t_range), points, markers),
+        "lyap": cap_figure(F.lyapunov_figure(res, rate, t_range=t_range), points, markers),
+        "int": cap_figure(F.intervals_figure(res, _tau0(res), t_range=t_range), points, markers),
         "stats": stats,
     }
 
 
 def playback_payload(res) -> dict:
-    """What the playback needs in the browser store: the exact piecewise-linear record."""
-    st = np.asarray(res.states)
-    return {"times": np.asarray(res.times).round(12).tolist(), "states": st.round(10).tolist(),
-            "labels": [res.graph.labels[i] for i in res.recorded_agents],
-            "lo": float(st.min()), "hi": float(st.max()), "t_final": float(res.t_final),
-            "nu": None if not np.isfinite(res.consensus_value) else float(res.consensus_value)}
+    """What the playback needs in the browser store: :data:`app.budget.PLAYBACK_FRAMES` exact
+    states on a uniform grid (:func:`app.budget.playback_frames`), not the whole record."""
+    return playback_frames(res)

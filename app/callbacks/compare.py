@@ -10,6 +10,8 @@ from consensus import ConsensusError, RULES
 from consensus.drawing import figures as F
 
 from .. import ids
+from ..budget import cap_figure
+from ..validation import callback
 from ..compute import COMPARE_WALL_TIME, run_simulation
 from ..messages import error, info
 from ..state import graph_from_store
@@ -41,7 +43,8 @@ def compare_runs(graph, rule_ids, gamma, x0, t_end, tol, budget=COMPARE_WALL_TIM
 
 
 def register(app) -> None:
-    @app.callback(
+    @callback(
+        app,
         Output(ids.FIG_COMPARE, "figure"),
         Output(ids.COMPARE_TABLE, "data"),
         Output(ids.COMPARE_MSG, "children"),
@@ -55,6 +58,7 @@ def register(app) -> None:
         State(ids.T_END, "value"),
         State(ids.TOL, "value"),
         prevent_initial_call=True,
+        message=(ids.COMPARE_MSG, "children"),
     )
     def compare(_n, mode, tab, store, x0, gamma, rule_ids, t_end, tol):
         if tab != "compare":
@@ -64,7 +68,7 @@ def register(app) -> None:
             results, skipped = compare_runs(graph, rule_ids, gamma, x0, t_end, tol)
         except ConsensusError as exc:
             return no_update, no_update, error(exc)
-        fig = F.compare_figure(results, mode=mode)
+        fig = cap_figure(F.compare_figure(results, mode=mode if mode in ("grid", "overlay") else "grid"))
         table = F.compare_table(results).to_dict("records")
         notes = []
         if skipped:

@@ -29,9 +29,11 @@ from consensus.presets import GENERATORS, PRESETS, preset
 from consensus.readwrite.scenario import MAX_SCENARIO_BYTES, Scenario
 
 from .. import ids
+from ..budget import EXPORT_POINTS, cap_figure
+from ..validation import callback
 from ..components.export import DEFAULT_NAME, DEFAULT_SIZE, FIGURE_CHOICES, FIGURE_FORMATS
 from ..compute import (COMPARE_WALL_TIME, MAX_EDGES, MAX_EVENTS, MAX_NODES, check_size, make_x0,
-                       parse_a, parse_positive, run_simulation, simulation_outputs)
+                       parse_a, parse_gamma, parse_positive, run_simulation, simulation_outputs)
 from ..messages import describe, error, ok
 from ..rule_options import applicability
 from ..state import ensure_positions, graph_from_store, graph_to_store, paper_x0
@@ -106,12 +108,13 @@ def current_figure(kind: str, fig_json, store=None, rule_id=None, x0=None, gamma
         raise ParameterError(f"export: the {kind} plot is empty: {what} first")
     if kind in ("traj", "lyap", "int"):
         res = run_simulation(graph_from_store(store), rule_id, gamma, a, x0, t_end, tol)
-        return simulation_outputs(res)[kind]
+        return simulation_outputs(res, EXPORT_POINTS, EXPORT_POINTS // 4)[kind]
     if kind == "compare":
         from .compare import compare_runs
 
         results, _ = compare_runs(check_size(graph_from_store(store)), rules, gamma, x0, t_end, tol)
-        return F.compare_figure(results, mode=mode or "grid")
+        return cap_figure(F.compare_figure(results, mode=mode if mode in ("grid", "overlay") else "grid"),
+                          EXPORT_POINTS, EXPORT_POINTS // 4)
     from .sweep import job_frame, paper_frame
 
     if not isinstance(job, dict) or not job.get("rows"):
@@ -135,10 +138,12 @@ def composite_figure(store, rules, x0, gamma, a, mode, t_end, tol):
     if not use:
         raise ParameterError("export: tick at least one applicable rule in the Compare tab")
     # one request's budget, shared by the rules (each runs twice: to T1, then to the common horizon)
-    return compose_figure("compare", check_size(graph), use, x0, gamma=float(gamma), a=parse_a(a),
-                          mode=mode or "grid", t_end=parse_positive("t_end", t_end),
-                          tol=parse_positive("tol", tol), max_events=MAX_EVENTS,
-                          max_wall_time=COMPARE_WALL_TIME / (2 * len(use)))
+    fig = compose_figure("compare", check_size(graph), use, x0, gamma=parse_gamma(gamma),
+                         a=parse_a(a), mode=mode if mode in ("grid", "overlay") else "grid",
+                         t_end=parse_positive("t_end", t_end),
+                         tol=parse_positive("tol", tol), max_events=MAX_EVENTS,
+                         max_wall_time=COMPARE_WALL_TIME / (2 * len(use)))
+    return cap_figure(fig, EXPORT_POINTS, EXPORT_POINTS // 4)
 
 
 def figure_file(fig, fmt: str, width, height, scale, name: str, kind: str) -> dict:
@@ -212,6 +217,8 @@ def booktabs(df: pd.DataFrame, caption: str = "") -> str:
 
 def table_file(records, which: str, fmt: str, name, caption: str = "") -> dict:
     """The statistics or compare table (as shown) as CSV or LaTeX booktabs."""
+    if which not in ("stats", "compare") or fmt not in ("csv", "latex"):
+        raise ParameterError("table: choose the statistics or compare table, as CSV or LaTeX")
     label = {"stats": "statistics", "compare": "compare"}[which]
     if not records:
         hint = "run the comparison first" if which == "compare" else "run a simulation first"
@@ -225,6 +232,8 @@ def table_file(records, which: str, fmt: str, name, caption: str = "") -> dict:
 
 def graph_file(store, fmt: str, name) -> dict:
     """The graph in any format the package writes (as the Network card's download)."""
+    if fmt not in EXTENSIONS:
+        raise ParameterError(f"graph format: choose one of {', '.join(EXTENSIONS)}")
     g = graph_from_store(store)
     return dcc.send_string(dumps_graph(g, fmt), f"{safe_stem(name)}-graph.{EXTENSIONS.get(fmt, fmt)}")
 
@@ -245,6 +254,8 @@ def scenario_from_state(store, rule_id, gamma, a, x0, x0_mode=None, seed=None, t
     if rule_id not in RULES:
         raise ParameterError(f"rule: choose a rule (got {rule_id!r})")
     a_val = parse_a(a) if RULES[rule_id].uses_a else None
+    if not isinstance(x0, list):
+        raise ParameterError("x0: no initial state yet (choose paper, random or edit)")
     kw = dict(rule=rule_id, gamma=gamma, a=a_val, x0=tuple(float(v) for v in x0),
               seed=int(seed or 0) if x0_mode == "random" else None,
               t_end=parse_positive("t_end", t_end), tol=parse_positive("tol", tol))
@@ -362,7 +373,8 @@ def share_url(href: str | None, s: Scenario) -> str:
 
 # ------------------------------------------------------------------ callbacks
 def register(app) -> None:
-    @app.callback(
+    @callback(
+        app,
         *[Output(fid, "config") for fid in PLOTS.values()],
         *[Output(fid, "figure", allow_duplicate=True) for fid in PLOTS.values()],
         Input(ids.EXPORT_FORMAT, "value"),
@@ -383,7 +395,8 @@ def register(app) -> None:
             patches.append(p)
         return (*[_config(o) for o in opts], *patches)
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.EXPORT_FIG_DOWNLOAD, "data"),
         Output(ids.EXPORT_FIG_MSG, "children"),
         Input(ids.EXPORT_FIG_BTN, "n_clicks"),
@@ -397,6 +410,7 @@ def register(app) -> None:
         State(ids.T_END, "value"), State(ids.TOL, "value"),
         State(ids.RULE, "value"), State(ids.SWEEP_STORE, "data"),
         prevent_initial_call=True,
+        message=(ids.EXPORT_FIG_MSG, "children"),
     )
     def download_figure(_n, kind, fmt, width, height, scale, name, f_traj, f_lyap, f_int, f_cmp,
                         f_sweep, store, x0, gamma, a, rules, mode, t_end, tol, rule_id, job):
@@ -414,7 +428,8 @@ def register(app) -> None:
             return no_update, error(exc)
         return data, ok(f"saved {data['filename']}")
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.EXPORT_DATA_DOWNLOAD, "data"),
         Output(ids.EXPORT_DATA_MSG, "children"),
         Input(ids.EXPORT_EVENTS_BTN, "n_clicks"),
@@ -428,6 +443,7 @@ def register(app) -> None:
         State(ids.RULE, "value"), State(ids.GAMMA_SLIDER, "value"), State(ids.A_INPUT, "value"),
         State(ids.T_END, "value"), State(ids.TOL, "value"),
         prevent_initial_call=True,
+        message=(ids.EXPORT_DATA_MSG, "children"),
     )
     def download_data(_e, _t, _g, name, which, table_fmt, graph_fmt, stats, compared, store, x0,
                       rule_id, gamma, a, t_end, tol):
@@ -437,9 +453,10 @@ def register(app) -> None:
                 res = run_simulation(graph_from_store(store), rule_id, gamma, a, x0, t_end, tol)
                 data = events_file(res, name)
             elif trigger == ids.EXPORT_TABLE_BTN:
+                g_text = f"{parse_gamma(gamma):g}"
                 caption = (f"Rules compared on {graph_from_store(store).name or 'the graph'}, "
-                           f"γ = {gamma:g}") if which == "compare" else \
-                    f"{rule_id} on {graph_from_store(store).name or 'the graph'}, γ = {gamma:g}"
+                           f"γ = {g_text}") if which == "compare" else \
+                    f"{rule_id} on {graph_from_store(store).name or 'the graph'}, γ = {g_text}"
                 data = table_file(compared if which == "compare" else stats, which,
                                   table_fmt, name, caption)
             elif trigger == ids.EXPORT_GRAPH_BTN:
@@ -450,7 +467,8 @@ def register(app) -> None:
             return no_update, error(exc)
         return data, ok(f"saved {data['filename']}")
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.SHARE_URL, "value"),
         Output(ids.SHARE_DOWNLOAD, "data"),
         Output(ids.SHARE_MSG, "children"),
@@ -462,6 +480,7 @@ def register(app) -> None:
         State(ids.X0_STORE, "data"), State(ids.X0_MODE, "value"), State(ids.X0_SEED, "value"),
         State(ids.T_END, "value"), State(ids.TOL, "value"), State(ids.EXPORT_NAME, "value"),
         prevent_initial_call=True,
+        message=(ids.SHARE_MSG, "children"),
     )
     def share(_s, _j, href, store, rule_id, gamma, a, x0, mode, seed, t_end, tol, name):
         try:
@@ -475,7 +494,8 @@ def register(app) -> None:
                 ok(f"saved {fname}")
         return url, no_update, ok("link ready: opening it reproduces this run")
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.GRAPH_STORE, "data", allow_duplicate=True),
         Output(ids.RULE, "value", allow_duplicate=True),
         Output(ids.GAMMA_SLIDER, "value", allow_duplicate=True),
@@ -492,6 +512,7 @@ def register(app) -> None:
         Input(ids.SCENARIO_UPLOAD, "contents"),
         State(ids.SCENARIO_UPLOAD, "filename"),
         prevent_initial_call="initial_duplicate",
+        message=(ids.SHARE_MSG, "children"),
     )
     def restore(search, contents, filename):
         from_file = ctx.triggered_id == ids.SCENARIO_UPLOAD

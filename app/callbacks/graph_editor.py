@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import math
+
 from dash import Input, Output, State, ctx, no_update
 
 from consensus import ConsensusError
 
 from .. import editing, ids
+from ..validation import callback
 from ..compute import check_size, preset_graph, relayout
 from ..drawing import elements, stylesheet
 from ..editing import matrix_rows
@@ -20,10 +23,25 @@ def drawn_positions(elems) -> dict:
     """Positions the user dragged nodes to (from cytoscape's ``elements``)."""
     out = {}
     for el in elems or []:
-        data, pos = el.get("data", {}), el.get("position")
-        if "source" not in data and pos and "x" in pos and "y" in pos:
-            out[str(data.get("id"))] = from_screen(pos)
+        data, pos = el.get("data") or {}, el.get("position")
+        if not isinstance(data, dict) or not isinstance(pos, dict):
+            continue
+        if "source" not in data and "x" in pos and "y" in pos:
+            try:
+                xy = from_screen(pos)
+            except (TypeError, ValueError):
+                continue
+            if all(map(math.isfinite, xy)):
+                out[str(data.get("id"))] = xy
     return out
+
+
+def _pairs(selected_edges):
+    """(source, target) of the selected links (cytoscape's ``selectedEdgeData``)."""
+    try:
+        return [(str(e["source"]), str(e["target"])) for e in selected_edges or []]
+    except (KeyError, TypeError):
+        raise ConsensusError("selection: a selected link has no source or target") from None
 
 
 def apply_edit(trigger, graph, *, preset=None, n=None, seed=None, src=None, tgt=None, weight=None,
@@ -45,23 +63,28 @@ def apply_edit(trigger, graph, *, preset=None, n=None, seed=None, src=None, tgt=
             raise ConsensusError("edge: choose both ends ('from' and 'to') first")
         return editing.add_edge(graph, src, tgt, weight), f"link {src} → {tgt} (weight {weight:g})", pending
     if trigger == ids.SET_WEIGHT:
-        pairs = [(e["source"], e["target"]) for e in selected_edges or []]
+        pairs = _pairs(selected_edges)
         return editing.set_weight(graph, pairs, weight), f"weight set to {weight:g} on {len(pairs)} link(s)", pending
     if trigger == ids.DELETE:
-        nodes = [d["id"] for d in selected_nodes or []]
-        pairs = [(e["source"], e["target"]) for e in selected_edges or []]
+        try:
+            nodes = [str(d["id"]) for d in selected_nodes or []]
+        except (KeyError, TypeError):
+            raise ConsensusError("selection: a selected agent has no id") from None
+        pairs = _pairs(selected_edges)
         return editing.delete(graph, nodes, pairs), f"deleted {len(nodes)} agent(s), {len(pairs)} link(s)", None
     if trigger == ids.CYTO:
         if not draw or not tapped:
             return None, None, pending
         lab = str(tapped.get("id"))
-        if pending is None or pending not in graph.labels:
+        if not isinstance(pending, str) or pending not in graph.labels:
             return None, f"source {lab}: now click the target agent", lab
         if pending == lab:
             return None, "edge drawing cancelled", None
         w = weight if weight else 1.0
         return editing.add_edge(graph, pending, lab, w), f"link {pending} → {lab} (weight {w:g})", None
     if trigger == ids.MATRIX:
+        if not isinstance(rows, list):
+            raise ConsensusError("matrix: no rows to apply")
         return editing.from_matrix_rows(graph, rows), "matrix applied", pending
     if trigger == ids.LAYOUT:
         return relayout(graph, layout), (f"layout: {layout}" if layout != "keep" else None), pending
@@ -69,7 +92,8 @@ def apply_edit(trigger, graph, *, preset=None, n=None, seed=None, src=None, tgt=
 
 
 def register(app) -> None:
-    @app.callback(
+    @callback(
+        app,
         Output(ids.GRAPH_STORE, "data"),
         Output(ids.EDITOR_MSG, "children"),
         Output(ids.PRESET_MSG, "children"),
@@ -91,6 +115,7 @@ def register(app) -> None:
         State(ids.DRAW_EDGE, "value"), State(ids.PENDING_SOURCE, "data"),
         State(ids.MATRIX, "data"),
         prevent_initial_call=True,
+        message=(ids.EDITOR_MSG, "children"),
     )
     def edit_graph(_p, _n, _e, _w, _d, tapped, _ts, layout, store, elems, preset, n, seed,
                    src, tgt, weight, sel_nodes, sel_edges, draw, pending, rows):
@@ -116,7 +141,8 @@ def register(app) -> None:
         data = graph_to_store(new) if new is not None else no_update
         return data, msgs[ids.EDITOR_MSG], msgs[ids.PRESET], msgs[ids.MATRIX], pending
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.CYTO, "elements"),
         Output(ids.EDGE_SRC, "options"),
         Output(ids.EDGE_TGT, "options"),
@@ -132,7 +158,8 @@ def register(app) -> None:
             {"name": v, "id": v, "type": "numeric"} for v in graph.labels]
         return elements(graph), opts, opts, matrix_rows(graph), cols
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.CYTO, "stylesheet"),
         Input(ids.PLAY_SLIDER, "value"),
         Input(ids.PLAY_COLOUR, "value"),

@@ -8,10 +8,11 @@ from types import MappingProxyType
 
 from dash import Input, Output, State, dcc, no_update
 
-from consensus import ConsensusError
+from consensus import ConsensusError, ParameterError
 from consensus.readwrite.io import dumps_graph, load_graph
 
 from .. import ids
+from ..validation import callback
 from ..compute import check_size
 from ..messages import error, ok
 from ..state import graph_from_store, graph_to_store
@@ -37,12 +38,14 @@ def decode_upload(contents: str, filename: str | None):
 
 
 def register(app) -> None:
-    @app.callback(
+    @callback(
+        app,
         Output(ids.GRAPH_STORE, "data", allow_duplicate=True),
         Output(ids.UPLOAD_MSG, "children"),
         Input(ids.UPLOAD, "contents"),
         State(ids.UPLOAD, "filename"),
         prevent_initial_call=True,
+        message=(ids.UPLOAD_MSG, "children"),
     )
     def upload(contents, filename):
         if not contents:
@@ -53,7 +56,8 @@ def register(app) -> None:
             return no_update, error(exc)
         return graph_to_store(g), ok(f"loaded {filename}: {g.n_agents} agents, {g.n_edges} links")
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.DOWNLOAD, "data"),
         Input(ids.DOWNLOAD_BTN, "n_clicks"),
         State(ids.GRAPH_STORE, "data"),
@@ -61,6 +65,8 @@ def register(app) -> None:
         prevent_initial_call=True,
     )
     def download(_n, store, fmt):
+        if fmt not in EXTENSIONS:
+            raise ParameterError(f"download format: choose one of {', '.join(EXTENSIONS)}")
         g = graph_from_store(store)
         name = (g.name or "graph") + ("-edges" if fmt == "edgelist" else "")
         return dcc.send_string(dumps_graph(g, fmt), f"{name}.{EXTENSIONS.get(fmt, fmt)}")

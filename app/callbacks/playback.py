@@ -5,6 +5,8 @@ from __future__ import annotations
 from dash import ClientsideFunction, Input, Output, Patch, State, ctx, no_update
 
 from .. import ids
+from ..budget import check_playback
+from ..validation import callback
 
 __all__ = ["register", "advance", "STEPS"]
 
@@ -29,7 +31,8 @@ def register(app) -> None:
         prevent_initial_call=True,
     )
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.PLAY_SLIDER, "value"),
         Output(ids.PLAY_INTERVAL, "disabled"),
         Output(ids.PLAY_BTN, "children"),
@@ -47,7 +50,8 @@ def register(app) -> None:
         nxt, done = advance(frac)
         return nxt, (True if done else no_update), ("▶ Play" if done else no_update)
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.PLAY_LABEL, "children"),
         Output(ids.FIG_TRAJ, "figure", allow_duplicate=True),
         Input(ids.PLAY_SLIDER, "value"),
@@ -57,7 +61,8 @@ def register(app) -> None:
     def cursor(frac, sim):
         if not sim:
             return no_update, no_update
-        t = float(frac or 0.0) * float(sim["t_final"])
+        sim = check_playback(sim)            # a forged store is refused (no update)
+        t = min(max(float(frac or 0.0), 0.0), 1.0) * float(sim["t_final"])
         patch = Patch()
         shapes = []
         if sim.get("nu") is not None:

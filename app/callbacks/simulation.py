@@ -7,9 +7,10 @@ from dash import dcc, ClientsideFunction, Input, Output, State, ctx, no_update
 from consensus import RULES, ConsensusError
 
 from .. import ids
+from ..validation import callback
 from ..components.diagnostics import render_diagnostics
-from ..compute import (budget_note, make_x0, parse_a, playback_payload, run_simulation,
-                       simulation_outputs)
+from ..compute import (budget_note, make_x0, parse_a, parse_gamma, playback_payload,
+                       run_simulation, simulation_outputs)
 from ..messages import error, info
 from ..rule_options import applicability, best_rule, checklist_options, rule_options
 from ..state import graph_from_store
@@ -62,7 +63,8 @@ def register(app) -> None:
         prevent_initial_call=True,
     )
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.RULE, "options"),
         Output(ids.RULE, "value"),
         Output(ids.RULE_MSG, "children"),
@@ -76,6 +78,7 @@ def register(app) -> None:
         State(ids.COMPARE_RULES, "value"),
         State(ids.SWEEP_RULE, "value"),
         prevent_initial_call=True,
+        message=(ids.RULE_MSG, "children"),
     )
     def rules_for_graph(store, current, gamma, compared, swept):
         d = graph_from_store(store).diagnostics
@@ -87,11 +90,12 @@ def register(app) -> None:
         mapped = list(dict.fromkeys(best_rule(r, why) for r in compared or []))
         return opts, new, msg, checklist_options(why), mapped, opts, best_rule(swept, why)
 
-    @app.callback(Output(ids.FORMULA, "children"), Input(ids.RULE, "value"))
+    @callback(app, Output(ids.FORMULA, "children"), Input(ids.RULE, "value"))
     def formula(rule_id):
         return formula_component(rule_id)
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.X0_STORE, "data"),
         Output(ids.X0_TEXT, "value"),
         Output(ids.X0_MSG, "children"),
@@ -100,6 +104,7 @@ def register(app) -> None:
         Input(ids.X0_SEED, "value"),
         Input(ids.X0_TEXT, "value"),
         prevent_initial_call=True,
+        message=(ids.X0_MSG, "children"),
     )
     def initial_state(store, mode, seed, text):
         graph = graph_from_store(store)
@@ -114,7 +119,8 @@ def register(app) -> None:
         return x0, (no_update if mode == "edit" and ctx.triggered_id == ids.X0_TEXT else shown), \
             (info(note) if note else "")
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.DIAGNOSTICS, "children"),
         Input(ids.GRAPH_STORE, "data"),
         Input(ids.GAMMA_SLIDER, "value"),
@@ -124,6 +130,10 @@ def register(app) -> None:
     def diagnostics(store, gamma, a, x0):
         graph = graph_from_store(store)
         d = graph.diagnostics
+        try:
+            gamma = parse_gamma(gamma)
+        except ConsensusError:
+            gamma = 0.9                       # the gamma field shows its own message
         try:
             a_val = parse_a(a)
             a_val = a_val[-1] if isinstance(a_val, tuple) else a_val
@@ -138,7 +148,8 @@ def register(app) -> None:
             nu = d.consensus_value(x0)
         return render_diagnostics(s, graph.labels, nu)
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.FIG_TRAJ, "figure"),
         Output(ids.FIG_LYAP, "figure"),
         Output(ids.FIG_INT, "figure"),
@@ -155,6 +166,7 @@ def register(app) -> None:
         Input(ids.T_END, "value"),
         Input(ids.TOL, "value"),
         prevent_initial_call=True,
+        message=(ids.SIM_MSG, "children"),
     )
     def simulate_panels(store, x0, rule_id, gamma, a, t_end, tol):
         try:

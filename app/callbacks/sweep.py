@@ -34,6 +34,7 @@ from consensus.analysis.experiments import initial_states, monte_carlo
 from consensus.analysis.paper import TABLES
 
 from .. import ids
+from ..validation import callback
 from ..compute import MAX_EVENTS, check_size
 from ..background import job_slot, progress_unread
 from ..messages import describe, error, info, ok
@@ -230,7 +231,8 @@ _PARAMS = (State(ids.GRAPH_STORE, "data"), State(ids.SWEEP_RULE, "value"),
 def register(app) -> None:
     """Five small callbacks around one background job (module docstring)."""
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.SWEEP_RESULT, "data"),
         Input(ids.SWEEP_START, "n_clicks"),
         *_PARAMS,
@@ -265,7 +267,8 @@ def register(app) -> None:
                     "error": f"sweep: stopped by an internal error ({type(exc).__name__}); "
                              f"the rows done so far are kept"}
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.SWEEP_FINAL, "data", allow_duplicate=True),
         Input(ids.SWEEP_RESULT, "data"),
         prevent_initial_call=True,
@@ -275,12 +278,14 @@ def register(app) -> None:
         waits for the job to end, so ``draw`` reads this copy instead)."""
         return result if _is_job(result) else no_update
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.SWEEP_PENDING, "data"),
         Output(ids.SWEEP_MSG, "children", allow_duplicate=True),
         Input(ids.SWEEP_START, "n_clicks"),
         *_PARAMS,
         prevent_initial_call=True,
+        message=(ids.SWEEP_MSG, "children"),
     )
     def started(n_start, store, rule_id, gmin, gmax, steps, runs, seed):
         """At once, beside the background job: validate, and clear the plot."""
@@ -289,7 +294,8 @@ def register(app) -> None:
         except ConsensusError as exc:
             return no_update, error(exc)
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.FIG_SWEEP, "figure"),
         Output(ids.SWEEP_TABLE, "data"),
         Output(ids.SWEEP_PROGRESS, "value"),
@@ -300,6 +306,7 @@ def register(app) -> None:
         *[Input(v, "data") for v in _VERSIONS],
         State(ids.SWEEP_START, "n_clicks"),
         prevent_initial_call=True,
+        message=(ids.SWEEP_MSG, "children"),
     )
     def draw(pending, live, final, n_start):
         """Draw the most advanced version of the current sweep, whichever arrived last."""
@@ -311,7 +318,8 @@ def register(app) -> None:
         except (TypeError, ValueError, KeyError):      # a store the server did not write
             return (no_update,) * 7
 
-    @app.callback(
+    @callback(
+        app,
         Output(ids.SWEEP_FINAL, "data", allow_duplicate=True),
         Input(ids.SWEEP_CANCEL, "n_clicks"),
         *[State(v, "data") for v in _VERSIONS],
