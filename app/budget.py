@@ -32,7 +32,7 @@ import numpy as np
 from .validation import InputError
 
 __all__ = ["cap_figure", "playback_frames", "check_playback", "state_at_fraction",
-           "FIGURE_POINTS", "MARKER_POINTS", "PLAYBACK_FRAMES", "EXPORT_POINTS",
+           "FIGURE_POINTS", "MARKER_POINTS", "COMPARE_AGENTS", "PLAYBACK_FRAMES", "EXPORT_POINTS",
            "RESPONSE_BYTES", "MAX_PLAYBACK_AGENTS"]
 
 #: Points (x, y pairs) one figure sent to the browser may hold, in all its traces.
@@ -41,6 +41,8 @@ FIGURE_POINTS = 40_000
 MARKER_POINTS = 5_000
 #: Points a figure rendered by the static export may hold (PNG/SVG/PDF/HTML).
 EXPORT_POINTS = 100_000
+#: Agents drawn per panel of the Compare grid (two traces each, per rule).
+COMPARE_AGENTS = 24
 #: Frames of the playback (the play button's 120 steps from t = 0 to t_final).
 PLAYBACK_FRAMES = 121
 #: Agents a playback store may hold (the dashboard's agent cap).

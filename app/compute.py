@@ -28,6 +28,10 @@ __all__ = ["parse_a", "parse_gamma", "parse_positive", "make_x0", "preset_graph"
 #: Per-request budget of one interactive run (events, wall-clock seconds).
 MAX_EVENTS = 20_000
 WALL_TIME = 3.0
+#: Up to this many agents the continuous rule runs in the request itself (measured
+#: <= 0.3 s for a 60-agent ring at any t_end); above, in a child process killed at
+#: the budget (app/isolate.py), since the engine's continuous solver ignores it.
+CONTINUOUS_INLINE_AGENTS = 60
 #: Wall-clock budget of one Compare request, shared by all its rules.
 COMPARE_WALL_TIME = 6.0
 #: The dashboard's size caps and their check live in :mod:`app.limits` (re-exported here).
@@ -179,8 +183,17 @@ def run_simulation(graph, rule_id: str, gamma, a, x0, t_end, tol, max_wall_time=
     if RULES[rule_id].uses_a and a_val is not None:
         params["a"] = a_val
     rule = make_rule(rule_id, **params)
+    wall = min(float(max_wall_time), WALL_TIME)
+    if RULES[rule_id].mode == "continuous" and graph.n_agents > CONTINUOUS_INLINE_AGENTS:
+        # the engine's continuous solver ignores max_wall_time (issue 11.6): a child
+        # process with a hard deadline keeps the request within its budget
+        from .isolate import run_with_deadline
+
+        return run_with_deadline(simulate, graph, rule, x0, t_end=t_end, tol=tol,
+                                 max_events=MAX_EVENTS, max_wall_time=wall, timeout=wall,
+                                 what=f"{rule_id}")
     return simulate(graph, rule, x0, t_end=t_end, tol=tol, max_events=MAX_EVENTS,
-                    max_wall_time=min(float(max_wall_time), WALL_TIME))
+                    max_wall_time=wall)
 
 
 def _tau0(res):

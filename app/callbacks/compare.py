@@ -10,7 +10,7 @@ from consensus import ConsensusError, RULES
 from consensus.drawing import figures as F
 
 from .. import ids
-from ..budget import cap_figure
+from ..budget import COMPARE_AGENTS, cap_figure
 from ..validation import callback
 from ..compute import COMPARE_WALL_TIME, run_simulation
 from ..messages import error, info
@@ -68,7 +68,8 @@ def register(app) -> None:
             results, skipped = compare_runs(graph, rule_ids, gamma, x0, t_end, tol)
         except ConsensusError as exc:
             return no_update, no_update, error(exc)
-        fig = cap_figure(F.compare_figure(results, mode=mode if mode in ("grid", "overlay") else "grid"))
+        fig = cap_figure(F.compare_figure(results, mode=mode if mode in ("grid", "overlay") else "grid",
+                                          max_agents=COMPARE_AGENTS))
         table = F.compare_table(results).to_dict("records")
         notes = []
         if skipped:

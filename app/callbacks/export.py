@@ -29,7 +29,7 @@ from consensus.presets import GENERATORS, PRESETS, preset
 from consensus.readwrite.scenario import MAX_SCENARIO_BYTES, Scenario
 
 from .. import ids
-from ..budget import EXPORT_POINTS, cap_figure
+from ..budget import COMPARE_AGENTS, EXPORT_POINTS, cap_figure
 from ..validation import callback
 from ..components.export import DEFAULT_NAME, DEFAULT_SIZE, FIGURE_CHOICES, FIGURE_FORMATS
 from ..compute import (COMPARE_WALL_TIME, MAX_EDGES, MAX_EVENTS, MAX_NODES, check_size, make_x0,
@@ -113,7 +113,8 @@ def current_figure(kind: str, fig_json, store=None, rule_id=None, x0=None, gamma
         from .compare import compare_runs
 
         results, _ = compare_runs(check_size(graph_from_store(store)), rules, gamma, x0, t_end, tol)
-        return cap_figure(F.compare_figure(results, mode=mode if mode in ("grid", "overlay") else "grid"),
+        return cap_figure(F.compare_figure(results, mode=mode if mode in ("grid", "overlay") else "grid",
+                                           max_agents=COMPARE_AGENTS),
                           EXPORT_POINTS, EXPORT_POINTS // 4)
     from .sweep import job_frame, paper_frame
 

@@ -339,13 +339,16 @@ def compare_table(results) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["rule", "theorem", "min interval", "events", "T1", "status"])
 
 
-def compare_figure(results, *, mode: str = "grid", title: str | None = None) -> go.Figure:
+def compare_figure(results, *, mode: str = "grid", title: str | None = None,
+                   max_agents: int | None = None) -> go.Figure:
     """Several rules on the same graph and x(0).
 
     ``mode="grid"``: small multiples of the state trajectories (one panel per
     rule, shared axes, trigger rugs). ``mode="overlay"``: the disagreement
     ``||x(t) - nu 1||`` of every rule on one log-scale panel, triggering
-    instants as ticks.
+    instants as ticks. ``max_agents`` (grid only) draws at most that many
+    agents per panel, evenly chosen, and says so in the title: two traces per
+    agent and rule made 2,000 traces for 200 agents and 5 rules.
     """
     results = list(results)
     if not results:
@@ -392,10 +395,18 @@ def compare_figure(results, *, mode: str = "grid", title: str | None = None) -> 
     lo = min(float(np.min(r.states)) for r in results if r.states.size)
     hi = max(float(np.max(r.states)) for r in results if r.states.size)
     pad = 0.05 * (hi - lo or 1.0)
+    n_rec = max(len(r.recorded_agents) for r in results)
+    if max_agents is not None and n_rec > max_agents:
+        fig.update_layout(title_text=f"{title or 'State trajectories per rule'} "
+                                     f"({max_agents} of {n_rec} agents drawn, evenly chosen)")
     for k, res in enumerate(results):
         r, c = divmod(k, cols)
         mask = _event_mask(res)
-        for j, ag in enumerate(res.recorded_agents):
+        drawn = np.arange(len(res.recorded_agents))
+        if max_agents is not None and len(drawn) > max_agents:
+            drawn = np.unique(np.linspace(0, len(drawn) - 1, max_agents).round().astype(int))
+        for j in drawn:
+            ag = res.recorded_agents[j]
             lab = res.graph.labels[int(ag)]
             col = agent_colour(int(ag))
             fig.add_trace(go.Scatter(
