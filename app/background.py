@@ -33,7 +33,12 @@ a Cancel arrives. And it lets a job ask whether anyone still reads its
 progress (:func:`progress_unread`): a page that was closed or reloaded stops
 polling, and its sweep stops instead of running on to its budget.
 
-At most :func:`max_jobs` jobs run at once per machine (:func:`job_slot`).
+At most :func:`max_jobs` jobs run at once per machine, and a job takes its
+slot *before* anything is forked (:meth:`JobManager.call_job_fn`): a Start
+beyond the limit starts no process at all, and its answer ("busy") is written
+at once (40 concurrent Starts once spawned 39 processes, +1.7 GB, for 2 jobs
+that could run). The job itself then holds the slot it was given
+(:func:`job_slot`).
 """
 
 from __future__ import annotations
@@ -49,7 +54,8 @@ from pathlib import Path
 from consensus import LimitExceededError
 
 __all__ = ["cache_dir", "manager", "job_manager_class", "job_slot", "max_jobs",
-           "progress_unread", "EXPIRE_SECONDS", "START_METHOD", "PRELOAD", "LEASE_SECONDS"]
+           "progress_unread", "EXPIRE_SECONDS", "START_METHOD", "PRELOAD", "LEASE_SECONDS",
+           "PENDING_SECONDS"]
 
 #: A finished job's result is dropped from the cache after this long unread.
 EXPIRE_SECONDS = 600
@@ -60,9 +66,13 @@ PRELOAD = ("app.callbacks.sweep",)
 #: A slot whose job is older than this is free whatever its process does (a
 #: sweep's own budget is 120 s); guards against a recycled process id.
 LEASE_SECONDS = 180
+#: A slot reserved for a job whose process has not started yet is free again after this.
+PENDING_SECONDS = 30
 _SLOTS_KEY = "etc-consensus:job-slots"
-#: In a job process: (cache directory, progress key) of the job, set by _run_job.
+#: In a job process: (cache directory, progress key, result key) of the job, set by _run_job.
 _JOB = contextvars.ContextVar("etc_consensus_job", default=None)
+#: Set while a refused job runs in the web process just to answer "busy".
+_BUSY = contextvars.ContextVar("etc_consensus_busy", default=None)
 
 
 def cache_dir() -> Path:
@@ -97,22 +107,88 @@ def job_manager_class():
         def call_job_fn(self, key, job_fn, args, context):
             import multiprocess
 
+            limit = max_jobs()
+            token = f"pending:{key}"
+            if not _reserve(self.handle, token, limit):
+                # no process: the job function runs here only to write its "busy" answer
+                # (its job_slot() raises at once), which the first poll then reads
+                busy = contextvars.copy_context()
+                busy.run(_answer_busy, job_fn, key, self._make_progress_key(key), args,
+                         context, limit)
+                return 0
             proc = multiprocess.get_context(START_METHOD).Process(
                 target=_run_job, args=(job_fn, self.handle.directory, key,
                                        self._make_progress_key(key), args, context))
-            proc.start()
+            try:
+                proc.start()
+            except BaseException:
+                _release(self.handle, token)
+                raise
+            _rekey(self.handle, token, proc.pid)
             return proc.pid
 
         def terminate_job(self, job):
-            if job is not None and _is_job_process(int(job)):
+            if job is not None and str(job).isdigit() and int(job) > 0 \
+                    and _is_job_process(int(job)):
                 super().terminate_job(job)
+
+        def job_running(self, job):
+            return str(job).isdigit() and int(job) > 0 and super().job_running(job)
 
     return JobManager
 
 
+def _answer_busy(job_fn, key, progress_key, args, context, limit):
+    _BUSY.set(limit)
+    job_fn(key, progress_key, args, context)
+
+
+def _live_slots(cache, now):
+    """The slots still held: live job processes within their lease, recent reservations."""
+    import psutil
+
+    out = {}
+    for owner, t in dict(cache.get(_SLOTS_KEY, {})).items():
+        age = now - float(t)
+        if str(owner).startswith("pending:"):
+            if age < PENDING_SECONDS:
+                out[owner] = float(t)
+        elif age < LEASE_SECONDS and psutil.pid_exists(int(owner)):
+            out[int(owner)] = float(t)
+    return out
+
+
+def _reserve(cache, owner, limit) -> bool:
+    """Take a slot for ``owner`` in one transaction; False when all are taken."""
+    with cache.transact():
+        now = time.time()
+        slots = _live_slots(cache, now)
+        free = len(slots) < limit
+        if free:
+            slots[owner] = now
+        cache.set(_SLOTS_KEY, slots)
+    return free
+
+
+def _rekey(cache, token, pid) -> None:
+    """The reservation ``token`` now belongs to the started process ``pid``."""
+    with cache.transact():
+        slots = dict(cache.get(_SLOTS_KEY, {}))
+        if token in slots:                  # else the job has taken it over already
+            slots[int(pid)] = slots.pop(token)
+            cache.set(_SLOTS_KEY, slots)
+
+
+def _release(cache, owner) -> None:
+    with cache.transact():
+        slots = dict(cache.get(_SLOTS_KEY, {}))
+        slots.pop(owner, None)
+        cache.set(_SLOTS_KEY, slots)
+
+
 def _run_job(job_fn, directory, key, progress_key, args, context):
     """A job process's entry point: note where its progress goes, then run Dash's job."""
-    _JOB.set((directory, progress_key))
+    _JOB.set((directory, progress_key, key))
     job_fn(key, progress_key, args, context)
 
 
@@ -139,7 +215,7 @@ def progress_unread():
         return None
     import diskcache
 
-    directory, progress_key = job
+    directory, progress_key = job[0], job[1]
     with diskcache.Cache(directory) as cache:
         return progress_key in cache
 
@@ -175,31 +251,29 @@ def job_slot(limit: int | None = None):
     all slots are taken.
     """
     import diskcache
-    import psutil
 
-    limit = max_jobs() if limit is None else limit
+    refused = _BUSY.get()
+    limit = (refused or max_jobs()) if limit is None else limit
+    message = (f"sweep: the server is already running {limit} sweep{'s' if limit != 1 else ''}, "
+               f"its limit; try again in a moment")
+    if refused is not None:                 # refused before any process was started
+        raise LimitExceededError(message)
     job = _JOB.get()            # in a job: the manager's own directory, whatever the env says
     cache = diskcache.Cache(job[0] if job else str(cache_dir()))
     me = os.getpid()
     try:
-        with cache.transact():
-            now = time.time()
-            slots = {int(pid): float(t) for pid, t in cache.get(_SLOTS_KEY, {}).items()
-                     if now - float(t) < LEASE_SECONDS and psutil.pid_exists(int(pid))}
-            busy = len(slots) >= limit
-            if not busy:
-                slots[me] = now
-            cache.set(_SLOTS_KEY, slots)
-        if busy:
-            raise LimitExceededError(f"sweep: the server is already running {limit} "
-                                     f"sweep{'s' if limit != 1 else ''}, its limit; try again "
-                                     f"in a moment")
+        with cache.transact():              # the slot call_job_fn took before the fork?
+            slots = _live_slots(cache, time.time())
+            token = f"pending:{job[2]}" if job else None
+            held = job is not None and (me in slots or token in slots)
+            if token in slots:
+                slots[me] = slots.pop(token)
+                cache.set(_SLOTS_KEY, slots)
+        if not held and not _reserve(cache, me, limit):
+            raise LimitExceededError(message)
         try:
             yield
         finally:
-            with cache.transact():
-                slots = dict(cache.get(_SLOTS_KEY, {}))
-                slots.pop(me, None)
-                cache.set(_SLOTS_KEY, slots)
+            _release(cache, me)
     finally:
         cache.close()

@@ -32,7 +32,7 @@ from .. import ids
 from ..budget import COMPARE_AGENTS, EXPORT_POINTS, cap_figure
 from ..validation import callback
 from ..components.export import DEFAULT_NAME, DEFAULT_SIZE, FIGURE_CHOICES, FIGURE_FORMATS
-from ..compute import (COMPARE_WALL_TIME, MAX_EDGES, MAX_EVENTS, MAX_NODES, check_size, make_x0,
+from ..compute import (COMPARE_WALL_TIME, CONTINUOUS_INLINE_AGENTS, MAX_EDGES, MAX_EVENTS, MAX_NODES, check_size, make_x0,
                        parse_a, parse_gamma, parse_positive, run_simulation, simulation_outputs)
 from ..messages import describe, error, ok
 from ..rule_options import applicability
@@ -139,11 +139,22 @@ def composite_figure(store, rules, x0, gamma, a, mode, t_end, tol):
     if not use:
         raise ParameterError("export: tick at least one applicable rule in the Compare tab")
     # one request's budget, shared by the rules (each runs twice: to T1, then to the common horizon)
-    fig = compose_figure("compare", check_size(graph), use, x0, gamma=parse_gamma(gamma),
-                         a=parse_a(a), mode=mode if mode in ("grid", "overlay") else "grid",
-                         t_end=parse_positive("t_end", t_end),
-                         tol=parse_positive("tol", tol), max_events=MAX_EVENTS,
-                         max_wall_time=COMPARE_WALL_TIME / (2 * len(use)))
+    mode = mode if mode in ("grid", "overlay") else "grid"
+    agents = None
+    if mode == "grid" and graph.n_agents > COMPARE_AGENTS:     # at most 24 agents per panel
+        keep = np.unique(np.linspace(0, graph.n_agents - 1, COMPARE_AGENTS).round().astype(int))
+        agents = [graph.labels[i] for i in keep]
+    kwargs = dict(gamma=parse_gamma(gamma), a=parse_a(a), mode=mode, agents=agents,
+                  t_end=parse_positive("t_end", t_end), tol=parse_positive("tol", tol),
+                  max_events=MAX_EVENTS, max_wall_time=COMPARE_WALL_TIME / (2 * len(use)))
+    graph = check_size(graph)
+    if any(RULES[r].mode == "continuous" for r in use) and graph.n_agents > CONTINUOUS_INLINE_AGENTS:
+        from ..isolate import run_with_deadline     # the continuous solver ignores the budget
+
+        fig = run_with_deadline(compose_figure, "compare", graph, use, x0, timeout=COMPARE_WALL_TIME,
+                                what="export: the composite figure", **kwargs)
+    else:
+        fig = compose_figure("compare", graph, use, x0, **kwargs)
     return cap_figure(fig, EXPORT_POINTS, EXPORT_POINTS // 4)
 
 

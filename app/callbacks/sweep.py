@@ -71,8 +71,8 @@ def new_job(store, rule_id, gmin, gmax, steps, runs, seed, job_id=0) -> dict:
     """
     try:
         gmin, gmax, steps, runs, seed = float(gmin), float(gmax), int(steps), int(runs), int(seed or 0)
-    except (TypeError, ValueError):
-        raise ParameterError("sweep: γ range, steps, runs and seed must be numbers") from None
+    except (TypeError, ValueError, OverflowError):     # Infinity: int() overflows
+        raise ParameterError("sweep: γ range, steps, runs and seed must be finite numbers") from None
     if not (0 < gmin < 1 and 0 < gmax < 1):
         raise ParameterError("gamma: sweep range must lie in the open interval (0, 1)")
     if not (1 <= steps <= MAX_STEPS):
