@@ -27,6 +27,7 @@ from consensus.drawing import figures as F
 from consensus.readwrite.io import dumps_graph
 from consensus.presets import GENERATORS, PRESETS, preset
 from consensus.readwrite.scenario import MAX_SCENARIO_BYTES, Scenario
+from consensus.text import plain
 
 from .. import ids
 from ..budget import COMPARE_AGENTS, EXPORT_POINTS, cap_figure
@@ -125,7 +126,8 @@ def current_figure(kind: str, fig_json, store=None, rule_id=None, x0=None, gamma
     except (TypeError, ValueError, KeyError):
         raise ParameterError("export: the sweep's stored results are malformed") from None
     name = str(job.get("name") or "")
-    return F.sweep_figure(df, title=f"γ sweep of {job.get('rule')} on {name or 'the current graph'}",
+    return F.sweep_figure(df, title=f"γ sweep of {plain(job.get('rule'))} on "
+                                    f"{plain(name) or 'the current graph'}",
                           paper=paper_frame(name, str(job.get("rule"))))
 
 

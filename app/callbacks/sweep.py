@@ -32,6 +32,7 @@ from consensus import RULES, ConsensusError, ParameterError, make_rule
 from consensus.drawing import figures as F
 from consensus.analysis.experiments import initial_states, monte_carlo
 from consensus.analysis.paper import TABLES
+from consensus.text import plain
 
 from .. import ids
 from ..validation import callback
@@ -214,7 +215,8 @@ def _drawn(job):
     df.astype(float)                              # raises on rows the server did not write
     n, total = progress(job)
     name = job.get("name") or ""
-    title = f"γ sweep of {job['rule']} on {name or 'the current graph'} ({job['runs']} runs per γ)"
+    title = (f"γ sweep of {plain(job['rule'])} on {plain(name) or 'the current graph'} "
+             f"({job['runs']} runs per γ)")
     fig = F.sweep_figure(df, title=title, paper=paper_frame(name, job["rule"]))
     state = "" if job["state"] == "done" else f" · {job['state']}"
     return fig, df.round(4).to_dict("records"), str(n), str(total), f"{len(df)} / {len(job['gammas'])} γ{state}"

@@ -22,6 +22,7 @@ from ..analysis.bounds import lyapunov_rate
 from ..errors import ParameterError
 from ..rules import make_rule, rule_class
 from ..simulate import simulate
+from ..text import plain
 
 __all__ = ["FIGURE_KINDS", "compose_figure", "run_rules"]
 
@@ -80,7 +81,7 @@ def compose_figure(kind, graph, rules, x0, *, gamma=0.9, a=None, agents=None, mo
                 import pandas as pd
 
                 paper = pd.DataFrame(spec["rows"])
-        return figures.sweep_figure(df, title=title or f"{rules[0]} on {graph.name or 'graph'}: "
+        return figures.sweep_figure(df, title=title or f"{rules[0]} on {plain(graph.name) or 'graph'}: "
                                     f"mean of {runs} runs", paper=paper)
     if kind == "compare":
         results = run_rules(graph, rules, x0, gamma=gamma, a=a, agents=agents, **kwargs)

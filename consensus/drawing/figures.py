@@ -23,6 +23,8 @@ import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
+from ..text import plain
+
 __all__ = [
     "TEMPLATE", "PALETTE", "SCC_PALETTE", "agent_colour", "scc_colour",
     "trajectories_figure", "lyapunov_figure", "intervals_figure",
@@ -129,7 +131,7 @@ def trajectories_figure(res, *, title: str | None = None, markers: bool = True,
         Shared time-axis range (defaults to ``[0, t_final]``).
     """
     fig = _base(title or f"States {_XI_T}")
-    labels = [res.graph.labels[i] for i in res.recorded_agents]
+    labels = [plain(res.graph.labels[i]) for i in res.recorded_agents]
     t = np.asarray(res.times)
     mask = _event_mask(res)
     # one trace per agent: the polyline through the event states, marked at the events
@@ -202,7 +204,7 @@ def lyapunov_figure(res, rate: float | None = None, *, title: str | None = None,
             continue
         lo = float(v[pos].min())
         floor = lo if floor is None else min(floor, lo)
-        agents = ", ".join(res.graph.labels[i] for i in d.sccs[k])
+        agents = ", ".join(plain(res.graph.labels[i]) for i in d.sccs[k])
         if K == 1:
             name = "V(t)"
         else:
@@ -407,7 +409,7 @@ def compare_figure(results, *, mode: str = "grid", title: str | None = None,
             drawn = np.unique(np.linspace(0, len(drawn) - 1, max_agents).round().astype(int))
         for j in drawn:
             ag = res.recorded_agents[j]
-            lab = res.graph.labels[int(ag)]
+            lab = plain(res.graph.labels[int(ag)])
             col = agent_colour(int(ag))
             fig.add_trace(go.Scatter(
                 x=res.times, y=res.states[:, j], mode="lines", name=f"agent {lab}",
