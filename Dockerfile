@@ -29,4 +29,4 @@ EXPOSE 8050
 HEALTHCHECK --interval=30s --timeout=5s --start-period=30s --retries=3 \
     CMD ["python", "-c", "import sys, urllib.request; r = urllib.request.urlopen('http://127.0.0.1:8050/health', timeout=4); sys.exit(0 if r.status == 200 else 1)"]
 
-CMD ["gunicorn", "--bind", "0.0.0.0:8050", "--workers", "4", "--timeout", "30", "--preload", "--log-level", "warning", "app.wsgi:server"]
+CMD ["gunicorn", "--bind", "0.0.0.0:8050", "--workers", "4", "--threads", "4", "--timeout", "30", "--preload", "--log-level", "warning", "app.wsgi:server"]

@@ -32,15 +32,18 @@ import numpy as np
 from .validation import InputError
 
 __all__ = ["cap_figure", "playback_frames", "check_playback", "state_at_fraction",
-           "FIGURE_POINTS", "MARKER_POINTS", "COMPARE_AGENTS", "PLAYBACK_FRAMES", "EXPORT_POINTS",
-           "RESPONSE_BYTES", "MAX_PLAYBACK_AGENTS"]
+           "FIGURE_POINTS", "MARKER_POINTS", "COMPARE_AGENTS", "PLAYBACK_FRAMES", "EXPORT_POINTS", "EXPORT_MARKERS",
+           "RESPONSE_BYTES", "MAX_PLAYBACK_AGENTS", "EVENTS_CSV_VALUES"]
 
 #: Points (x, y pairs) one figure sent to the browser may hold, in all its traces.
 FIGURE_POINTS = 40_000
 #: Exact triggering instants marked on one figure (markers-only traces, in all).
 MARKER_POINTS = 5_000
-#: Points a figure rendered by the static export may hold (PNG/SVG/PDF/HTML).
-EXPORT_POINTS = 100_000
+#: Points a figure rendered by the static export may hold (PNG/SVG/PDF/HTML), and its
+#: exact event markers: a 200-agent trajectory plot at 20,000 points took 3-5 s to render
+#: as PDF/SVG/PNG on the shared 2-core machine, at 40,000 points 7-9 s (the limit is 12 s).
+EXPORT_POINTS = 20_000
+EXPORT_MARKERS = 2_000
 #: Agents drawn per panel of the Compare grid (two traces each, per rule).
 COMPARE_AGENTS = 24
 #: Frames of the playback (the play button's 120 steps from t = 0 to t_final).
@@ -48,7 +51,9 @@ PLAYBACK_FRAMES = 121
 #: Agents a playback store may hold (the dashboard's agent cap).
 MAX_PLAYBACK_AGENTS = 200
 #: Largest answer to one callback request (the server answers "no update" beyond it).
-RESPONSE_BYTES = 8 * 2**20
+RESPONSE_BYTES = 16 * 2**20
+#: Values (times x agents) the events CSV download may hold (about 8 MB of text).
+EVENTS_CSV_VALUES = 400_000
 
 _ARRAY_KEYS = ("x", "y", "text", "hovertext", "customdata")
 _MARKER_ARRAY_KEYS = ("size", "color", "symbol", "opacity")

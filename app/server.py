@@ -119,6 +119,25 @@ def _too_large_response():
                           mimetype="text/plain")
 
 
+def _cap_response(response):
+    """The backstop on answer size: a callback answer beyond ``app.budget.RESPONSE_BYTES``
+    becomes "no update" (204) and is logged. The budgets of app/budget.py keep every
+    answer far below it; this only catches what they missed."""
+    import flask
+
+    from .budget import RESPONSE_BYTES
+
+    size = response.content_length
+    if (size is not None and size > RESPONSE_BYTES
+            and flask.request.path.endswith("_dash-update-component")):
+        import logging
+
+        logging.getLogger(__name__).warning(
+            "callback answer of %d bytes replaced by 'no update' (cap %d)", size, RESPONSE_BYTES)
+        return flask.Response(status=204)
+    return response
+
+
 def _harden(app: dash.Dash) -> None:
     """Limits, the health route and the security headers on ``app.server``."""
     import flask
@@ -137,6 +156,7 @@ def _harden(app: dash.Dash) -> None:
 
     @server.after_request
     def add_headers(response):
+        response = _cap_response(response)
         for key, value in headers:
             response.headers.setdefault(key, value)
         return response

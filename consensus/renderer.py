@@ -41,9 +41,9 @@ __all__ = ["renderer", "Renderer", "offline_flags", "check_export_size", "RENDER
            "QUEUE_SECONDS", "JS_HEAP_MIB", "MAX_PIXELS", "MAX_POINTS"]
 
 #: Wall time one export may take in the browser.
-RENDER_SECONDS = 20.0
+RENDER_SECONDS = 12.0
 #: Wall time an export may wait for the browser while another one renders.
-QUEUE_SECONDS = 10.0
+QUEUE_SECONDS = 8.0
 #: V8 heap of the render tab (MiB).
 JS_HEAP_MIB = 1024
 #: Largest image: width x height x scale^2 (16 megapixels, e.g. 4000 x 4000 at scale 1).

@@ -30,7 +30,7 @@ from consensus.readwrite.scenario import MAX_SCENARIO_BYTES, Scenario
 from consensus.text import plain
 
 from .. import ids
-from ..budget import COMPARE_AGENTS, EXPORT_POINTS, cap_figure
+from ..budget import COMPARE_AGENTS, EXPORT_MARKERS, EXPORT_POINTS, cap_figure
 from ..validation import callback
 from ..components.export import DEFAULT_NAME, DEFAULT_SIZE, FIGURE_CHOICES, FIGURE_FORMATS
 from ..compute import (COMPARE_WALL_TIME, CONTINUOUS_INLINE_AGENTS, MAX_EDGES, MAX_EVENTS, MAX_NODES, check_size, make_x0,
@@ -109,14 +109,14 @@ def current_figure(kind: str, fig_json, store=None, rule_id=None, x0=None, gamma
         raise ParameterError(f"export: the {kind} plot is empty: {what} first")
     if kind in ("traj", "lyap", "int"):
         res = run_simulation(graph_from_store(store), rule_id, gamma, a, x0, t_end, tol)
-        return simulation_outputs(res, EXPORT_POINTS, EXPORT_POINTS // 4)[kind]
+        return simulation_outputs(res, EXPORT_POINTS, EXPORT_MARKERS)[kind]
     if kind == "compare":
         from .compare import compare_runs
 
         results, _ = compare_runs(check_size(graph_from_store(store)), rules, gamma, x0, t_end, tol)
         return cap_figure(F.compare_figure(results, mode=mode if mode in ("grid", "overlay") else "grid",
                                            max_agents=COMPARE_AGENTS),
-                          EXPORT_POINTS, EXPORT_POINTS // 4)
+                          EXPORT_POINTS, EXPORT_MARKERS)
     from .sweep import job_frame, paper_frame
 
     if not isinstance(job, dict) or not job.get("rows"):
@@ -157,7 +157,7 @@ def composite_figure(store, rules, x0, gamma, a, mode, t_end, tol):
                                 what="export: the composite figure", **kwargs)
     else:
         fig = compose_figure("compare", graph, use, x0, **kwargs)
-    return cap_figure(fig, EXPORT_POINTS, EXPORT_POINTS // 4)
+    return cap_figure(fig, EXPORT_POINTS, EXPORT_MARKERS)
 
 
 def figure_file(fig, fmt: str, width, height, scale, name: str, kind: str) -> dict:
@@ -173,7 +173,20 @@ def figure_file(fig, fmt: str, width, height, scale, name: str, kind: str) -> di
 
 # ------------------------------------------------------------------ data and tables
 def events_file(res, name) -> dict:
-    """Event times and states of one run (``SimulationResult.to_dataframe``), as CSV."""
+    """Event times and states of one run (``SimulationResult.to_dataframe``), as CSV.
+
+    Refused beyond :data:`app.budget.EVENTS_CSV_VALUES` values (the CLI writes any size).
+    """
+    from consensus import LimitExceededError
+
+    from ..budget import EVENTS_CSV_VALUES
+
+    values = len(res.times) * (len(res.recorded_agents) + 1)
+    if values > EVENTS_CSV_VALUES:
+        raise LimitExceededError(
+            f"events: this run has {len(res.times):,} instants x {len(res.recorded_agents)} agents "
+            f"({values:,} values), beyond the download's cap of {EVENTS_CSV_VALUES:,}; "
+            f"'etc-consensus simulate --csv FILE' writes any size")
     df = res.to_dataframe()
     text = df.to_csv(index=False)
     return dcc.send_string(text, f"{safe_stem(name)}-events.csv", type="text/csv")

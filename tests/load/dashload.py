@@ -62,7 +62,8 @@ def free_port() -> int:
 def gunicorn_command(port: int, workers: int, timeout: int = 30) -> list[str]:
     """The deployment's command (Dockerfile CMD) with a loopback bind."""
     return [sys.executable, "-m", "gunicorn", "--bind", f"{HOST}:{port}", "--workers", str(workers),
-            "--timeout", str(timeout), "--preload", "--log-level", "warning", "app.wsgi:server"]
+            "--threads", "4", "--timeout", str(timeout), "--preload", "--log-level", "warning",
+            "app.wsgi:server"]
 
 
 def start_server(workers: int, port: int | None = None, timeout_s: float = 60.0):
