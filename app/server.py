@@ -142,8 +142,11 @@ def _harden(app: dash.Dash) -> None:
     """Limits, the health route and the security headers on ``app.server``."""
     import flask
 
+    from .validation import install_heavy_slot
+
     server = app.server
     server.config["MAX_CONTENT_LENGTH"] = MAX_REQUEST_BYTES
+    install_heavy_slot(server)          # one heavy callback at a time per process
     headers = security_headers(content_security_policy(app.csp_hashes()))
 
     @server.route(HEALTH_PATH)

@@ -35,7 +35,8 @@ from consensus import ConsensusError
 
 from . import ids
 
-__all__ = ["callback", "check_value", "InputError", "NUMERIC_VALUES", "LIST_VALUES"]
+__all__ = ["callback", "check_value", "install_heavy_slot", "InputError", "NUMERIC_VALUES",
+           "LIST_VALUES", "HEAVY_WAIT_SECONDS"]
 
 logger = logging.getLogger(__name__)
 
@@ -164,7 +165,45 @@ def _flat_inputs(deps):
     return out
 
 
-def callback(app, *args, message: tuple[str, str] | None = None, **kwargs):
+#: Seconds a heavy callback waits for its worker's heavy slot before answering "busy".
+HEAVY_WAIT_SECONDS = 20.0
+_HEAVY_KEY = "etc_consensus_heavy_slot"
+
+
+def install_heavy_slot(server, slots: int = 1) -> None:
+    """Give a Flask server its per-process semaphore of heavy callbacks (``create_app``).
+
+    With several threads per gunicorn worker, at most ``slots`` heavy callbacks
+    (simulate, compare, exports) compute at once in one process; the other
+    threads stay free for light requests and ``/health``.
+    """
+    import threading
+
+    server.extensions[_HEAVY_KEY] = threading.BoundedSemaphore(slots)
+
+
+class _heavy_slot:
+    """Hold the current server's heavy slot (a no-op outside a request, e.g. in tests)."""
+
+    def __enter__(self):
+        import flask
+
+        self.sem = None
+        if flask.has_app_context():
+            self.sem = flask.current_app.extensions.get(_HEAVY_KEY)
+        if self.sem is not None and not self.sem.acquire(timeout=HEAVY_WAIT_SECONDS):
+            self.sem = None
+            raise InputError(f"server: busy with other heavy requests for "
+                             f"{HEAVY_WAIT_SECONDS:g} s; try again in a moment")
+        return self
+
+    def __exit__(self, *exc):
+        if self.sem is not None:
+            self.sem.release()
+        return False
+
+
+def callback(app, *args, message: tuple[str, str] | None = None, heavy: bool = False, **kwargs):
     """``app.callback(*args, **kwargs)`` with its inputs schema-checked (module docstring).
 
     Parameters
@@ -174,6 +213,8 @@ def callback(app, *args, message: tuple[str, str] | None = None, **kwargs):
         Outputs, Inputs and States, as for ``app.callback``.
     message : (component id, property), optional
         The output that shows a refusal; without one a refusal is "no update".
+    heavy : bool
+        Compute only while holding the worker's heavy slot (:func:`install_heavy_slot`).
     **kwargs
         As for ``app.callback`` (``background=True`` jobs get ``set_progress`` first).
     """
@@ -205,6 +246,9 @@ def callback(app, *args, message: tuple[str, str] | None = None, **kwargs):
             try:
                 for (cid, prop), v in zip(keys, user):
                     check_value(cid, prop, v)
+                if heavy:
+                    with _heavy_slot():
+                        return fn(*values)
                 return fn(*values)
             except PreventUpdate:
                 raise

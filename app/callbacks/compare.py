@@ -59,6 +59,7 @@ def register(app) -> None:
         State(ids.TOL, "value"),
         prevent_initial_call=True,
         message=(ids.COMPARE_MSG, "children"),
+        heavy=True,
     )
     def compare(_n, mode, tab, store, x0, gamma, rule_ids, t_end, tol):
         if tab != "compare":

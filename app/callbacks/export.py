@@ -438,6 +438,7 @@ def register(app) -> None:
         State(ids.RULE, "value"), State(ids.SWEEP_STORE, "data"),
         prevent_initial_call=True,
         message=(ids.EXPORT_FIG_MSG, "children"),
+        heavy=True,
     )
     def download_figure(_n, kind, fmt, width, height, scale, name, f_traj, f_lyap, f_int, f_cmp,
                         f_sweep, store, x0, gamma, a, rules, mode, t_end, tol, rule_id, job):
@@ -471,6 +472,7 @@ def register(app) -> None:
         State(ids.T_END, "value"), State(ids.TOL, "value"),
         prevent_initial_call=True,
         message=(ids.EXPORT_DATA_MSG, "children"),
+        heavy=True,
     )
     def download_data(_e, _t, _g, name, which, table_fmt, graph_fmt, stats, compared, store, x0,
                       rule_id, gamma, a, t_end, tol):

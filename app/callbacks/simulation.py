@@ -167,6 +167,7 @@ def register(app) -> None:
         Input(ids.TOL, "value"),
         prevent_initial_call=True,
         message=(ids.SIM_MSG, "children"),
+        heavy=True,
     )
     def simulate_panels(store, x0, rule_id, gamma, a, t_end, tol):
         try:
