@@ -79,37 +79,46 @@ def security_headers(csp: str) -> tuple[tuple[str, str], ...]:
 DRAIN_BYTES = 32 * 2**20
 
 
-def _drain(environ, limit: int = DRAIN_BYTES) -> None:
-    """Read and discard a refused request body of known length (at most ``limit`` bytes)."""
+def _drain(environ, limit: int = DRAIN_BYTES) -> bytes:
+    """Read and discard a refused request body of known length (at most ``limit`` bytes).
+
+    Returns its first 64 KiB (enough to see which callback it was for), or b"".
+    """
     try:
         n = int(environ.get("CONTENT_LENGTH") or 0)
     except ValueError:
-        return
+        return b""
     if not 0 < n <= limit:
-        return
+        return b""
     stream = environ.get("wsgi.input")
+    head = b""
     while stream is not None and n > 0:
         chunk = stream.read(min(n, 1 << 16))
         if not chunk:
             break
+        if not head:
+            head = chunk
         n -= len(chunk)
+    return head
 
 
 def _too_large_response():
     """What a refused (413) callback request gets: the message beside the upload.
 
-    The only callback whose body can be that large is the upload's, so the
-    answer is a regular Dash response updating the upload message (the graph
-    store is left alone: the last good graph is kept). Anything else gets a
-    plain 413.
+    The upload's callback (its body names its outputs first) gets a regular
+    Dash response updating the upload message (the graph store is left alone:
+    the last good graph is kept). Anything else gets a plain 413.
     """
     import flask
 
     from . import ids
 
     limit = f"{MAX_UPLOAD_BYTES / 2**20:g} MB"
-    _drain(flask.request.environ)
-    if flask.request.path.endswith("_dash-update-component"):
+    head = _drain(flask.request.environ)
+    # only the upload's own request gets the upload message (a large store posted back by
+    # another callback once produced a false "upload larger than 5 MB"); Dash puts the
+    # output spec first in the body
+    if flask.request.path.endswith("_dash-update-component") and ids.UPLOAD_MSG.encode() in head:
         text = f"upload: the file is larger than the server's limit of {limit}"
         span = {"type": "Span", "namespace": "dash_html_components",
                 "props": {"children": text, "className": "msg msg-error", "title": text}}

@@ -205,14 +205,20 @@ def test_request_size_cap(client):
 
     assert MAX_UPLOAD_BYTES == MAX_FILE_BYTES == 5 * 2**20
     assert client.application.config["MAX_CONTENT_LENGTH"] == MAX_REQUEST_BYTES
-    big = b"x" * (MAX_REQUEST_BYTES + 1)
-    # a callback body that large can only be an upload: the answer is the message beside it
+    head = (b'{"output":"..graph-store.data@x...' + ids.UPLOAD_MSG.encode()
+            + b'.children..","inputs":[{"id":"upload","property":"contents","value":"')
+    big = head + b"x" * (MAX_REQUEST_BYTES + 1)
+    # the upload's request (it names its outputs first): the answer is the message beside it
     r = client.post("/_dash-update-component", data=big, content_type="application/json")
     assert r.status_code == 200
     msg = r.get_json()["response"][ids.UPLOAD_MSG]["children"]["props"]
     assert "5 MB" in msg["children"] and "msg-error" in msg["className"]
     assert set(r.get_json()["response"]) == {ids.UPLOAD_MSG}      # the graph store is untouched
-    # anything else too large: a plain 413
+    # any other callback that large (a big store posted back): a plain 413, not a false
+    # "upload larger than 5 MB" message (issue 11.1)
+    other = b'{"output":"..fig-traj.figure...sim-msg.children..","inputs":[' + b" " * (MAX_REQUEST_BYTES + 1)
+    r = client.post("/_dash-update-component", data=other, content_type="application/json")
+    assert r.status_code == 413 and b"upload" not in r.data
     from app.server import _too_large_response
 
     with client.application.test_request_context("/elsewhere", method="POST"):

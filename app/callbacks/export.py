@@ -430,7 +430,10 @@ def register(app) -> None:
         State(ids.EXPORT_FIGURE, "value"), State(ids.EXPORT_FORMAT, "value"),
         State(ids.EXPORT_WIDTH, "value"), State(ids.EXPORT_HEIGHT, "value"),
         State(ids.EXPORT_SCALE, "value"), State(ids.EXPORT_NAME, "value"),
-        *[State(fid, "figure") for fid in PLOTS.values()],
+        # what the plots show is rebuilt on the server; the small tables and the playback
+        # store say whether each plot shows anything (the figures themselves, megabytes,
+        # are not posted back: 5 of them once made a request beyond the upload's cap)
+        State(ids.STATS, "data"), State(ids.COMPARE_TABLE, "data"),
         State(ids.GRAPH_STORE, "data"), State(ids.X0_STORE, "data"),
         State(ids.GAMMA_SLIDER, "value"), State(ids.A_INPUT, "value"),
         State(ids.COMPARE_RULES, "value"), State(ids.COMPARE_MODE, "value"),
@@ -440,9 +443,11 @@ def register(app) -> None:
         message=(ids.EXPORT_FIG_MSG, "children"),
         heavy=True,
     )
-    def download_figure(_n, kind, fmt, width, height, scale, name, f_traj, f_lyap, f_int, f_cmp,
-                        f_sweep, store, x0, gamma, a, rules, mode, t_end, tol, rule_id, job):
-        shown = dict(zip(PLOTS, (f_traj, f_lyap, f_int, f_cmp, f_sweep)))
+    def download_figure(_n, kind, fmt, width, height, scale, name, stats, compared,
+                        store, x0, gamma, a, rules, mode, t_end, tol, rule_id, job):
+        sim = {"data": [1]} if stats else None
+        shown = dict(zip(PLOTS, (sim, sim, sim, {"data": [1]} if compared else None,
+                                 {"data": [1]} if isinstance(job, dict) and job.get("rows") else None)))
         try:
             if kind not in _KINDS:
                 raise ParameterError(f"figure: choose one of {', '.join(_KINDS)}")

@@ -44,9 +44,13 @@ def shown():
 
 def _figure(call, shown, kind, fmt, width=500, height=300, scale=2, compare=None, sweep=None,
             sweep_job=None):
-    figs, _ = shown
+    figs, res = shown
+    # the browser posts the small tables, not the figures (a plot shows something when its
+    # table has rows)
+    stats = [{"quantity": "T1"}] if figs else None
+    compared = [{"rule": "thm5"}] if compare and compare.get("data") else None
     return call("export-fig-download.data", "export-fig-btn.n_clicks", 1, kind, fmt, width, height,
-                scale, "my fig", figs["traj"], figs["lyap"], figs["int"], compare or {}, sweep or {},
+                scale, "my fig", stats, compared,
                 graph_to_store(example1()), X0, 0.9, "auto", RULES5, "grid", 20, 1e-4, "thm5", sweep_job)
 
 
@@ -305,17 +309,15 @@ def test_scenario_from_query_is_the_package_decoder():
     assert restore_values(s)["x0_mode"] == "paper"
 
 
-def test_export_never_renders_the_browsers_figure(call, shown):
-    """A crafted figure (a local file as a layout image) is not what gets exported:
-    the plot is rebuilt on the server from the simulation inputs."""
-    figs, _ = shown
-    evil = dict(figs["traj"])
-    evil["layout"] = dict(evil["layout"], images=[{"source": "file:///etc/passwd", "x": 0, "y": 0,
-                                                    "sizex": 1, "sizey": 1, "xref": "paper",
-                                                    "yref": "paper"}])
-    evil["data"] = [dict(evil["data"][0], name="injected")]
+def test_export_never_renders_the_browsers_figure(call, shown, dash_app):
+    """A crafted figure (a local file as a layout image) is not what gets exported: the
+    browser's figures are not even part of the export request any more (issue 11.1: they
+    made it megabytes), and the plot is rebuilt on the server from the simulation inputs."""
+    (key,) = [k for k in dash_app.callback_map if "export-fig-download.data" in k]
+    states = [f"{s['id']}.{s['property']}" for s in dash_app.callback_map[key]["state"]]
+    assert not [s for s in states if s.endswith(".figure")], states
     data, _ = call("export-fig-download.data", "export-fig-btn.n_clicks", 1, "traj", "html", 500, 300,
-                   2, "x", evil, figs["lyap"], figs["int"], {}, {}, graph_to_store(example1()), X0,
+                   2, "x", [{"quantity": "T1"}], None, graph_to_store(example1()), X0,
                    0.9, "auto", RULES5, "grid", 20, 1e-4, "thm5", None)
     html = _bytes(data).decode()
     assert "/etc/passwd" not in html and "injected" not in html and "agent 1" in html
