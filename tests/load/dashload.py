@@ -281,6 +281,53 @@ def run_clients(base, payloads, clients, requests=None, seconds=None, seed=0):
     return results
 
 
+def heavy_bodies(payloads):
+    """The heaviest requests the UI allows (issue 11): a 200-agent ring (the cap) under thm9
+    with t_end 1e12 and tol 1e-300, in Simulate, and in Compare with five rules."""
+    from app.state import graph_to_store
+    from consensus import presets, random_x0
+
+    heavy = {"graph-store__data": graph_to_store(presets.directed_ring(200)),
+             "x0-store__data": [round(float(v), 4) for v in random_x0(200, 0)],
+             "rule__value": "thm9", "t-end__value": 1e12, "tol__value": 1e-300}
+    sim = payloads.body("simulate", ["t-end.value"], **heavy)
+    cmp_ = payloads.body("compare", ["compare-run.n_clicks"], **{
+        **heavy, "compare-run__n_clicks": 1, "tabs__value": "compare",
+        "compare-rules__value": ["thm5", "cor3", "thm6", "thm9", "continuous"]})
+    return [("heavy-simulate", sim, "stats"), ("heavy-compare", cmp_, "compare-table")]
+
+
+def run_attacker(base, payloads, stop, attackers=1):
+    """``attackers`` threads sending :func:`heavy_bodies` back to back until ``stop`` is set.
+
+    Returns a list of (kind, latency seconds, error or None); an answer counts as correct
+    when it is a 200 callback response with its outputs (a budget note is fine).
+    """
+    bodies = heavy_bodies(payloads)
+    results, lock = [], threading.Lock()
+
+    def attacker(aid):
+        k = aid
+        while not stop.is_set():
+            kind, body, want = bodies[k % len(bodies)]
+            t = time.perf_counter()
+            try:
+                status, raw = _post(base, body)
+                err = None if status == 200 and want in json.loads(raw).get("response", {}) \
+                    else f"HTTP {status}"
+            except Exception as exc:  # noqa: BLE001
+                err = f"{type(exc).__name__}: {exc}"
+            with lock:
+                results.append((kind, time.perf_counter() - t, err))
+            k += 1
+
+    threads = [threading.Thread(target=attacker, args=(i,), daemon=True)
+               for i in range(min(int(attackers), 4))]
+    for t in threads:
+        t.start()
+    return threads, results
+
+
 def summarise(results) -> dict:
     lat = sorted(dt for _, dt, _ in results)
     errors = [e for _, _, e in results if e]
@@ -291,7 +338,8 @@ def summarise(results) -> dict:
         return round(xs[min(len(xs) - 1, int(round(q * (len(xs) - 1))))] * 1000, 1)
 
     by_kind = {}
-    for kind in KINDS:
+    for kind in [k for k in KINDS if any(r[0] == k for r in results)] + sorted(
+            {r[0] for r in results} - set(KINDS)):
         xs = sorted(dt for k, dt, _ in results if k == kind)
         if xs:
             by_kind[kind] = {"n": len(xs), "p50_ms": pct(xs, 0.5), "p95_ms": pct(xs, 0.95)}
@@ -302,10 +350,15 @@ def summarise(results) -> dict:
             "mean_ms": round(statistics.fmean(lat) * 1000, 1) if lat else None, "by_kind": by_kind}
 
 
-def run(clients=50, requests=20, soak=120.0, workers=4, seed=0, log=print) -> dict:
-    """The whole test: start gunicorn, warm up, burst, soak, stop. Returns the report."""
+def run(clients=50, requests=20, soak=120.0, workers=4, seed=0, log=print, attackers=0) -> dict:
+    """The whole test: start gunicorn, warm up, burst, soak, stop. Returns the report.
+
+    With ``attackers``, that many threads send the heaviest allowed requests during the
+    burst and the soak (:func:`run_attacker`); their answers are reported apart.
+    """
     proc, base = start_server(workers)
     report = {"clients": clients, "requests_per_client": requests, "soak_s": soak, "workers": workers,
+              "attackers": attackers,
               "cpus": os.cpu_count(), "python": sys.version.split()[0],
               "loadavg_at_start": [round(x, 2) for x in os.getloadavg()]}
     try:
@@ -319,6 +372,8 @@ def run(clients=50, requests=20, soak=120.0, workers=4, seed=0, log=print) -> di
         report["single_client"] = summarise(run_clients(base, payloads, 1, requests=4 * len(KINDS),
                                                         seed=seed + 3))
         log(f"single client: {json.dumps(report['single_client'])}")
+        stop = threading.Event()
+        attack = run_attacker(base, payloads, stop, attackers) if attackers else None
         t = time.perf_counter()
         report["burst"] = summarise(run_clients(base, payloads, clients, requests=requests, seed=seed))
         report["burst"]["wall_s"] = round(time.perf_counter() - t, 1)
@@ -333,6 +388,12 @@ def run(clients=50, requests=20, soak=120.0, workers=4, seed=0, log=print) -> di
             after = report["memory_after_soak"]["total_mib"]
             report["soak_memory_growth_pct"] = round(100 * (after - before) / before, 2)
             log(f"soak: {json.dumps(report['soak'])}")
+        if attack is not None:
+            stop.set()
+            for th in attack[0]:
+                th.join(REQUEST_TIMEOUT)
+            report["attacker"] = summarise(attack[1])
+            log(f"attacker: {json.dumps(report['attacker'])}")
         report["loadavg_at_end"] = [round(x, 2) for x in os.getloadavg()]
     finally:
         report["server_log_tail"] = stop_server(proc)[-2000:]
@@ -347,14 +408,17 @@ def main(argv=None) -> int:
     p.add_argument("--workers", type=int, default=4)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", help="write the report here")
+    p.add_argument("--attackers", type=int, default=0,
+                   help="threads sending the heaviest allowed requests meanwhile (at most 4)")
     a = p.parse_args(argv)
     report = run(a.clients, a.requests, a.soak, a.workers, a.seed,
-                 log=lambda s: print(s, file=sys.stderr, flush=True))
+                 log=lambda s: print(s, file=sys.stderr, flush=True), attackers=a.attackers)
     text = json.dumps(report, indent=1)
     if a.json:
         Path(a.json).write_text(text + "\n")
     print(text)
-    bad = report["burst"]["errors"] or report.get("soak", {}).get("errors", 0)
+    bad = (report["burst"]["errors"] or report.get("soak", {}).get("errors", 0)
+           or report.get("attacker", {}).get("errors", 0))
     grew = report.get("soak_memory_growth_pct", 0) >= 10
     return 1 if (bad or grew) else 0
 
