@@ -167,6 +167,11 @@ def _flat_inputs(deps):
 
 #: Seconds a heavy callback waits for its worker's heavy slot before answering "busy".
 HEAVY_WAIT_SECONDS = 20.0
+#: A request on a graph above this many agents (or links) is heavy: it computes only
+#: while holding its worker's heavy slot. Smaller graphs (the paper's examples, the
+#: presets) never wait behind one: their runs take milliseconds.
+HEAVY_AGENTS = 60
+HEAVY_LINKS = 600
 _HEAVY_KEY = "etc_consensus_heavy_slot"
 
 
@@ -174,8 +179,9 @@ def install_heavy_slot(server, slots: int = 1) -> None:
     """Give a Flask server its per-process semaphore of heavy callbacks (``create_app``).
 
     With several threads per gunicorn worker, at most ``slots`` heavy callbacks
-    (simulate, compare, exports) compute at once in one process; the other
-    threads stay free for light requests and ``/health``.
+    (simulate, compare, exports on graphs above :data:`HEAVY_AGENTS` agents)
+    compute at once in one process; the other threads stay free for light
+    requests and ``/health``.
     """
     import threading
 
@@ -203,6 +209,25 @@ class _heavy_slot:
         return False
 
 
+def _is_heavy(keys, values) -> bool:
+    """Whether a request's graph store holds a graph above :data:`HEAVY_AGENTS`/``LINKS``."""
+    import json
+
+    for (cid, prop), v in zip(keys, values):
+        if (cid, prop) == (ids.GRAPH_STORE, "data") and isinstance(v, dict) \
+                and isinstance(v.get("json"), str):
+            try:
+                data = json.loads(v["json"])
+            except ValueError:
+                return False                  # refused later, cheaply
+            if not isinstance(data, dict):
+                return False
+            nodes, links = data.get("nodes"), data.get("links", data.get("edges"))
+            return (isinstance(nodes, list) and len(nodes) > HEAVY_AGENTS) or \
+                (isinstance(links, list) and len(links) > HEAVY_LINKS)
+    return False
+
+
 def callback(app, *args, message: tuple[str, str] | None = None, heavy: bool = False, **kwargs):
     """``app.callback(*args, **kwargs)`` with its inputs schema-checked (module docstring).
 
@@ -214,7 +239,8 @@ def callback(app, *args, message: tuple[str, str] | None = None, heavy: bool = F
     message : (component id, property), optional
         The output that shows a refusal; without one a refusal is "no update".
     heavy : bool
-        Compute only while holding the worker's heavy slot (:func:`install_heavy_slot`).
+        On a graph above :data:`HEAVY_AGENTS` agents or :data:`HEAVY_LINKS` links, compute
+        only while holding the worker's heavy slot (:func:`install_heavy_slot`).
     **kwargs
         As for ``app.callback`` (``background=True`` jobs get ``set_progress`` first).
     """
@@ -246,7 +272,7 @@ def callback(app, *args, message: tuple[str, str] | None = None, heavy: bool = F
             try:
                 for (cid, prop), v in zip(keys, user):
                     check_value(cid, prop, v)
-                if heavy:
+                if heavy and _is_heavy(keys, user):
                     with _heavy_slot():
                         return fn(*values)
                 return fn(*values)
