@@ -23,6 +23,7 @@ from .state import paper_x0
 
 __all__ = ["parse_a", "parse_gamma", "parse_positive", "make_x0", "preset_graph", "relayout",
            "run_simulation", "simulation_outputs", "playback_payload", "check_size", "budget_note",
+           "simulate_view", "simulate_request", "is_heavy",
            "MAX_EVENTS", "WALL_TIME", "COMPARE_WALL_TIME", "MAX_NODES", "MAX_EDGES"]
 
 #: Per-request budget of one interactive run (events, wall-clock seconds).
@@ -166,11 +167,14 @@ def relayout(graph, method: str):
                                   for i, lab in enumerate(graph.labels)})
 
 
-def run_simulation(graph, rule_id: str, gamma, a, x0, t_end, tol, max_wall_time=WALL_TIME):
+def run_simulation(graph, rule_id: str, gamma, a, x0, t_end, tol, max_wall_time=WALL_TIME,
+                   isolated=False):
     """One interactive run within the request's budget (raises ``ConsensusError`` on bad input).
 
     Stops at :data:`MAX_EVENTS` triggering instants or ``max_wall_time``
     seconds (status ``"max_events"`` / ``"budget"``), whichever comes first.
+    ``isolated``: already in a child process with a deadline (no second child
+    for the continuous rule).
     """
     check_size(graph)
     if rule_id not in RULES:
@@ -184,7 +188,8 @@ def run_simulation(graph, rule_id: str, gamma, a, x0, t_end, tol, max_wall_time=
         params["a"] = a_val
     rule = make_rule(rule_id, **params)
     wall = min(float(max_wall_time), WALL_TIME)
-    if RULES[rule_id].mode == "continuous" and graph.n_agents > CONTINUOUS_INLINE_AGENTS:
+    if RULES[rule_id].mode == "continuous" and graph.n_agents > CONTINUOUS_INLINE_AGENTS \
+            and not isolated:
         # the engine's continuous solver ignores max_wall_time (issue 11.6): a child
         # process with a hard deadline keeps the request within its budget
         from .isolate import run_with_deadline
@@ -194,6 +199,40 @@ def run_simulation(graph, rule_id: str, gamma, a, x0, t_end, tol, max_wall_time=
                                  what=f"{rule_id}")
     return simulate(graph, rule, x0, t_end=t_end, tol=tol, max_events=MAX_EVENTS,
                     max_wall_time=wall)
+
+
+#: Seconds the figure building after a heavy run may take (in its child, app/isolate.py).
+FIGURE_SECONDS = 4.0
+#: Niceness added to the child that runs a heavy request.
+HEAVY_NICE = 5
+
+
+def is_heavy(graph) -> bool:
+    """Whether requests on ``graph`` run in a child process (above 60 agents or 600 links)."""
+    from .validation import HEAVY_AGENTS, HEAVY_LINKS
+
+    return graph.n_agents > HEAVY_AGENTS or graph.n_edges > HEAVY_LINKS
+
+
+def simulate_view(graph, rule_id, gamma, a, x0, t_end, tol, isolated=False) -> dict:
+    """What the Simulate tab shows for one run: the three figures, the statistics, the
+    playback store and the budget note (figures as plotly JSON when ``isolated``)."""
+    res = run_simulation(graph, rule_id, gamma, a, x0, t_end, tol, isolated=isolated)
+    out = simulation_outputs(res)
+    if isolated:
+        out = {k: (v.to_plotly_json() if k != "stats" else v) for k, v in out.items()}
+    return {**out, "playback": playback_payload(res), "note": budget_note(res)}
+
+
+def simulate_request(graph, rule_id, gamma, a, x0, t_end, tol) -> dict:
+    """:func:`simulate_view`, in a low-priority child with a deadline for a heavy graph."""
+    if not is_heavy(graph):
+        return simulate_view(graph, rule_id, gamma, a, x0, t_end, tol)
+    from .isolate import run_with_deadline
+
+    return run_with_deadline(simulate_view, graph, rule_id, gamma, a, x0, t_end, tol,
+                             isolated=True, timeout=WALL_TIME + FIGURE_SECONDS,
+                             nice=HEAVY_NICE, what="simulate")
 
 
 def _tau0(res):

@@ -1,5 +1,12 @@
 """Run one computation in a child process that is killed at its deadline.
 
+Used for the continuous rule (below) and for every Simulate and Compare
+request on a graph above :data:`app.validation.HEAVY_AGENTS` agents: run
+*and* figure building happen in the child, at a lower CPU priority
+(``nice``) than the web workers, so one user's heavy requests neither hold
+a worker's interpreter nor take the CPU from everyone else's small ones, and
+the figure building is held to a deadline too.
+
 The engine stops an event-triggered run at its ``max_wall_time``, but the
 continuous rule (``x(t) = expm(L t) x0``, solved with dense or sparse matrix
 exponentials and a root finder) does not look at the clock: a 200-agent ring
@@ -14,6 +21,7 @@ killed and :class:`~consensus.LimitExceededError` names the budget.
 
 from __future__ import annotations
 
+import os
 import time
 
 from consensus import ConsensusError, LimitExceededError
@@ -21,8 +29,10 @@ from consensus import ConsensusError, LimitExceededError
 __all__ = ["run_with_deadline"]
 
 
-def _child(conn, fn, args, kwargs):
+def _child(conn, fn, args, kwargs, nice=0):
     try:
+        if nice:
+            os.nice(int(nice))              # heavy work yields the CPU to light requests
         conn.send(("ok", fn(*args, **kwargs)))
     except ConsensusError as exc:
         conn.send(("error", exc))
@@ -32,7 +42,8 @@ def _child(conn, fn, args, kwargs):
         conn.close()
 
 
-def run_with_deadline(fn, *args, timeout: float, what: str = "the computation", **kwargs):
+def run_with_deadline(fn, *args, timeout: float, what: str = "the computation", nice: int = 0,
+                      **kwargs):
     """``fn(*args, **kwargs)`` in a child process, killed after ``timeout`` seconds.
 
     Parameters
@@ -43,6 +54,8 @@ def run_with_deadline(fn, *args, timeout: float, what: str = "the computation", 
         Seconds of wall time, start-up included.
     what : str
         Names the computation in the message.
+    nice : int
+        Added to the child's niceness (a lower CPU priority than the web workers').
 
     Raises
     ------
@@ -58,7 +71,7 @@ def run_with_deadline(fn, *args, timeout: float, what: str = "the computation", 
     ctx = multiprocess.get_context(START_METHOD)
     ctx.set_forkserver_preload(list(PRELOAD))
     parent, child = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_child, args=(child, fn, args, kwargs), daemon=True)
+    proc = ctx.Process(target=_child, args=(child, fn, args, kwargs, nice), daemon=True)
     start = time.perf_counter()
     proc.start()
     child.close()

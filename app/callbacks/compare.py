@@ -11,15 +11,16 @@ from consensus.drawing import figures as F
 
 from .. import ids
 from ..budget import COMPARE_AGENTS, cap_figure
-from ..validation import callback
-from ..compute import COMPARE_WALL_TIME, run_simulation
+from ..compute import (COMPARE_WALL_TIME, FIGURE_SECONDS, HEAVY_NICE, is_heavy,
+                       run_simulation)
 from ..messages import error, info
 from ..state import graph_from_store
+from ..validation import callback
 
 __all__ = ["register", "compare_runs"]
 
 
-def compare_runs(graph, rule_ids, gamma, x0, t_end, tol, budget=COMPARE_WALL_TIME):
+def compare_runs(graph, rule_ids, gamma, x0, t_end, tol, budget=COMPARE_WALL_TIME, isolated=False):
     """Run each applicable rule within one request's ``budget`` (seconds, shared).
 
     Each rule gets an equal share of what is left (at most the single-run
@@ -36,10 +37,26 @@ def compare_runs(graph, rule_ids, gamma, x0, t_end, tol, budget=COMPARE_WALL_TIM
             continue
         try:
             results.append(run_simulation(graph, rid, gamma, "auto", x0, t_end, tol,
-                                          max_wall_time=share))
+                                          max_wall_time=share, isolated=isolated))
         except ConsensusError as exc:
             skipped.append((rid, str(exc)))
     return results, skipped
+
+
+def compare_view(graph, rule_ids, gamma, x0, t_end, tol, mode, isolated=False):
+    """(figure, table records, note text) of one Compare request (the figure as plotly
+    JSON when ``isolated``, i.e. computed in a child process)."""
+    results, skipped = compare_runs(graph, rule_ids, gamma, x0, t_end, tol, isolated=isolated)
+    fig = cap_figure(F.compare_figure(results, mode=mode if mode in ("grid", "overlay") else "grid",
+                                      max_agents=COMPARE_AGENTS))
+    table = F.compare_table(results).to_dict("records")
+    notes = []
+    if skipped:
+        notes.append("skipped: " + "; ".join(f"{r} ({why.split(';')[0]})" for r, why in skipped))
+    stopped = [r.rule.id for r in results if r.status in ("budget", "max_events")]
+    if stopped:
+        notes.append("stopped early by the request's budget (shown up to there): " + ", ".join(stopped))
+    return (fig.to_plotly_json() if isolated else fig), table, " · ".join(notes)
 
 
 def register(app) -> None:
@@ -66,17 +83,14 @@ def register(app) -> None:
             return no_update, no_update, no_update
         try:
             graph = graph_from_store(store)
-            results, skipped = compare_runs(graph, rule_ids, gamma, x0, t_end, tol)
+            if is_heavy(graph):    # runs and figure in a low-priority child with a deadline
+                from ..isolate import run_with_deadline
+
+                fig, table, notes = run_with_deadline(
+                    compare_view, graph, rule_ids, gamma, x0, t_end, tol, mode, isolated=True,
+                    timeout=COMPARE_WALL_TIME + FIGURE_SECONDS, nice=HEAVY_NICE, what="compare")
+            else:
+                fig, table, notes = compare_view(graph, rule_ids, gamma, x0, t_end, tol, mode)
         except ConsensusError as exc:
             return no_update, no_update, error(exc)
-        fig = cap_figure(F.compare_figure(results, mode=mode if mode in ("grid", "overlay") else "grid",
-                                          max_agents=COMPARE_AGENTS))
-        table = F.compare_table(results).to_dict("records")
-        notes = []
-        if skipped:
-            notes.append("skipped: " + "; ".join(f"{r} ({why.split(';')[0]})" for r, why in skipped))
-        stopped = [r.rule.id for r in results if r.status in ("budget", "max_events")]
-        if stopped:
-            notes.append("stopped early by the request's budget (shown up to there): " + ", ".join(stopped))
-        msg = info(" · ".join(notes)) if notes else ""
-        return fig, table, msg
+        return fig, table, (info(notes) if notes else "")

@@ -31,13 +31,14 @@ from consensus.text import plain
 
 from .. import ids
 from ..budget import COMPARE_AGENTS, EXPORT_MARKERS, EXPORT_POINTS, cap_figure
-from ..validation import callback
 from ..components.export import DEFAULT_NAME, DEFAULT_SIZE, FIGURE_CHOICES, FIGURE_FORMATS
-from ..compute import (COMPARE_WALL_TIME, CONTINUOUS_INLINE_AGENTS, MAX_EDGES, MAX_EVENTS, MAX_NODES, check_size, make_x0,
-                       parse_a, parse_gamma, parse_positive, run_simulation, simulation_outputs)
+from ..compute import (COMPARE_WALL_TIME, CONTINUOUS_INLINE_AGENTS, MAX_EDGES, MAX_EVENTS,
+                       MAX_NODES, check_size, make_x0, parse_a, parse_gamma, parse_positive,
+                       run_simulation, simulation_outputs)
 from ..messages import describe, error, ok
 from ..rule_options import applicability
 from ..state import ensure_positions, graph_from_store, graph_to_store, paper_x0
+from ..validation import callback
 from .io import EXTENSIONS
 
 __all__ = ["register", "safe_stem", "figure_size", "current_figure", "composite_figure",

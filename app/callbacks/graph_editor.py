@@ -9,12 +9,12 @@ from dash import Input, Output, State, ctx, no_update
 from consensus import ConsensusError
 
 from .. import editing, ids
-from ..validation import callback
 from ..compute import check_size, preset_graph, relayout
 from ..drawing import elements, stylesheet
 from ..editing import matrix_rows
 from ..messages import error, info, ok
 from ..state import from_screen, graph_from_store, graph_to_store
+from ..validation import callback
 
 __all__ = ["register", "apply_edit", "drawn_positions"]
 

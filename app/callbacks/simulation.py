@@ -7,13 +7,12 @@ from dash import dcc, ClientsideFunction, Input, Output, State, ctx, no_update
 from consensus import RULES, ConsensusError
 
 from .. import ids
-from ..validation import callback
 from ..components.diagnostics import render_diagnostics
-from ..compute import (budget_note, make_x0, parse_a, parse_gamma, playback_payload,
-                       run_simulation, simulation_outputs)
+from ..compute import make_x0, parse_a, parse_gamma, simulate_request
 from ..messages import error, info
 from ..rule_options import applicability, best_rule, checklist_options, rule_options
 from ..state import graph_from_store
+from ..validation import callback
 
 __all__ = ["register", "formula_markdown", "route_error"]
 
@@ -172,13 +171,13 @@ def register(app) -> None:
     def simulate_panels(store, x0, rule_id, gamma, a, t_end, tol):
         try:
             graph = graph_from_store(store)
-            res = run_simulation(graph, rule_id, gamma, a, x0, t_end, tol)
-            out = simulation_outputs(res)
+            # a heavy graph (> 60 agents) runs and draws in a low-priority child with a deadline
+            out = simulate_request(graph, rule_id, gamma, a, x0, t_end, tol)
         except ConsensusError as exc:
             slot = route_error(exc)
             msgs = {"sim": no_update, "a": "", "run": ""}
             msgs[slot] = error(exc)
             return (no_update,) * 5 + (msgs["sim"], msgs["a"], msgs["run"])
-        note = budget_note(res)   # e.g. stopped by the request's event/wall-time budget
+        note = out["note"]        # e.g. stopped by the request's event/wall-time budget
         note = info(note) if note else ""
-        return out["traj"], out["lyap"], out["int"], out["stats"], playback_payload(res), note, "", ""
+        return out["traj"], out["lyap"], out["int"], out["stats"], out["playback"], note, "", ""

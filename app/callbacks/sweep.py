@@ -35,11 +35,11 @@ from consensus.analysis.paper import TABLES
 from consensus.text import plain
 
 from .. import ids
-from ..validation import callback
 from ..compute import MAX_EVENTS, check_size
 from ..background import job_slot, progress_unread
 from ..messages import describe, error, info, ok
 from ..state import graph_from_store
+from ..validation import callback
 
 __all__ = ["register", "new_job", "step_job", "run_job", "published", "progress", "job_frame",
            "paper_frame", "CHUNK_SECONDS", "SWEEP_SECONDS"]

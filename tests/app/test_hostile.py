@@ -33,7 +33,8 @@ def heavy_run():
 def test_heavy_simulate_answer_is_bounded(heavy_run):
     """It answered 172 MB; now each figure holds at most the point budget, with a note."""
     res = heavy_run
-    assert res.status == "max_events" and len(res.times) == 20_001 or len(res.times) > 10_000
+    assert res.status in ("max_events", "budget")        # 20,000 events, or 3 s on a busy machine
+    assert len(res.times) * 200 > 10 * budget.FIGURE_POINTS
     out = simulation_outputs(res)
     for kind in ("traj", "lyap", "int"):
         fig = out[kind]
