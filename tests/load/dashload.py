@@ -301,7 +301,8 @@ def run_attacker(base, payloads, stop, attackers=1):
     """``attackers`` threads sending :func:`heavy_bodies` back to back until ``stop`` is set.
 
     Returns a list of (kind, latency seconds, error or None); an answer counts as correct
-    when it is a 200 callback response with its outputs (a budget note is fine).
+    when it is a 200 callback response: with its outputs, or (kind ``...-refused``) with only
+    a budget message (a heavy request stopped at its deadline).
     """
     bodies = heavy_bodies(payloads)
     results, lock = [], threading.Lock()
@@ -313,8 +314,9 @@ def run_attacker(base, payloads, stop, attackers=1):
             t = time.perf_counter()
             try:
                 status, raw = _post(base, body)
-                err = None if status == 200 and want in json.loads(raw).get("response", {}) \
-                    else f"HTTP {status}"
+                err = None if status == 200 else f"HTTP {status}"
+                if err is None and want not in json.loads(raw).get("response", {}):
+                    kind += "-refused"
             except Exception as exc:  # noqa: BLE001
                 err = f"{type(exc).__name__}: {exc}"
             with lock:
