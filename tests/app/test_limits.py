@@ -101,6 +101,11 @@ def test_compare_shares_one_budget():
 def test_compare_callback_shows_budget_status(call, monkeypatch):
     kw = _long_run()
     monkeypatch.setattr(compute, "WALL_TIME", 0.05)
+    # in this process: a 200-agent graph would run in a fork-server child (issue 11),
+    # which does not see the monkeypatched budget
+    from app.callbacks import compare as compare_cb
+
+    monkeypatch.setattr(compare_cb, "is_heavy", lambda graph: False)
     store = graph_to_store(kw["graph"])
     fig, table, msg = call("fig-compare.figure", "compare-run.n_clicks",
                             1, "overlay", "compare", store, kw["x0"], 0.9, ["thm5"],
