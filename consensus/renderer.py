@@ -11,7 +11,7 @@ cost about 3.3 s and 1 GiB (RSS summed over Chromium's processes), 8 at once
 * **one export at a time**, in order: a lock that waits at most
   :data:`QUEUE_SECONDS` (kaleido's sync server is not safe for concurrent
   callers: its answers could be handed to the wrong one), else
-  :class:`~consensus.export.ExportError` "busy";
+  :class:`~consensus.readwrite.export.ExportError` "busy";
 * **a time limit** per export (:data:`RENDER_SECONDS`, kaleido's own
   ``timeout``): past it the browser is stopped (killing a render that may go
   on in the tab) and the next export starts a fresh one;

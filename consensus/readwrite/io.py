@@ -317,7 +317,7 @@ def _depth(obj):
 
 
 def _read_json(text, where, kind):
-    from .limits import loads_bounded
+    from ..limits import loads_bounded
 
     data = loads_bounded(text, where)   # refuses huge integers, 1e400, NaN/Infinity
     if _depth(data) > MAX_JSON_DEPTH:

@@ -74,7 +74,7 @@ class Scenario:
                 raise ParameterError("scenario x0: values must be numbers") from None
             if not all(np.isfinite(x0)):
                 raise ParameterError("scenario x0: values must be finite")
-            from .limits import check_values
+            from ..limits import check_values
 
             check_values(x0, "scenario x0")
             object.__setattr__(self, "x0", x0)
@@ -180,7 +180,7 @@ class Scenario:
                 text = text.decode("utf-8")
             except UnicodeDecodeError:
                 raise ParameterError("scenario: not UTF-8 text") from None
-        from .limits import loads_bounded
+        from ..limits import loads_bounded
 
         return cls.from_dict(loads_bounded(text, "scenario", error=ParameterError))
 
@@ -231,7 +231,7 @@ class Scenario:
                 pad = "=" * (-len(q["g"]) % 4)
                 raw = zlib.decompressobj().decompress(
                     base64.urlsafe_b64decode(q["g"] + pad), MAX_SCENARIO_BYTES)
-                from .limits import loads_bounded
+                from ..limits import loads_bounded
 
                 kw["graph"] = loads_bounded(raw, "scenario URL: the graph parameter 'g' is corrupt",
                                             error=ParameterError)

@@ -62,10 +62,10 @@ def _cases(app):
 def _stubs(monkeypatch):
     from contextlib import contextmanager
 
-    import consensus.export
+    import consensus.readwrite.export
     from app.callbacks import sweep
 
-    monkeypatch.setattr(consensus.export, "figure_bytes", lambda fig, fmt, **kw: b"stub")
+    monkeypatch.setattr(consensus.readwrite.export, "figure_bytes", lambda fig, fmt, **kw: b"stub")
 
     @contextmanager
     def free_slot(limit=None):

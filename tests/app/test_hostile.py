@@ -86,7 +86,7 @@ def test_forged_playback_store_is_refused(forged):
 def test_heavy_compare_stays_near_its_budget_and_bounded():
     """Compare with five rules answered 795 MB in 29 s; the continuous rule ignored the budget."""
     from app.callbacks.compare import compare_runs
-    from consensus import figures as F
+    from consensus.drawing import figures as F
 
     g = presets.directed_ring(200)
     x0 = [round(float(v), 4) for v in random_x0(200, 0)]

@@ -130,6 +130,15 @@ PARAM_CASES = [
 ]
 
 
+def _command(argv):
+    """The ``etc-consensus`` command: ``serve`` lives in the dashboard's entry point."""
+    if argv[0] == "serve":
+        from app.entry import main as entry_main
+
+        return entry_main(argv)
+    return main(argv)
+
+
 def _reproduce_seed(seed):
     from argparse import Namespace
 
@@ -145,13 +154,13 @@ def _check_listen(host, port):
 
 
 def _scenario_x0(x0):
-    from consensus.scenario import Scenario
+    from consensus.readwrite.scenario import Scenario
 
     return Scenario(graph="example1", rule="thm5", x0=x0)
 
 
 def _scenario_json(text):
-    from consensus.scenario import Scenario
+    from consensus.readwrite.scenario import Scenario
 
     return Scenario.from_json(text)
 
@@ -161,7 +170,7 @@ def test_bad_parameter_cli(case, capsys):
     _, argv, _, fragment = case
     if argv is None:
         pytest.skip("API-only case")
-    code = main(argv)
+    code = _command(argv)
     err = capsys.readouterr().err
     lines = err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and fragment in lines[0], err
@@ -186,7 +195,7 @@ def test_serve_on_a_port_in_use_exits_2(capsys):
         busy.bind(("127.0.0.1", 0))
         busy.listen()
         port = busy.getsockname()[1]
-        code = main(["serve", "--port", str(port)])
+        code = _command(["serve", "--port", str(port)])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "in use" in err[0], err
 

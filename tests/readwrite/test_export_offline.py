@@ -18,8 +18,8 @@ import plotly.graph_objects as go
 import pytest
 
 from consensus import Graph, simulate
-from consensus import figures as F
-from consensus.export import figure_bytes, find_browser
+from consensus.drawing import figures as F
+from consensus.readwrite.export import figure_bytes, find_browser
 from consensus.text import plain
 
 pytestmark = pytest.mark.skipif(find_browser() is None, reason="no Chromium for the static export")
