@@ -102,6 +102,16 @@ def _drain(environ, limit: int = DRAIN_BYTES) -> bytes:
     return head
 
 
+def _is_upload(head: bytes) -> bool:
+    """Whether a callback body's head is the graph upload's (its output or its input id)."""
+    import re
+
+    from . import ids
+
+    return ids.UPLOAD_MSG.encode() in head or \
+        re.search(rb'"id"\s*:\s*"' + re.escape(ids.UPLOAD.encode()) + rb'"', head) is not None
+
+
 def _too_large_response():
     """What a refused (413) callback request gets: the message beside the upload.
 
@@ -117,8 +127,8 @@ def _too_large_response():
     head = _drain(flask.request.environ)
     # only the upload's own request gets the upload message (a large store posted back by
     # another callback once produced a false "upload larger than 5 MB"); Dash puts the
-    # output spec first in the body
-    if flask.request.path.endswith("_dash-update-component") and ids.UPLOAD_MSG.encode() in head:
+    # output spec and the input ids before the values, so they are in the body's head
+    if flask.request.path.endswith("_dash-update-component") and _is_upload(head):
         text = f"upload: the file is larger than the server's limit of {limit}"
         span = {"type": "Span", "namespace": "dash_html_components",
                 "props": {"children": text, "className": "msg msg-error", "title": text}}
