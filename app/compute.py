@@ -168,13 +168,14 @@ def relayout(graph, method: str):
 
 
 def run_simulation(graph, rule_id: str, gamma, a, x0, t_end, tol, max_wall_time=WALL_TIME,
-                   isolated=False):
+                   isolated=False, digits=None):
     """One interactive run within the request's budget (raises ``ConsensusError`` on bad input).
 
     Stops at :data:`MAX_EVENTS` triggering instants or ``max_wall_time``
     seconds (status ``"max_events"`` / ``"budget"``), whichever comes first.
     ``isolated``: already in a child process with a deadline (no second child
-    for the continuous rule).
+    for the continuous rule). ``digits``: the multiprecision oracle (Compare's
+    "same rule at 50 digits" line).
     """
     check_size(graph)
     if rule_id not in RULES:
@@ -198,7 +199,7 @@ def run_simulation(graph, rule_id: str, gamma, a, x0, t_end, tol, max_wall_time=
                                  max_events=MAX_EVENTS, max_wall_time=wall, timeout=wall,
                                  what=f"{rule_id}")
     return simulate(graph, rule, x0, t_end=t_end, tol=tol, max_events=MAX_EVENTS,
-                    max_wall_time=wall)
+                    max_wall_time=wall, digits=digits)
 
 
 #: Seconds the figure building after a heavy run may take (in its child, app/isolate.py).

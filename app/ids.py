@@ -37,6 +37,7 @@ PLAY_BTN, PLAY_SLIDER, PLAY_INTERVAL, PLAY_COLOUR, PLAY_LABEL = (
 
 COMPARE_RULES, COMPARE_MODE, COMPARE_RUN, FIG_COMPARE, COMPARE_TABLE, COMPARE_MSG = (
     "compare-rules", "compare-mode", "compare-run", "fig-compare", "compare-table", "compare-msg")
+COMPARE_ORACLE = "compare-oracle"
 
 SWEEP_RULE, SWEEP_GMIN, SWEEP_GMAX, SWEEP_STEPS, SWEEP_RUNS, SWEEP_SEED = (
     "sweep-rule", "sweep-gmin", "sweep-gmax", "sweep-steps", "sweep-runs", "sweep-seed")

@@ -20,40 +20,59 @@ from ..validation import callback
 __all__ = ["register", "compare_runs"]
 
 
-def compare_runs(graph, rule_ids, gamma, x0, t_end, tol, budget=COMPARE_WALL_TIME, isolated=False):
+#: The oracle line of Compare: precision, and the largest graph it is offered for.
+ORACLE_DIGITS, ORACLE_AGENTS = 50, 50
+
+
+def compare_runs(graph, rule_ids, gamma, x0, t_end, tol, budget=COMPARE_WALL_TIME, isolated=False,
+                 oracle=False):
     """Run each applicable rule within one request's ``budget`` (seconds, shared).
 
     Each rule gets an equal share of what is left (at most the single-run
     cap); a rule stopped by it keeps its partial run (status ``"budget"``).
+    ``oracle`` adds the first event-based rule once more at 50 digits
+    (:func:`consensus.simulate` with ``digits``), on graphs of up to 50 agents:
+    a line that should lie on top of the float64 one.
     Returns (results, skipped [(id, reason)]).
     """
     results, skipped = [], []
-    todo = [rid for rid in dict.fromkeys(rule_ids or []) if rid in RULES]
+    todo = [(rid, None) for rid in dict.fromkeys(rule_ids or []) if rid in RULES]
+    if oracle:
+        first = next((rid for rid, _ in todo if RULES[rid].mode != "continuous"), None)
+        if first is None:
+            skipped.append(("oracle", "choose an event-based rule to compare at 50 digits"))
+        elif graph.n_agents > ORACLE_AGENTS:
+            skipped.append(("oracle", f"the 50-digit line is offered for graphs of up to "
+                                      f"{ORACLE_AGENTS} agents (this one has {graph.n_agents})"))
+        else:
+            todo.append((first, ORACLE_DIGITS))
     deadline = time.perf_counter() + float(budget)
-    for k, rid in enumerate(todo):
+    for k, (rid, digits) in enumerate(todo):
         share = (deadline - time.perf_counter()) / (len(todo) - k)
+        name = rid if digits is None else f"{rid} @{digits} digits"
         if share <= 0.01:
-            skipped.append((rid, "the request's time budget was used up"))
+            skipped.append((name, "the request's time budget was used up"))
             continue
         try:
             results.append(run_simulation(graph, rid, gamma, "auto", x0, t_end, tol,
-                                          max_wall_time=share, isolated=isolated))
+                                          max_wall_time=share, isolated=isolated, digits=digits))
         except ConsensusError as exc:
-            skipped.append((rid, str(exc)))
+            skipped.append((name, str(exc)))
     return results, skipped
 
 
-def compare_view(graph, rule_ids, gamma, x0, t_end, tol, mode, isolated=False):
+def compare_view(graph, rule_ids, gamma, x0, t_end, tol, mode, isolated=False, oracle=False):
     """(figure, table records, note text) of one Compare request (the figure as plotly
     JSON when ``isolated``, i.e. computed in a child process)."""
-    results, skipped = compare_runs(graph, rule_ids, gamma, x0, t_end, tol, isolated=isolated)
+    results, skipped = compare_runs(graph, rule_ids, gamma, x0, t_end, tol, isolated=isolated,
+                                    oracle=oracle)
     fig = cap_figure(F.compare_figure(results, mode=mode if mode in ("grid", "overlay") else "grid",
                                       max_agents=COMPARE_AGENTS))
     table = F.compare_table(results).to_dict("records")
     notes = []
     if skipped:
         notes.append("skipped: " + "; ".join(f"{r} ({why.split(';')[0]})" for r, why in skipped))
-    stopped = [r.rule.id for r in results if r.status in ("budget", "max_events")]
+    stopped = [F.run_label(r) for r in results if r.status in ("budget", "max_events")]
     if stopped:
         notes.append("stopped early by the request's budget (shown up to there): " + ", ".join(stopped))
     return (fig.to_plotly_json() if isolated else fig), table, " · ".join(notes)
@@ -74,11 +93,12 @@ def register(app) -> None:
         State(ids.COMPARE_RULES, "value"),
         State(ids.T_END, "value"),
         State(ids.TOL, "value"),
+        State(ids.COMPARE_ORACLE, "value"),
         prevent_initial_call=True,
         message=(ids.COMPARE_MSG, "children"),
         heavy=True,
     )
-    def compare(_n, mode, tab, store, x0, gamma, rule_ids, t_end, tol):
+    def compare(_n, mode, tab, store, x0, gamma, rule_ids, t_end, tol, oracle):
         if tab != "compare":
             return no_update, no_update, no_update
         try:
@@ -90,7 +110,8 @@ def register(app) -> None:
                     compare_view, graph, rule_ids, gamma, x0, t_end, tol, mode, isolated=True,
                     timeout=COMPARE_WALL_TIME + FIGURE_SECONDS, nice=HEAVY_NICE, what="compare")
             else:
-                fig, table, notes = compare_view(graph, rule_ids, gamma, x0, t_end, tol, mode)
+                fig, table, notes = compare_view(graph, rule_ids, gamma, x0, t_end, tol, mode,
+                                                 oracle=bool(oracle))
         except ConsensusError as exc:
             return no_update, no_update, error(exc)
         return fig, table, (info(notes) if notes else "")

@@ -308,6 +308,12 @@ def statistics_table(res) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["quantity", "value"])
 
 
+def run_label(res) -> str:
+    """A result's name in legends and tables: its rule id, plus the oracle's digits."""
+    digits = res.extras.get("digits")
+    return f"{res.rule.id} @{digits} digits" if digits else res.rule.id
+
+
 def arithmetic_note(res) -> str:
     """How exact the run is: float64 in deviation coordinates, or the mpmath oracle's digits."""
     if res.is_continuous:
@@ -331,7 +337,7 @@ def compare_table(results) -> pd.DataFrame:
         m = res.metrics
         cont = res.is_continuous
         rows.append({
-            "rule": res.rule.id,
+            "rule": run_label(res),
             "theorem": res.rule.theorem,
             "min interval": "/" if cont else _fmt(m.min_interval),
             "events": "/" if cont else str(m.n_events),
@@ -366,16 +372,17 @@ def compare_figure(results, *, mode: str = "grid", title: str | None = None,
             dis = res.disagreement(t)
             pos = dis > 0
             fig.add_trace(go.Scatter(
-                x=t[pos], y=dis[pos], mode="lines", name=f"{res.rule.id} ({res.rule.theorem})",
-                line=dict(color=col, width=2), legendgroup=res.rule.id,
-                hovertemplate=f"{res.rule.id}<br>t = %{{x:.4f}}<br>‖x−ν1‖ = %{{y:.3e}}<extra></extra>",
+                x=t[pos], y=dis[pos], mode="lines", name=f"{run_label(res)} ({res.rule.theorem})",
+                line=dict(color=col, width=2, dash="dot" if res.extras.get("digits") else None),
+                legendgroup=run_label(res),
+                hovertemplate=f"{run_label(res)}<br>t = %{{x:.4f}}<br>‖x−ν1‖ = %{{y:.3e}}<extra></extra>",
             ))
             if not res.is_continuous:
                 ev = res.event_times
                 fig.add_trace(go.Scatter(
                     x=ev, y=res.disagreement(ev), mode="markers", showlegend=False,
-                    legendgroup=res.rule.id, marker=dict(color=col, size=4),
-                    hovertemplate=f"{res.rule.id} event<br>t = %{{x:.4f}}<extra></extra>",
+                    legendgroup=run_label(res), marker=dict(color=col, size=4),
+                    hovertemplate=f"{run_label(res)} event<br>t = %{{x:.4f}}<extra></extra>",
                 ))
         fig.update_yaxes(type="log", title_text=_DIS, exponentformat="power")
         fig.update_xaxes(title_text=_T)
@@ -383,7 +390,7 @@ def compare_figure(results, *, mode: str = "grid", title: str | None = None,
     n = len(results)
     cols = min(3, n)
     rows = int(np.ceil(n / cols))
-    titles = [f"{r.rule.id}: {_rule_title(r)}" for r in results]
+    titles = [f"{run_label(r)}: {_rule_title(r)}" for r in results]
     # unused cells get no axes at all (an empty axis would join the shared range at [-1, 4])
     specs = [[{} if r * cols + c < n else None for c in range(cols)] for r in range(rows)]
     fig = make_subplots(rows=rows, cols=cols, shared_xaxes=True, shared_yaxes=True, specs=specs,
