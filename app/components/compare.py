@@ -23,11 +23,11 @@ def compare_panel(options, value):
                 {"label": " small multiples", "value": "grid"},
                 {"label": " overlay ‖x − ν1‖", "value": "overlay"}], value="grid", inline=True,
                 className="radio"),
-            dcc.Checklist(id=ids.COMPARE_ORACLE, options=[{
+            html.Span(dcc.Checklist(id=ids.COMPARE_ORACLE, options=[{
                 "label": " + the first rule again at 50 digits (the oracle: its line should lie "
                          "on the float64 one)", "value": "oracle"}], value=[], inline=True,
-                className="radio", title="mpmath, 50 digits, every graph quantity at that "
-                                         "precision; graphs of up to 50 agents"),
+                className="radio"), title="mpmath, 50 digits, every graph quantity at that "
+                                          "precision; graphs of up to 50 agents"),
             html.Button("Run comparison", id=ids.COMPARE_RUN, className="btn btn-primary"),
             msg_slot(ids.COMPARE_MSG),
         ], className="row tight"),
