@@ -130,7 +130,12 @@ def job_manager_class():
         def terminate_job(self, job):
             if job is not None and str(job).isdigit() and int(job) > 0 \
                     and _is_job_process(int(job)):
-                super().terminate_job(job)
+                import psutil
+
+                try:
+                    super().terminate_job(job)
+                except psutil.NoSuchProcess:
+                    pass  # it ended between the check and the kill: nothing left to stop
 
         def job_running(self, job):
             return str(job).isdigit() and int(job) > 0 and super().job_running(job)

@@ -354,9 +354,14 @@ def test_compare_callback(call):
     store = graph_to_store(example1())
     fig, table, msg = call("fig-compare.figure", "compare-run.n_clicks", 1, "grid", "compare", store,
                            [3.147, 4.058, -3.73, 4.134], 0.9,
-                           ["thm5", "cor3", "thm6", "thm9", "continuous", "cor4"], 20, 1e-4)
+                           ["thm5", "cor3", "thm6", "thm9", "continuous", "cor4"], 20, 1e-4, [])
     assert [r["rule"] for r in table] == ["thm5", "cor3", "thm6", "thm9", "continuous"]
     assert "cor4" in msg.children
+    # the oracle option adds the first rule at 50 digits, with the same instants
+    _, table, _ = call("fig-compare.figure", "compare-run.n_clicks", 1, "grid", "compare", store,
+                       [3.147, 4.058, -3.73, 4.134], 0.9, ["thm5", "thm6"], 20, 1e-4, ["oracle"])
+    assert [r["rule"] for r in table] == ["thm5", "thm6", "thm5 @50 digits"]
+    assert table[0]["events"] == table[2]["events"] and table[0]["T1"] == table[2]["T1"]
 
 
 def test_layout_builds_fresh_each_time():

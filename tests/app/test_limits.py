@@ -109,7 +109,7 @@ def test_compare_callback_shows_budget_status(call, monkeypatch):
     store = graph_to_store(kw["graph"])
     fig, table, msg = call("fig-compare.figure", "compare-run.n_clicks",
                             1, "overlay", "compare", store, kw["x0"], 0.9, ["thm5"],
-                            kw["t_end"], kw["tol"])
+                            kw["t_end"], kw["tol"], [])
     assert "budget" in msg.children and "thm5" in msg.children
 
 
