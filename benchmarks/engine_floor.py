@@ -132,8 +132,8 @@ def render(rows) -> list[str]:
               f"{b['single_us']:.0f} us with one BLAS thread; the engine takes "
               f"{b['engine_us']:.0f} us per event.\n"]
     L += ["The multiprecision oracle, `simulate(..., digits=50)`, beside the float64 engine in "
-          "the same process (`benchmarks/oracle.py`; set-up = every graph quantity at 50 "
-          "digits):\n",
+          "the same process (`benchmarks/oracle.py`; oracle per event = its whole run over its "
+          "events; set-up = every graph quantity at 50 digits, also measured alone):\n",
           "| case | m | rule | events | float64 [ms/event] | oracle [ms/event] | ratio | "
           "oracle set-up [s] | oracle total [s] |",
           "|---|---|---|---|---|---|---|---|---|"]

@@ -2,9 +2,9 @@
 
 Side by side in one process, per triggering instant, on the paper's examples
 and on random strongly connected and reducible digraphs of 20 and 50 agents
-(the oracle is meant for graphs of up to about 50 agents). The graph
-quantities at D digits (``consensus.precise``) are part of the oracle's time
-and reported separately.
+(the oracle is meant for graphs of up to about 50 agents). The oracle's time
+per event is its whole run (graph quantities at D digits included) over its
+events; the graph quantities alone (``consensus.precise``) are reported too.
 
 ``python -m benchmarks.oracle`` prints the table.
 """
@@ -53,9 +53,9 @@ def oracle_rows(quick=False, digits=50, max_events=400):
         n = max(len(o.event_times) - 1, 1)
         rows.append({"case": label, "m": g.n_agents, "rule": rid, "events": n,
                      "float_ms_per_event": 1e3 * tf / max(len(f.event_times) - 1, 1),
-                     "oracle_ms_per_event": 1e3 * (to - tdiag) / n, "oracle_setup_s": tdiag,
+                     "oracle_ms_per_event": 1e3 * to / n, "oracle_setup_s": tdiag,
                      "oracle_total_s": to,
-                     "ratio": (to - tdiag) / n / (tf / max(len(f.event_times) - 1, 1))})
+                     "ratio": to / n / (tf / max(len(f.event_times) - 1, 1))})
     return rows
 
 

@@ -267,11 +267,13 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
         iterations += 1
         r = len(ids)
         # the held control u = L e, per SCC in a scale of its own
-        if exact:
+        if exact or K == 1 or not scaled.any():
+            # one SCC (or no exponent anywhere): e and u share one scale per run, so the
+            # plain product serves; only the exponents P record the true size
             sig = P
             E = Y
             U = times(lap, Y)
-        elif scaled.any():
+        else:
             sig = scaler.common(P)
             E = Y.copy()
             U = np.empty_like(Y)
@@ -280,10 +282,6 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
             pl = np.flatnonzero(~scaled)
             if len(pl):
                 U[pl] = times(lap, Y[pl])
-        else:
-            sig = P
-            E = Y
-            U = times(lap, Y)
         if run_ids is not ids:
             run_r, run_ids = run.take(ids), ids
         tau = rule.intervals(E, U, state, run_r)
@@ -299,12 +297,14 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
         # T1: first entry into the ball ||e(t)|| <= tol on this segment
         if has_nu and not t1_known.all():
             look = ~t1_known
-            if not exact and not scaled.any():
+            if not exact and (K == 1 or not scaled.any()):
                 # cheap test first: ||e + s u|| >= ||e|| - s ||u|| > tol on the whole segment?
+                # (in the mantissas' scale: tol 2^-p for one SCC with exponent p)
                 horizon = np.minimum(tau, stop_at - t)
                 unorm = np.sqrt(U[0] @ U[0])[None] if r == 1 else np.sqrt(_rowdot(U, U))
-                with np.errstate(invalid="ignore", over="ignore"):
-                    look &= ~(Mrun - horizon * unorm > tol)
+                with np.errstate(invalid="ignore", over="ignore", under="ignore"):
+                    tol_p = np.ldexp(tol, -P[:, 0]) if K == 1 else tol
+                    look &= ~(Mrun - horizon * unorm > tol_p)
             if look.any():
                 w = np.flatnonzero(look)
                 horizon = np.minimum(tau[w], stop_at[w] - t[w]) if not exact else \
