@@ -305,11 +305,7 @@ def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, r
     L.append(_table(["case", "engine", "events", "time [ms]", "per event [us]", "ratio",
                      "event-time error (first 20)", "abs T1 error"], peer_rows))
     L.append("")
-    L.append("Notes. On Example 2 the peers keep triggering after the root SCC has agreed to within "
-             "round-off (|x - nu| ~ 1e-11, about event 69): our engine, by design, lets an SCC whose "
-             "disagreement is below 1e4 eps times the state's scale impose no trigger, the peers "
-             "follow round-off, so their later events and T1 differ from ours; the first 20 agree "
-             "to ~1e-15 (solve_ivp).\n")
+    L.append("Notes. The peers integrate x itself; on Example 2 the root SCC agrees to ~1e-11 of the state's scale after about event 69, where x - nu is round-off in x coordinates, so solve_ivp's last events and T1 carry that cancellation (its T1 error above); our engine works in deviation coordinates and matches the 50-digit oracle there (docs/REPRODUCTION.md, \"How exact is exact\"). The small-graph times include the shared batch kernel's fixed overhead per event (about 0.1 ms), which the first version's scalar loop did not have.\n")
     L.append("## 2. Vectorised Monte Carlo (`consensus.batch`)\n")
     if quick:
         L.append(f"Quick mode: Tables 1 and 3 with 5 runs each: {mc['tables_quick']:.3f} s; "
@@ -387,7 +383,7 @@ def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, r
     for r in big:
         est = r["per_event"] * 1000
         L.append(f"- m = 1e5, {r['rule']}: 1,000 events take {est:.2f} s wall "
-                 f"({r['per_event_cpu'] * 1000:.2f} s CPU; runs that stop early, status settled, "
+                 f"({r['per_event_cpu'] * 1000:.2f} s CPU; runs that stop early "
                  f"are scaled to 1,000 events) (target < 5 s: "
                  f"**{'met' if est < 5 else 'missed'}**), peak traced memory {r['peak_mb']:.0f} MB, "
                  f"process max RSS {r['maxrss_mb']:.0f} MB (target < 1 GB: "
