@@ -19,10 +19,9 @@ import sys
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
-import numpy as np
 
 from .errors import ConsensusError, ParameterError
-from .readwrite.spec import parse_graph_spec
+from .readwrite.spec import is_number_text, parse_graph_spec, parse_vector
 
 __all__ = ["Command", "build_parser", "main", "parse_graph_spec", "parse_vector"]
 
@@ -51,26 +50,6 @@ class Command:
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2
         self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def parse_vector(text: str, name: str = "--x0") -> np.ndarray:
-    """Comma-separated numbers (negative ones included)."""
-    parts = [p.strip() for p in str(text).split(",") if p.strip()]
-    if not parts:
-        raise ParameterError(f"{name}: give comma-separated numbers, e.g. {name}=-1.5,2,0.3")
-    try:
-        return np.array([float(p) for p in parts])
-    except ValueError:
-        bad = next(p for p in parts if not _is_float(p))
-        raise ParameterError(f"{name}: {bad!r} is not a number") from None
-
-
-def _is_float(s):
-    try:
-        float(s)
-        return True
-    except ValueError:
-        return False
 
 
 def _parse_a(text):
@@ -167,7 +146,7 @@ def _fix_negative_values(argv):
     while i < len(argv):
         tok = argv[i]
         if tok in ("--x0", "--a", "--gamma", "--c0", "--c1", "--alpha") and i + 1 < len(argv) and argv[i + 1].startswith("-") \
-                and _is_float(argv[i + 1].split(",")[0]):
+                and is_number_text(argv[i + 1].split(",")[0]):
             out.append(f"{tok}={argv[i + 1]}")
             i += 2
             continue

@@ -66,7 +66,7 @@ def rule_params(args, rule_id) -> dict:
 def run_simulate(args) -> int:
     """``simulate`` for a per-agent rule: exact asynchronous engine, JSON or text."""
     from .async_engine import simulate_distributed
-    from .cli import parse_graph_spec, parse_vector
+    from .readwrite.spec import parse_graph_spec, parse_vector
     from .readwrite.io import read_graph
     from .simulate import random_x0
 

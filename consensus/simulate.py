@@ -376,7 +376,7 @@ def _continuous_search(lap, X0, nu, tol, t_end, samples=4001, deadline=None):
     t0, X = 0.0, X0[todo].T.copy()         # (m, r): the runs still searching, at t0
     span = min(float(t_end), _FIRST_WINDOW)
     first_window = True
-    step = None  # dense L: expm(L h) of the current window's sample spacing h
+    step, h_prev = None, None  # dense L: expm(L h) of the current window's sample spacing h
     while len(todo) and t0 < t_end:
         if deadline is not None and time.perf_counter() > deadline:
             break
@@ -387,8 +387,8 @@ def _continuous_search(lap, X0, nu, tol, t_end, samples=4001, deadline=None):
         else:
             h = (t1 - t0) / (samples - 1)
             # the windows double, so the next spacing's propagator is this one squared
-            step = expm(lap * h) if step is None or t1 - t0 != 2 * last else step @ step
-            last = t1 - t0
+            step = step @ step if step is not None and h == 2 * h_prev else expm(lap * h)
+            h_prev = h
             xs = np.empty((samples,) + X.shape)
             xs[0] = X
             for j in range(1, samples):

@@ -12,9 +12,11 @@ path of a graph file (any format of :mod:`consensus.readwrite.io`).
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..errors import ParameterError
 
-__all__ = ["parse_graph_spec", "is_builtin_spec"]
+__all__ = ["parse_graph_spec", "is_builtin_spec", "parse_vector", "is_number_text"]
 
 
 def is_builtin_spec(spec: str) -> bool:
@@ -70,3 +72,24 @@ def parse_graph_spec(spec: str):
     from .io import read_graph
 
     return read_graph(spec)
+
+
+def parse_vector(text: str, name: str = "--x0") -> np.ndarray:
+    """Comma-separated numbers (negative ones included)."""
+    parts = [p.strip() for p in str(text).split(",") if p.strip()]
+    if not parts:
+        raise ParameterError(f"{name}: give comma-separated numbers, e.g. {name}=-1.5,2,0.3")
+    try:
+        return np.array([float(p) for p in parts])
+    except ValueError:
+        bad = next(p for p in parts if not is_number_text(p))
+        raise ParameterError(f"{name}: {bad!r} is not a number") from None
+
+
+def is_number_text(s) -> bool:
+    """Whether ``float(s)`` succeeds (a negative number after a flag is a value, not an option)."""
+    try:
+        float(s)
+        return True
+    except ValueError:
+        return False

@@ -21,7 +21,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-import numpy as np
 
 from .base import GraphClass, Rule, base_state, min_crossing, monitored, rowdot, times
 
