@@ -175,17 +175,26 @@ HEAVY_LINKS = 600
 _HEAVY_KEY = "etc_consensus_heavy_slot"
 
 
-def install_heavy_slot(server, slots: int = 1) -> None:
-    """Give a Flask server its per-process semaphore of heavy callbacks (``create_app``).
+#: Heavy callbacks that may wait for a worker's heavy slot; more get "busy" at once, so that
+#: waiting requests never take the threads light requests and ``/health`` need.
+HEAVY_WAITERS = 1
+
+
+def install_heavy_slot(server, slots: int = 1, waiters: int = HEAVY_WAITERS) -> None:
+    """Give a Flask server its per-process semaphores of heavy callbacks (``create_app``).
 
     With several threads per gunicorn worker, at most ``slots`` heavy callbacks
     (simulate, compare, exports on graphs above :data:`HEAVY_AGENTS` agents)
-    compute at once in one process; the other threads stay free for light
-    requests and ``/health``.
+    compute at once in one process and at most ``waiters`` more wait for a
+    slot; beyond that a heavy request is answered "busy" at once. The other
+    threads stay free for light requests and ``/health`` (with 4 threads and
+    every attacker on one worker, a waiting queue without bound took them all:
+    ``/health`` stalled 3-6 s in the load test).
     """
     import threading
 
-    server.extensions[_HEAVY_KEY] = threading.BoundedSemaphore(slots)
+    server.extensions[_HEAVY_KEY] = (threading.BoundedSemaphore(slots),
+                                     threading.BoundedSemaphore(waiters))
 
 
 class _heavy_slot:
@@ -195,12 +204,20 @@ class _heavy_slot:
         import flask
 
         self.sem = None
-        if flask.has_app_context():
-            self.sem = flask.current_app.extensions.get(_HEAVY_KEY)
-        if self.sem is not None and not self.sem.acquire(timeout=HEAVY_WAIT_SECONDS):
-            self.sem = None
-            raise InputError(f"server: busy with other heavy requests for "
-                             f"{HEAVY_WAIT_SECONDS:g} s; try again in a moment")
+        pair = flask.current_app.extensions.get(_HEAVY_KEY) if flask.has_app_context() else None
+        if pair is None:
+            return self
+        sem, waiting = pair
+        if not sem.acquire(blocking=False):
+            if not waiting.acquire(blocking=False):
+                raise InputError("server: busy with other heavy requests; try again in a moment")
+            try:
+                if not sem.acquire(timeout=HEAVY_WAIT_SECONDS):
+                    raise InputError(f"server: busy with other heavy requests for "
+                                     f"{HEAVY_WAIT_SECONDS:g} s; try again in a moment")
+            finally:
+                waiting.release()
+        self.sem = sem
         return self
 
     def __exit__(self, *exc):
