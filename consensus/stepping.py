@@ -439,14 +439,6 @@ def _le(a, b):
     return a <= b
 
 
-def _finish_split(finish, r, idx, conv, t_fin, xs, yes, no):
-    for st, sub in ((yes, conv), (no, ~conv)):
-        if sub.any():
-            msk = np.zeros(r, dtype=bool)
-            msk[idx[sub]] = True
-            finish(msk, t_fin[sub], (xs[0][sub], xs[1][sub]), st)
-
-
 def _f(v):
     """Float64 view of times that may be mpf (object arrays)."""
     a = np.asarray(v)
