@@ -254,14 +254,9 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
     run_ids, run_r = None, None
     Mrun = None
     if not exact:  # start inside [2^-64, 2^64] per SCC, whatever the scale of x(0)
-        M = scaler.max_abs(Y)
-        out_of_range = (M > 0) & ((M < _LO) | (M > _HI))
-        if out_of_range.any():
-            shift = np.where(out_of_range, np.frexp(M)[1], 0)
-            Y = np.ldexp(Y, -shift[:, block_of])
-            P = P + shift
+        Y, P, shifted, _ = _renormalize(scaler.max_abs(Y), Y, P, block_of)
+        if shifted:
             scaled = P.any(axis=1)
-            M = np.ldexp(M, -shift)
         Mrun = scaler.magnitudes(Y).max(axis=1) if m else np.zeros(R)
     while len(ids):
         iterations += 1
@@ -394,13 +389,10 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
                 finish(~finite, t[~finite], (nan, nan), "overflow")
                 gone |= ~finite
                 M = np.where(np.isfinite(M), M, 1.0)
-            out_of_range = (M > 0) & ((M < _LO) | (M > _HI))
-            if out_of_range.any():
-                shift = np.where(out_of_range, np.frexp(M)[1], 0)
-                Y = np.ldexp(Y, -shift[:, block_of])
-                P = P + shift
+            Y, P, shifted, M = _renormalize(M, Y, P, block_of)
+            if shifted:
                 scaled = P.any(axis=1)
-                Mrun = np.ldexp(M, -shift).max(axis=1)
+                Mrun = M.max(axis=1)
         if on_event is not None and not gone[0]:
             on_event(t[0], Y[0], None if exact else P[0])
         zeno = ~gone & (tiny >= zeno_patience)
@@ -430,6 +422,19 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
     out.iterations = iterations
     out.status = out.status.astype(str)
     return out
+
+
+def _renormalize(M, Y, P, block_of):
+    """Shift each SCC whose size ``M`` (shape ``(r, K)``) left ``[2^-64, 2^64]`` back to about 1.
+
+    Returns ``(Y, P, shifted, M)``: the mantissas, the exponents (``e^k = y^k 2^{p_k}``,
+    unchanged by the exact power-of-two shift), whether anything moved, and the new sizes.
+    """
+    out_of_range = (M > 0) & ((M < _LO) | (M > _HI))
+    if not out_of_range.any():
+        return Y, P, False, M
+    shift = np.where(out_of_range, np.frexp(M)[1], 0)
+    return np.ldexp(Y, -shift[:, block_of]), P + shift, True, np.ldexp(M, -shift)
 
 
 def _le(a, b):
