@@ -241,8 +241,9 @@ def playback_broadcasts(res, room_bytes: int, cap: int = None) -> dict:
     times = res.broadcast_times[:cap].tolist()
     total = int(res.n_broadcasts)
     capped_by = "count" if total > len(times) else None
-    # JSON cost of entry k: its time (repr), its agent and their two ", " separators
-    cost = np.cumsum([len(json.dumps(t)) + len(str(a)) + 4 for a, t in zip(agents, times)])
+    # JSON cost of entry k as Dash sends it (compact, :func:`json_bytes`): its time (repr,
+    # never shorter than orjson's), its agent and their two "," separators
+    cost = np.cumsum([len(json.dumps(t)) + len(str(a)) + 2 for a, t in zip(agents, times)])
     fit = int(np.searchsorted(cost, room_bytes, side="right"))
     if fit < len(times):
         agents, times, capped_by = agents[:fit], times[:fit], "bytes"
@@ -303,14 +304,12 @@ def budget_note(res) -> str | None:
 
 
 def distributed_view(graph, rule_id, values, x0, t_end, tol, isolated=False) -> dict:
-    """What the Simulate tab shows for a per-agent rule (figures as plotly JSON when
-    ``isolated``), each output within its byte cap (:func:`app.compute.simulation.bounded`)."""
+    """What the Simulate tab shows for a per-agent rule (figures as plotly JSON dicts),
+    each output within its byte cap (:func:`app.compute.simulation.bounded`)."""
     from .simulation import bounded
 
     res = run_distributed(graph, rule_id, values, x0, t_end, tol)
     out = distributed_outputs(res)
-    if isolated:
-        out = {k: (v.to_plotly_json() if isinstance(v, go.Figure) else v) for k, v in out.items()}
     return bounded({**out, "note": budget_note(res)})
 
 

@@ -282,12 +282,10 @@ def is_heavy(graph) -> bool:
 
 def simulate_view(graph, rule_id, gamma, a, x0, t_end, tol, isolated=False, agents=None) -> dict:
     """What the Simulate tab shows for one run: the three figures, the statistics, the
-    playback store and the budget note (figures as plotly JSON when ``isolated``), each
+    playback store and the budget note (figures as plotly JSON dicts), each
     within its byte cap (:func:`bounded`)."""
     res = run_simulation(graph, rule_id, gamma, a, x0, t_end, tol, isolated=isolated)
     out = simulation_outputs(res, agents=agents)
-    if isolated:
-        out = {k: (v.to_plotly_json() if k != "stats" else v) for k, v in out.items()}
     return bounded({**out, "playback": playback_payload(res), "note": budget_note(res)})
 
 
@@ -349,8 +347,11 @@ def simulation_outputs(res, points: int = FIGURE_POINTS, markers: int = MARKER_P
 def bounded(out: dict) -> dict:
     """``out`` with any output beyond its byte cap (:data:`app.limits.response_budget.OUTPUT_BYTES`) replaced
     by a message (a figure) or a one-row table: the budgets keep every output below its
-    cap, this makes sure nothing larger is ever sent."""
-    res = dict(out)
+    cap, this makes sure nothing larger is ever sent.
+
+    Figures come back as plotly JSON dicts (what Dash sends for a ``figure``): each is
+    converted once here, where its size is measured, not a second time by Dash."""
+    res = {k: (v.to_plotly_json() if hasattr(v, "to_plotly_json") else v) for k, v in out.items()}
     for key, cap in OUTPUT_BYTES.items():
         if key not in res:
             continue
@@ -363,8 +364,7 @@ def bounded(out: dict) -> dict:
         elif key == "playback":
             res[key] = None
         else:
-            fig = F.empty_figure(text)
-            res[key] = fig.to_plotly_json() if isinstance(out[key], dict) else fig
+            res[key] = F.empty_figure(text).to_plotly_json()
     return res
 
 

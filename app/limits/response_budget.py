@@ -91,12 +91,14 @@ _MARKER_ARRAY_KEYS = ("size", "color", "symbol", "opacity")
 
 
 def json_bytes(obj) -> int:
-    """Size in bytes of ``obj`` (a figure, a table, a store) as Dash sends it (uncompressed)."""
-    import plotly
+    """Size in bytes of ``obj`` (a figure, a table, a store) as Dash sends it (uncompressed).
 
-    if hasattr(obj, "to_plotly_json"):
-        obj = obj.to_plotly_json()
-    return len(json.dumps(obj, cls=plotly.utils.PlotlyJSONEncoder))
+    Dash serialises every output with :func:`plotly.io.json.to_json_plotly` (orjson, a
+    dependency, when installed: 5-10x faster than the standard library's encoder); the
+    same function measures it here, so the size is the one sent."""
+    from plotly.io.json import to_json_plotly
+
+    return len(to_json_plotly(obj).encode())
 
 
 def _length(trace) -> int:

@@ -166,16 +166,21 @@ def trajectories_figure(res, *, title: str | None = None, markers: bool = True,
             marker=dict(symbol="line-ns-open", size=9, color="#52606d", line=dict(width=1)),
             yaxis="y2", hovertemplate="t<sub>k</sub> = %{x:.4f}<extra></extra>",
         ))
-    fig = _base(title or f"States {_XI_T}", data=traces)
+    # the layout in one dict: plotly's update_* and add_hline validate every key (about
+    # half of a γ change's figure time on Example 1), these are our own fixed names
+    layout = dict(xaxis=dict(title=dict(text=_T),
+                             range=list(t_range) if t_range else [0, float(res.t_final)]),
+                  yaxis=dict(title=dict(text=_XI_T)))
     if rug:
-        fig.update_layout(yaxis2=dict(overlaying="y", range=[0, 1], visible=False, fixedrange=True))
+        layout["yaxis2"] = dict(overlaying="y", range=[0, 1], visible=False, fixedrange=True)
     if show_consensus and np.isfinite(res.consensus_value):
-        fig.add_hline(y=res.consensus_value, line=dict(color="#7b8794", dash="dot", width=1),
-                      annotation_text=f"ν = {res.consensus_value:.4f}",
-                      annotation_position="top right", annotation_font_size=11)
-    fig.update_xaxes(title_text=_T, range=list(t_range) if t_range else [0, float(res.t_final)])
-    fig.update_yaxes(title_text=_XI_T)
-    return fig
+        nu = float(res.consensus_value)
+        layout["shapes"] = [dict(type="line", xref="x domain", x0=0, x1=1, yref="y", y0=nu, y1=nu,
+                                 line=dict(color="#7b8794", dash="dot", width=1))]
+        layout["annotations"] = [dict(text=f"ν = {nu:.4f}", xref="x domain", x=1, xanchor="right",
+                                      yref="y", y=nu, yanchor="bottom", showarrow=False,
+                                      font=dict(size=11))]
+    return _base(title or f"States {_XI_T}", data=traces, **layout)
 
 
 # ---------------------------------------------------------------- legend placement
@@ -303,15 +308,15 @@ def lyapunov_figure(res, rate: float | None = None, *, title: str | None = None,
                 hovertemplate=(f"guaranteed bound V(0) e<sup>−{rate:.6g} t</sup><br>"
                                "t = %{x:.4f}<br>bound = %{y:.3e}<extra></extra>"),
             ))
-    fig = _base(title or f"Lyapunov {_V_T}", data=traces)
+    fig = _base(title or f"Lyapunov {_V_T}", data=traces,
+                xaxis=dict(title=dict(text=_T),
+                           range=list(t_range) if t_range else [0, float(res.t_final)]))
     # inside the axes (clear of the title and the axis labels), in the corner the curves
-    # leave emptiest
-    fig.update_layout(legend=dict(**emptiest_corner(fig, log_y=True),
-                                  bgcolor="rgba(255,255,255,0.6)"))
+    # leave emptiest; the layout set directly (plotly's update_* validate every key)
     span = log_range_of(fig)
-    fig.update_yaxes(type="log", title_text=_V_T, exponentformat="power", title_standoff=20,
-                     automargin=True, **(log_ticks(*span) if span else {}))
-    fig.update_xaxes(title_text=_T, range=list(t_range) if t_range else [0, float(res.t_final)])
+    fig.layout.legend = dict(**emptiest_corner(fig, log_y=True), bgcolor="rgba(255,255,255,0.6)")
+    fig.layout.yaxis = dict(type="log", title=dict(text=_V_T, standoff=20), exponentformat="power",
+                            automargin=True, **(log_ticks(*span) if span else {}))
     return fig
 
 

@@ -45,3 +45,30 @@ def call(dash_app):
         return copy_context().run(inner)
 
     return run
+
+
+def sent_figure(fig):
+    """A figure as the dashboard sends it (plotly JSON, arrays as base64 typed arrays),
+    back as a :class:`plotly.graph_objects.Figure` whose arrays are numpy arrays again,
+    so that a test reads ``fig.data[0].x`` as the browser's plotly.js does."""
+    import base64
+
+    import numpy as np
+    import plotly.graph_objects as go
+
+    def decode(v):
+        if isinstance(v, dict) and set(v) >= {"dtype", "bdata"}:
+            a = np.frombuffer(base64.b64decode(v["bdata"]), dtype=v["dtype"])
+            shape = v.get("shape")
+            if shape:
+                a = a.reshape([int(s) for s in str(shape).split(",")])
+            return a
+        if isinstance(v, dict):
+            return {k: decode(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [decode(x) for x in v]
+        return v
+
+    if isinstance(fig, go.Figure):
+        return fig
+    return go.Figure(decode(fig))

@@ -19,7 +19,7 @@ from consensus.distributed.engine import simulate_distributed
 from consensus.distributed.replay import trajectory_vertices
 from consensus.distributed.rules import DIST_RULES
 
-from callback_harness import call, dash_app  # noqa: F401 -- fixtures
+from callback_harness import call, dash_app, sent_figure  # noqa: F401 -- fixtures
 
 T_END, TOL = 20, 1e-4
 
@@ -102,7 +102,7 @@ def test_simulate_dfj_dist_matches_the_package(call):
     for i, lab in enumerate(g.labels):
         assert st[f"agent {lab}"].startswith(f"{res.per_agent_events[i]} broadcasts")
     # the raster (in the intervals slot): one row per agent, the package's ticks in time order
-    raster = out[2]
+    raster = sent_figure(out[2])
     ticks = [t for t in raster.data if t.name == "broadcasts"]
     assert len(ticks) == 1
     k = min(res.n_broadcasts, RASTER_TICKS)
@@ -111,13 +111,13 @@ def test_simulate_dfj_dist_matches_the_package(call):
     assert len(raster.layout.yaxis.tickvals) == g.n_agents
     # the trajectories: the exact vertices (no grid)
     vert = trajectory_vertices(res)
-    lines = [t for t in out[0].data if t.name and t.name.startswith("agent ")]
+    lines = [t for t in sent_figure(out[0]).data if t.name and t.name.startswith("agent ")]
     assert len(lines) == g.n_agents
     for (ts, xs), t in zip(vert, lines):
         np.testing.assert_allclose(np.asarray(t.x), ts, rtol=0, atol=0)
         np.testing.assert_allclose(np.asarray(t.y), xs, rtol=0, atol=0)
     # the disagreement ends at ||x(t_final) - c 1||
-    dis = out[1].data[0]
+    dis = sent_figure(out[1]).data[0]
     assert dis.x[-1] == res.t_final
     assert dis.y[-1] == pytest.approx(np.linalg.norm(res.x_final - res.reference), rel=1e-9)
     # playback frames are the exact states
@@ -132,7 +132,7 @@ def test_seyboth_parameters_are_passed_to_the_engine(call):
                                max_events=MAX_EVENTS, c0=0.01, alpha=0.2, beta=2.0, period=0.05)
     assert _stats(out)["broadcasts after t = 0"] == str(res.n_broadcasts)
     # sampled: every broadcast lies on the grid t = n h
-    t = np.asarray([tr for tr in out[2].data if tr.name == "broadcasts"][0].x)
+    t = np.asarray([tr for tr in sent_figure(out[2]).data if tr.name == "broadcasts"][0].x)
     assert np.allclose(t / 0.05, np.round(t / 0.05), atol=1e-9)
 
 

@@ -16,7 +16,7 @@ from consensus.network import presets
 from consensus.distributed.engine import simulate_distributed
 from consensus.drawing.figures import PALETTE
 
-from callback_harness import call, dash_app  # noqa: F401 -- fixtures
+from callback_harness import call, dash_app, sent_figure  # noqa: F401 -- fixtures
 
 
 def _simulate(call, g, rule_id, x0, t_end, tol):
@@ -39,7 +39,7 @@ def test_example2_broadcasts_are_the_packages_log(call, rule_id):
     assert bc["window"] == pytest.approx(BROADCAST_WINDOW_FRAMES * res.t_final / (PLAYBACK_FRAMES - 1),
                                          rel=1e-15)
     # the colours are the raster's tick colours, agent by agent (a tick <-> its node)
-    ticks = [t for t in out[2].data if t.name == "broadcasts"][0]
+    ticks = [t for t in sent_figure(out[2]).data if t.name == "broadcasts"][0]
     for a, col in zip(np.asarray(ticks.y).astype(int), ticks.marker.color):
         assert bc["colours"][a] == col
     assert bc["colours"] == [PALETTE[i % len(PALETTE)] for i in range(g.n_agents)]

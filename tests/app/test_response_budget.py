@@ -145,9 +145,9 @@ def test_an_output_beyond_its_cap_is_replaced_not_sent(monkeypatch):
     out = {**simulation_outputs(res), "playback": playback_payload(res)}
     monkeypatch.setattr("app.compute.simulation.OUTPUT_BYTES", {"traj": 100, "stats": 10, "playback": 10})
     capped = bounded(out)
-    assert "beyond this output's cap" in str(capped["traj"].layout.annotations[0].text)
+    assert "beyond this output's cap" in str(capped["traj"]["layout"]["annotations"][0]["text"])
     assert "beyond this output's cap" in capped["stats"][0]["value"]
-    assert capped["playback"] is None and capped["lyap"] is out["lyap"]
+    assert capped["playback"] is None and capped["lyap"] == out["lyap"].to_plotly_json()
 
 
 def test_cap_figure_small_figures_untouched():
