@@ -82,12 +82,56 @@ def set_c1t(w):
 
 
 @_jit
+def _phi012(x):
+    """``phi_k(x) = int_0^1 exp(-x (1 - v)) v^k dv`` for ``k = 0, 1, 2`` (``x >= 0``).
+
+    The closed forms (``phi_0 = (1 - e^-x) / x``, ``phi_1 = (1 - phi_0) / x``,
+    ``phi_2 = (1 - 2 phi_1) / x``) cancel catastrophically for small ``x`` (``x = 1e-6``
+    loses 18 digits in ``phi_2``) and divide by zero below ``x ~ 1e-103``: there the
+    series ``phi_k = sum_n (-x)^n k! / (n + k + 1)!`` is used, 24 terms (below ``x = 1``
+    the tail is under ``1 / 27!``)."""
+    if x < 1.0:
+        p0 = 0.0
+        p1 = 0.0
+        p2 = 0.0
+        term = 1.0                       # (-x)^n / n!
+        for n in range(24):
+            # (-x)^n k! / (n+k+1)! = [(-x)^n / n!] * [n! k! / (n+k+1)!]
+            p0 += term / (n + 1.0)
+            p1 += term / ((n + 1.0) * (n + 2.0))
+            p2 += term * 2.0 / ((n + 1.0) * (n + 2.0) * (n + 3.0))
+            term *= -x / (n + 1.0)
+        return p0, p1, p2
+    p0 = -math.expm1(-x) / x
+    p1 = (1.0 - p0) / x
+    p2 = (1.0 - 2.0 * p1) / x
+    return p0, p1, p2
+
+
+@_jit
 def _poly_conv(A, B, C, beta, s):
-    """``int_0^s exp(-beta (s - r)) (A + B r + C r^2) dr`` in closed form."""
-    q0 = A / beta - B / (beta * beta) + 2.0 * C / (beta * beta * beta)
-    qs = (A + B * s + C * s * s) / beta - (B + 2.0 * C * s) / (beta * beta) \
-        + 2.0 * C / (beta * beta * beta)
-    return qs - q0 * math.exp(-beta * s)
+    """``int_0^s exp(-beta (s - r)) (A + B r + C r^2) dr``, exactly in closed form
+    ``s (A phi_0 + B s phi_1 + C s^2 phi_2)`` at ``x = beta s`` (:func:`_phi012`: no
+    cancellation for any ``beta > 0``; the form ``A / beta - ... - q0 exp(-beta s)``
+    it replaces lost every digit of the ``C`` term at ``beta = 1e-6`` and divided by
+    zero at ``beta = 1e-300``)."""
+    if s <= 0.0:
+        return 0.0
+    p0, p1, p2 = _phi012(beta * s)
+    return s * (A * p0 + s * (B * p1 + s * C * p2))
+
+
+@_jit
+def _exp_diff(alpha, beta, s):
+    """``int_0^s exp(-beta (s - r)) exp(-alpha r) dr = (e^{-alpha s} - e^{-beta s}) / (beta - alpha)``
+    without cancellation: ``s e^{-alpha s} phi_0((beta - alpha) s)`` when ``|beta - alpha| s < 1``
+    (``s e^{-alpha s}`` at ``alpha = beta``), else the difference itself."""
+    d = (beta - alpha) * s
+    if abs(d) < 1.0:
+        if d == 0.0:
+            return s * math.exp(-alpha * s)
+        return s * math.exp(-alpha * s) * (-math.expm1(-d) / d)
+    return (math.exp(-alpha * s) - math.exp(-beta * s)) / (beta - alpha)
 
 
 @_jit
@@ -96,13 +140,9 @@ def _sey_eta_piece(c0, c1t, alpha, beta, e0, u, sign, eta0, s):
 
     ``c1t`` is ``c1 exp(-alpha t0)``; slack ``c0 + c1t exp(-alpha r) - sign (e0 - u r)``.
     """
-    eb = math.exp(-beta * s)
-    out = eta0 * eb + _poly_conv(c0 - sign * e0, sign * u, 0.0, beta, s)
+    out = eta0 * math.exp(-beta * s) + _poly_conv(c0 - sign * e0, sign * u, 0.0, beta, s)
     if c1t != 0.0:
-        if abs(beta - alpha) > 1e-12 * beta:
-            out += c1t * (math.exp(-alpha * s) - eb) / (beta - alpha)
-        else:
-            out += c1t * s * eb
+        out += c1t * _exp_diff(alpha, beta, s)
     return out
 
 

@@ -98,6 +98,11 @@ def _rk4_eta_check(res, n_sub=200):
     ("dfj-dyn", PATH, {"beta": 0.3, "theta": 5.0, "eta0": 0.5}),
     ("seyboth-dyn", SYM, {}),
     ("seyboth-dyn", DIGRAPH, {"c1": 0.5, "beta": 2.0, "theta": 0.5}),
+    # small beta: the closed form of eta cancelled (1/beta^3 terms) or divided by zero
+    ("dfj-dyn", PATH, {"beta": 1e-6, "theta": 5.0, "eta0": 0.5}),
+    ("dfj-dyn", SYM, {"beta": 1e-300}),
+    ("seyboth-dyn", DIGRAPH, {"c1": 0.5, "beta": 1e-6, "theta": 0.5}),
+    ("seyboth-dyn", SYM, {"beta": 1e-300}),
 ])
 def test_dynamic_rules_against_rk4_integration_of_eta(rid, graph, params):
     res = simulate_distributed(graph, rid, _x0(graph.n_agents, 3), t_end=3.0, tol=1e-8,
