@@ -202,7 +202,7 @@ def statistics_records(res) -> list[dict]:
 
 
 def _compact(fig, title):
-    fig.update_layout(title=dict(text=title), height=None, autosize=True,
+    fig.update_layout(title=dict(text=title), autosize=True,
                       margin=dict(l=60, r=20, t=58, b=48), showlegend=False)
     return fig
 
@@ -283,9 +283,9 @@ def distributed_outputs(res, points: int = FIGURE_POINTS, markers: int = MARKER_
     head = f"{res.rule.id}: {res.n_broadcasts:,} broadcasts, {status_text(res)}"
     # a short title over a subtitle: one line of "State trajectories · seyboth: 134
     # broadcasts, converged" was clipped and overprinted at 1366×768 (issue 17, trap 4)
-    traj = _compact(raster_figure(res, vertices, raster=False),
+    traj = _compact(raster_figure(res, vertices, raster=False, fixed_height=False),
                     f"State trajectories<br><sup>{head}</sup>")
-    raster = _compact(raster_figure(res, trajectories=False),
+    raster = _compact(raster_figure(res, trajectories=False, fixed_height=False),
                       f"Event raster<br><sup>one row per agent, a tick per broadcast · {head}</sup>")
     return {
         "traj": cap_figure(traj, points, markers),

@@ -35,7 +35,7 @@ import math
 from types import MappingProxyType
 
 import numpy as np
-from consensus.drawing.plotly_objects import bar, scatter
+from consensus.drawing.plotly_objects import figure, trace_from_json
 
 from .validation import InputError
 
@@ -101,20 +101,23 @@ def json_bytes(obj) -> int:
     return len(to_json_plotly(obj).encode())
 
 
-def _length(trace) -> int:
-    x = getattr(trace, "x", None)
+# the budgets work on each trace's plotly JSON (a dict), then build the figure anew
+# without validation: setting arrays on a plotly trace validates every element (5,000
+# tick colours of a per-agent raster took 0.7 s)
+def _length(trace: dict) -> int:
+    x = trace.get("x")
     return 0 if x is None else len(x)
 
 
-def _mode(trace) -> str:
-    return getattr(trace, "mode", None) or ""
+def _mode(trace: dict) -> str:
+    return trace.get("mode") or ""
 
 
-def _is_markers_only(trace) -> bool:
+def _is_markers_only(trace: dict) -> bool:
     return _mode(trace) == "markers"
 
 
-def _has_markers(trace) -> bool:
+def _has_markers(trace: dict) -> bool:
     return "markers" in _mode(trace)
 
 
@@ -153,50 +156,54 @@ def decimate_indices(x, y, budget: int) -> np.ndarray:
     return np.unique(np.concatenate([starts, ends, idx_lo, idx_hi]))
 
 
-def _subsample(trace, idx: np.ndarray, n: int) -> None:
-    changes = {}
+def _subsample(trace: dict, idx: np.ndarray, n: int) -> None:
     for key in _ARRAY_KEYS:
-        v = getattr(trace, key, None)
+        v = trace.get(key)
         if v is not None and not isinstance(v, str) and np.ndim(v) >= 1 and len(v) == n:
-            changes[key] = np.asarray(v)[idx]
-    trace.update(changes)
-    marker = getattr(trace, "marker", None)
-    if marker is not None:
+            trace[key] = np.asarray(v)[idx]
+    marker = trace.get("marker")
+    if marker:
+        marker = trace["marker"] = dict(marker)
         for key in _MARKER_ARRAY_KEYS:
-            v = getattr(marker, key, None)
+            v = marker.get(key)
             if v is not None and not isinstance(v, str) and np.ndim(v) >= 1 and len(v) == n:
-                trace.marker[key] = np.asarray(v)[idx]
+                marker[key] = np.asarray(v)[idx]
 
 
-def _marked(trace) -> int:
+def _marked(trace: dict) -> int:
     """Points of ``trace`` drawn with a visible marker."""
     if not _has_markers(trace):
         return 0
-    size = getattr(getattr(trace, "marker", None), "size", None)
+    size = (trace.get("marker") or {}).get("size")
     if size is not None and np.ndim(size) >= 1:
         return int(np.count_nonzero(np.asarray(size) > 0))
     return _length(trace)
 
 
-def _bin_histogram(trace):
+def _bin_histogram(trace: dict) -> dict:
     """A horizontal bar chart of ``trace``'s counts (what plotly would draw), for a long one."""
-    y = np.asarray(trace.y, dtype=float)
+    y = np.asarray(trace["y"], dtype=float)
     y = y[np.isfinite(y)]
-    bins = int(getattr(trace, "nbinsy", None) or 30)
+    bins = int(trace.get("nbinsy") or 30)
     lo, hi = (float(y.min()), float(y.max())) if y.size else (0.0, 1.0)
     if not hi > lo:
         half = 0.5 * (abs(lo) * 1e-3 or 0.5)
         lo, hi = lo - half, hi + half
     counts, edges = np.histogram(y, bins=bins, range=(lo, hi))
-    return bar(y=0.5 * (edges[:-1] + edges[1:]), x=counts, orientation="h",
-               width=float(edges[1] - edges[0]), name=trace.name, showlegend=False,
-               xaxis=trace.xaxis, yaxis=trace.yaxis, marker=trace.marker.to_plotly_json(),
+    out = dict(type="bar", y=0.5 * (edges[:-1] + edges[1:]), x=counts, orientation="h",
+               width=float(edges[1] - edges[0]), name=trace.get("name"), showlegend=False,
+               marker=trace.get("marker"),
                hovertemplate="interval ≈ %{y:.4g}<br>count = %{x}<extra></extra>")
+    for key in ("xaxis", "yaxis"):
+        if trace.get(key) is not None:
+            out[key] = trace[key]
+    return {k: v for k, v in out.items() if v is not None}
 
 
 def cap_figure(fig, points: int = FIGURE_POINTS, markers: int = MARKER_POINTS, *,
                events: int | None = None, floor: int = TRACE_POINTS):
-    """Thin ``fig`` (a plotly Figure, changed in place and returned) to the point budgets.
+    """``fig`` (a plotly Figure) thinned to the point budgets: ``fig`` itself when it
+    fits, else a new figure (``fig``'s traces are left as they were).
 
     Parameters
     ----------
@@ -219,16 +226,16 @@ def cap_figure(fig, points: int = FIGURE_POINTS, markers: int = MARKER_POINTS, *
     plotly.graph_objects.Figure
         ``fig``, with a note at its foot when anything was thinned.
     """
-    data = list(fig.data)
+    data = [t.to_plotly_json() for t in fig.data]
     notes = []
     binned = 0
     for i, t in enumerate(data):
-        if getattr(t, "type", None) == "histogram" and t.y is not None and len(t.y) > HISTOGRAM_VALUES:
-            binned = max(binned, len(t.y))
+        if t.get("type") == "histogram" and t.get("y") is not None and len(t["y"]) > HISTOGRAM_VALUES:
+            binned = max(binned, len(t["y"]))
             data[i] = _bin_histogram(t)
     # curves: scatter traces drawn as lines (a filled polygon is decimated by its builder)
-    lines = [t for t in data if getattr(t, "type", None) == "scatter" and _length(t) > 0
-             and not _is_markers_only(t) and getattr(t, "fill", None) != "toself"]
+    lines = [t for t in data if t.get("type") == "scatter" and _length(t) > 0
+             and not _is_markers_only(t) and t.get("fill") != "toself"]
     n_lines = sum(_length(t) for t in lines)
     total_marked = sum(_marked(t) for t in data if _length(t) > 0)
     extra = []
@@ -244,19 +251,21 @@ def cap_figure(fig, points: int = FIGURE_POINTS, markers: int = MARKER_POINTS, *
                     _subsample(t, np.arange(per), n)
             marked_first = per
             for t in curves:
-                t.mode = "lines"
+                t["mode"] = "lines"
         elif curves:
             per = max(1, markers // len(curves))
             for t in curves:
                 idx = np.arange(min(per, _length(t)))
-                m = scatter(x=np.asarray(t.x)[idx], y=np.asarray(t.y)[idx], mode="markers",
-                            marker=t.marker.to_plotly_json(), showlegend=False,
-                            legendgroup=t.legendgroup,
-                            xaxis=t.xaxis, yaxis=t.yaxis, hoverinfo="skip")
-                size = getattr(t.marker, "size", None)
+                m = dict(type="scatter", x=np.asarray(t["x"])[idx], y=np.asarray(t["y"])[idx],
+                         mode="markers", marker=dict(t.get("marker") or {}), showlegend=False,
+                         hoverinfo="skip")
+                for key in ("legendgroup", "xaxis", "yaxis"):
+                    if t.get(key) is not None:
+                        m[key] = t[key]
+                size = m["marker"].get("size")
                 if size is not None and np.ndim(size) >= 1:
-                    m.marker.size = np.asarray(size)[idx]
-                t.mode = "lines"
+                    m["marker"]["size"] = np.asarray(size)[idx]
+                t["mode"] = "lines"
                 extra.append(m)
             marked_first = per
     drawn_per, n_decimated = None, 0
@@ -265,8 +274,8 @@ def cap_figure(fig, points: int = FIGURE_POINTS, markers: int = MARKER_POINTS, *
         for t in lines:
             n = _length(t)
             if n > per:
-                y = t.y if t.y is not None else np.zeros(n)
-                _subsample(t, decimate_indices(t.x, y, per), n)
+                y = t["y"] if t.get("y") is not None else np.zeros(n)
+                _subsample(t, decimate_indices(t["x"], y, per), n)
                 drawn_per = max(drawn_per or 0, _length(t))
                 n_decimated += 1
     if marked_first is not None:
@@ -277,10 +286,8 @@ def cap_figure(fig, points: int = FIGURE_POINTS, markers: int = MARKER_POINTS, *
                      + (" each" if n_decimated > 1 else "") + f" (of {n_lines:,})")
     if binned:
         notes.append(f"histogram of {binned:,} intervals binned on the server")
-    if binned or extra:          # new traces (plotly validates them); else all changed in place
-        fig.data = ()
-        fig.add_traces(data + extra)
-    if notes:
+    if notes:                         # the figure anew from its changed traces, unvalidated
+        fig = figure(data=[trace_from_json(t) for t in data + extra], **fig.layout.to_plotly_json())
         text = "; ".join(notes) + " — statistics and CSV are exact"
         fig.add_annotation(text=text, xref="paper", yref="paper", x=0, y=-0.16, xanchor="left",
                            yanchor="top", showarrow=False, font=dict(size=10, color="#7b8794"),

@@ -1320,3 +1320,55 @@ def run_chunk(kind, P, h, S, H, indptr, indices, data, rptr, rind, rdata,
     return _run_sequential(kind, P, h, S, H, indptr, indices, data, rptr, rind, rdata,
                            log_a, log_t, log_v, log_s, nlog, n_stop, t_end, tol2, check_t1,
                            Z, zeno_patience, zeno_ratio, agg, scal, out_i, div2)
+
+
+# ------------------------------------------------------------------ replay (figures)
+@_jit
+def replay_vertices(m, ip, ix, dat, rp, rx, rdat, y, xh, u, ag, tm, wanted, out_a, out_t, out_y):
+    """The vertices of the exact trajectories, replayed from a broadcast log
+    (:func:`consensus.distributed.replay.trajectory_vertices`, which documents it), with
+    the engine's arithmetic: each broadcaster's control summed afresh over its row in
+    order, each listener's moved by ``a_ri * dxh``. ``y``, ``xh`` are the deviations from
+    the reference at ``t = 0``; ``u`` the controls there; all three are advanced in place.
+    Writes the vertices of ``wanted`` agents, in log order, to ``out_a``, ``out_t``,
+    ``out_y`` (sized for the worst case by the caller) and returns their count, then
+    ``tau`` (each agent's last update time) in ``out_t[-m:]``."""
+    tau = np.zeros(m)
+    last = np.zeros(m)                 # the agent's last vertex time (vertex at 0 given)
+    nv = 0
+    for k in range(ag.shape[0]):
+        i = ag[k]
+        t = tm[k]
+        # advance(i, t)
+        dt = t - tau[i]
+        if dt != 0.0:
+            y[i] = y[i] + u[i] * dt
+            tau[i] = t
+        if wanted[i] and last[i] != t:
+            out_a[nv] = i
+            out_t[nv] = t
+            out_y[nv] = y[i]
+            last[i] = t
+            nv += 1
+        dxh = y[i] - xh[i]
+        xh[i] = y[i]
+        acc = 0.0
+        for p in range(ip[i], ip[i + 1]):
+            acc += dat[p] * (xh[ix[p]] - xh[i])
+        u[i] = acc
+        for p in range(rp[i], rp[i + 1]):
+            r = rx[p]
+            if r != i:
+                dt = t - tau[r]
+                if dt != 0.0:
+                    y[r] = y[r] + u[r] * dt
+                    tau[r] = t
+                if wanted[r] and last[r] != t:
+                    out_a[nv] = r
+                    out_t[nv] = t
+                    out_y[nv] = y[r]
+                    last[r] = t
+                    nv += 1
+                u[r] = u[r] + rdat[p] * dxh
+    out_t[out_t.shape[0] - m:] = tau
+    return nv

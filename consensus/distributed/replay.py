@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ParameterError
+from .engine import kernels
 from .rules import adjacency_csr
 
 __all__ = ["trajectory_vertices", "MAX_REPLAY_BROADCASTS"]
@@ -65,43 +66,32 @@ def trajectory_vertices(res, agents=None, max_broadcasts: int = MAX_REPLAY_BROAD
         for p in range(ip[i], ip[i + 1]):
             acc += dat[p] * (xh[ix[p]] - xh[i])
         u[i] = acc
-    tau = np.zeros(m)
     wanted = np.zeros(m, dtype=bool)
     wanted[agents] = True
-    vt = {a: [0.0] for a in agents}
-    vx = {a: [y[a] + c] for a in agents}
-
-    def advance(r, t):
-        dt = t - tau[r]
-        if dt != 0.0:
-            y[r] = y[r] + u[r] * dt
-            tau[r] = t
-        if wanted[r] and vt[r][-1] != t:
-            vt[r].append(t)
-            vx[r].append(y[r] + c)
-
-    ag, tm = res.broadcast_agents, res.broadcast_times
-    for k in range(n):
-        i = int(ag[k])
-        t = float(tm[k])
-        advance(i, t)
-        dxh = y[i] - xh[i]
-        xh[i] = y[i]
-        acc = 0.0
-        for p in range(ip[i], ip[i + 1]):
-            acc += dat[p] * (xh[ix[p]] - xh[i])
-        u[i] = acc
-        for p in range(rp[i], rp[i + 1]):
-            r = rx[p]
-            if r != i:
-                advance(r, t)
-                u[r] = u[r] + rdat[p] * dxh
+    first = y + c                                  # the vertices at t = 0, as before
+    ag = np.asarray(res.broadcast_agents, dtype=np.int64)
+    tm = np.asarray(res.broadcast_times, dtype=float)
+    # the replay loop, compiled with the engine's kernels (a 20,000-broadcast, 200-agent
+    # log took 1.4 s in Python: most of a per-agent answer's figure time)
+    K = kernels(getattr(res, "backend", "auto") or "auto")
+    cap = int(n + np.diff(rp)[ag].sum()) if n else 0
+    out_a = np.zeros(cap, dtype=np.int64)
+    out_t = np.zeros(cap + m)
+    out_y = np.zeros(cap)
+    nv = K.replay_vertices(m, ip, ix, dat, rp, rx, rdat, y, xh, u, ag, tm, wanted,
+                           out_a, out_t, out_y)
+    tau = out_t[cap:]
+    va, vtime, vy = out_a[:nv], out_t[:nv], out_y[:nv]
+    order = np.argsort(va, kind="stable")          # per agent, in log (time) order
+    bounds = np.searchsorted(va[order], np.arange(m + 1))
     tf = float(res.t_final)
     out = []
     for a in agents:
-        ts, xs = vt[a], vx[a]
+        sl = order[bounds[a]:bounds[a + 1]]
+        ts = np.concatenate([[0.0], vtime[sl]])
+        xs = np.concatenate([[first[a]], vy[sl] + c])
         if tf > ts[-1]:
-            ts.append(tf)
-            xs.append(y[a] + u[a] * (tf - tau[a]) + c)
-        out.append((np.asarray(ts), np.asarray(xs)))
+            ts = np.append(ts, tf)
+            xs = np.append(xs, y[a] + u[a] * (tf - tau[a]) + c)
+        out.append((ts, xs))
     return out

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import plotly.graph_objects as go
 
-__all__ = ["figure", "scatter", "bar", "validated"]
+__all__ = ["figure", "scatter", "bar", "trace_from_json", "validated"]
 
 
 def figure(data=None, **layout) -> go.Figure:
@@ -39,6 +39,24 @@ def scatter(**props) -> go.Scatter:
 def bar(**props) -> go.Bar:
     """A :class:`go.Bar` trace with ``props``, not validated."""
     return go.Bar(_validate=False, **props)
+
+
+#: The trace classes :func:`trace_from_json` builds without validation.
+_TRACES = {"scatter": go.Scatter, "bar": go.Bar, "histogram": go.Histogram}
+
+
+def trace_from_json(props: dict):
+    """A trace from its plotly JSON (``props["type"]`` one of :data:`_TRACES`), not
+    validated; any other type goes through plotly's validating constructor.
+
+    >>> trace_from_json({"type": "bar", "x": [1, 2], "y": [3, 4]}).to_plotly_json()["type"]
+    'bar'
+    """
+    props = dict(props)
+    kind = props.pop("type", "scatter")
+    if kind in _TRACES:
+        return _TRACES[kind](_validate=False, **props)
+    return go.Figure(data=[{"type": kind, **props}]).data[0]
 
 
 def validated(fig) -> go.Figure:

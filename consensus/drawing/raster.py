@@ -21,12 +21,11 @@ from __future__ import annotations
 
 import numpy as np
 import plotly.graph_objects as go
-from plotly.subplots import make_subplots
 
 from ..errors import ParameterError
 from .text import plain
 from .figures import TEMPLATE, agent_colour, log_range_of, log_ticks, mark_level
-from .plotly_objects import scatter
+from .plotly_objects import figure, scatter
 
 __all__ = ["raster_figure", "disagreement_figure", "MAX_RASTER_TICKS", "MAX_RASTER_ROWS"]
 
@@ -45,7 +44,8 @@ def _labels(graph, m):
 
 
 def raster_figure(res, vertices=None, *, agents=None, title: str | None = None,
-                  trajectories: bool = True, raster: bool = True) -> go.Figure:
+                  trajectories: bool = True, raster: bool = True,
+                  fixed_height: bool = True) -> go.Figure:
     """Trajectories (top) and event raster (bottom) of one per-agent run.
 
     Parameters
@@ -58,6 +58,9 @@ def raster_figure(res, vertices=None, *, agents=None, title: str | None = None,
         0-based agents to draw (default all; at most :data:`MAX_RASTER_ROWS`).
     trajectories, raster : bool
         Which panels to draw.
+    fixed_height : bool
+        Set the figure's height from its rows (a standalone figure); ``False``: leave it
+        to the page (the dashboard's panels).
 
     Marks ``T1`` (dashed) and, for a Zeno stop, the estimated accumulation point
     of the named agent (red, dotted).
@@ -79,18 +82,22 @@ def raster_figure(res, vertices=None, *, agents=None, title: str | None = None,
                              "--t-end, or choose --agents)")
     labels = _labels(res.graph, m)
     rows = int(trajectories) + int(raster)
-    fig = make_subplots(rows=rows, cols=1, shared_xaxes=True, vertical_spacing=0.06,
-                        row_heights=[0.55, 0.45] if rows == 2 else [1.0])
+    # the subplot grid's layout, then every trace at once without plotly's validation
+    # (add_trace validated each of 200 agents' traces and 20,000 tick colours: 3.5 s of
+    # a 200-agent answer); row r's axes are x{r}/y{r}
     tx_row, rs_row = (1, 2) if rows == 2 else ((1, None) if trajectories else (None, 1))
+
+    def axes(row):
+        return dict(xaxis="x" if row == 1 else f"x{row}", yaxis="y" if row == 1 else f"y{row}")
+
+    traces = []
     if trajectories:
         for k, a in enumerate(agents):
             ts, xs = vertices[k]
-            fig.add_trace(scatter(x=ts, y=xs, mode="lines", name=f"agent {labels[a]}",
+            traces.append(scatter(x=ts, y=xs, mode="lines", name=f"agent {labels[a]}",
                                   legendgroup=f"a{a}", line=dict(color=agent_colour(a), width=1.4),
                                   hovertemplate=f"agent {labels[a]}<br>t=%{{x:.6g}}<br>"
-                                                "x=%{y:.6g}<extra></extra>"),
-                          row=tx_row, col=1)
-        fig.update_yaxes(title_text=_XI_T, row=tx_row, col=1)
+                                                "x=%{y:.6g}<extra></extra>", **axes(tx_row)))
     if raster:
         ag = res.broadcast_agents[sel]
         tm = res.broadcast_times[sel]
@@ -100,12 +107,18 @@ def raster_figure(res, vertices=None, *, agents=None, title: str | None = None,
         # SVG, not WebGL: a machine without a GPU (headless Chromium, many classroom PCs)
         # shows "WebGL is not supported" in place of a GL trace (issue 17, trap 5);
         # the dashboard thins the ticks to its budget (app.limits.response_budget.RASTER_TICKS)
-        fig.add_trace(scatter(
+        traces.append(scatter(
             x=tm, y=y, mode="markers", name="broadcasts", showlegend=False,
             marker=dict(symbol="line-ns-open", size=9, color=colours, line=dict(width=1.3)),
             customdata=np.asarray([labels[int(a)] for a in ag], dtype=object),
-            hovertemplate="agent %{customdata}<br>broadcast at t=%{x:.9g}<extra></extra>"),
-            row=rs_row, col=1)
+            hovertemplate="agent %{customdata}<br>broadcast at t=%{x:.9g}<extra></extra>",
+            **axes(rs_row)))
+    fig = figure(data=traces)
+    fig.set_subplots(rows=rows, cols=1, shared_xaxes=True, vertical_spacing=0.06,
+                     row_heights=[0.55, 0.45] if rows == 2 else [1.0])
+    if trajectories:
+        fig.update_yaxes(title_text=_XI_T, row=tx_row, col=1)
+    if raster:
         fig.update_yaxes(title_text="agent", tickmode="array", tickvals=list(range(len(agents))),
                          ticktext=[labels[a] for a in agents], autorange="reversed",
                          range=[len(agents) - 0.5, -0.5], showgrid=False, row=rs_row, col=1)
@@ -127,8 +140,9 @@ def raster_figure(res, vertices=None, *, agents=None, title: str | None = None,
     head = plain(title) if title else (
         f"{res.rule.id}: {res.n_broadcasts:,} broadcasts, {res.status}"
         f"<br><sup>{plain(res.rule.source)}</sup>")
+    if fixed_height:
+        fig.update_layout(height=260 + 18 * len(agents) if raster else 420)
     fig.update_layout(template=TEMPLATE, title=dict(text=head),
-                      height=260 + 18 * len(agents) if raster else 420,
                       legend=dict(orientation="v", yanchor="top", y=1.0, xanchor="left", x=1.01))
     return fig
 
@@ -141,9 +155,9 @@ def disagreement_figure(res, vertices):
     times = np.unique(np.concatenate([[0.0], res.broadcast_times, [float(res.t_final)]]))
     x = np.column_stack([np.interp(times, ts, xs) for ts, xs in vertices])
     dis = np.linalg.norm(x - res.reference, axis=1)
-    fig = go.Figure(go.Scatter(x=times, y=np.maximum(dis, 1e-300), mode="lines",
+    fig = figure(data=[scatter(x=times, y=np.maximum(dis, 1e-300), mode="lines",
                                name="‖x − c1‖", line=dict(color="#1f77b4", width=1.5),
-                               hovertemplate="t=%{x:.6g}<br>‖x − c1‖=%{y:.4g}<extra></extra>"))
+                               hovertemplate="t=%{x:.6g}<br>‖x − c1‖=%{y:.4g}<extra></extra>")])
     mark_level(fig, float(res.tol), f"tol = {res.tol:g}")
     if np.isfinite(res.T1):
         fig.add_vline(x=float(res.T1), line=dict(color="#52606d", dash="dash", width=1),
