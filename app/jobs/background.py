@@ -65,7 +65,7 @@ from consensus import LimitExceededError
 
 __all__ = ["cache_dir", "manager", "server_instance", "job_manager_class", "job_slot", "max_jobs",
            "progress_unread", "warm_fork_server", "warm_on_first_request", "EXPIRE_SECONDS", "START_METHOD", "PRELOAD", "LEASE_SECONDS",
-           "PENDING_SECONDS"]
+           "PENDING_SECONDS", "JOB_NICE", "yield_cpu"]
 
 #: A finished job's result is dropped from the cache after this long unread.
 EXPIRE_SECONDS = 600
@@ -284,8 +284,25 @@ def _release(cache, owner) -> None:
         cache.set(_SLOTS_KEY, slots)
 
 
+#: The niceness of a job process: a sweep takes the CPU the web workers leave (at nice 19
+#: a competing worker gets about 98% of a core against it), so a class's γ changes are
+#: answered first and the sweeps use the idle time between them (issue 18).
+JOB_NICE = 19
+
+
+def yield_cpu(nice: int = JOB_NICE) -> int:
+    """Lower this process's CPU priority to ``nice`` (never raises it); its new niceness."""
+    try:
+        now = os.nice(0)
+        return os.nice(max(0, int(nice) - now)) if now < nice else now
+    except (AttributeError, OSError):          # no os.nice (Windows): priority unchanged
+        return 0
+
+
 def _run_job(job_fn, directory, key, progress_key, args, context, instance):
-    """A job process's entry point: note where its progress goes, then run Dash's job."""
+    """A job process's entry point: yield the CPU to the web workers (:func:`yield_cpu`),
+    note where its progress goes, then run Dash's job."""
+    yield_cpu()
     _JOB.set((directory, progress_key, key, instance))
     job_fn(key, progress_key, args, context)
 

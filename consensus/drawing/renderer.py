@@ -33,6 +33,7 @@ dashboard's own modules hold no state.
 from __future__ import annotations
 
 import os
+import shutil
 import threading
 import time
 
@@ -57,6 +58,8 @@ MAX_PIXELS = 16_000_000
 MAX_POINTS = 200_000
 
 
+#: The export browser's niceness (``nice -n``; 0: as the calling process).
+BROWSER_NICE = 10
 #: A flag Chromium ignores, by which this process finds its export browsers at exit.
 MARKER_FLAG = "--etc-consensus-export-browser"
 
@@ -77,8 +80,11 @@ def _browser_cls(profiles: list):
         directory is removed by :func:`remove_profiles`, once the browser is dead."""
 
         def get_cli(self):
-            cli = list(super().get_cli())
-            return cli + offline_flags()
+            cli = list(super().get_cli()) + offline_flags()
+            # at a lower CPU priority (its helpers inherit it): on a shared server the
+            # export renders in the time the web workers leave, not in theirs
+            nice = shutil.which("nice")
+            return [nice, "-n", str(BROWSER_NICE), *cli] if nice and BROWSER_NICE else cli
 
         def pre_open(self):
             super().pre_open()
