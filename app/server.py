@@ -204,6 +204,9 @@ def create_app(**kwargs) -> dash.Dash:
     from .jobs.background import manager, warm_on_first_request
     from .callbacks import register_all
     from .layout import build_layout
+    from .memory import configure_allocator, trim_after_requests
+
+    configure_allocator()       # before gunicorn forks its workers: memory that comes back
 
     kwargs.setdefault("background_callback_manager", manager())
     # compress=True: flask-compress answers every client that asks (Accept-Encoding) with
@@ -218,6 +221,7 @@ def create_app(**kwargs) -> dash.Dash:
     register_all(app)
     _harden(app)
     warm_on_first_request(app.server)
+    trim_after_requests(app.server)
     import_before_serving()
     return app
 
