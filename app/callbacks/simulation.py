@@ -21,6 +21,8 @@ from ..components.rule_options import (applicability, best_rule, checklist_optio
 from ..components.controls import A_TITLE, GAMMA_TITLE
 from ..state import graph_from_store
 from ..limits.validation import callback
+from ..limits.response_budget import json_bytes
+from ..compute.answer_cache import AnswerCache, answer_key
 
 __all__ = ["register", "formula_markdown", "route_error", "theorem_name", "x0_mode_options",
            "distributed_row_props", "rule_for_graph"]
@@ -156,6 +158,9 @@ def route_error(exc) -> str:
 
 
 def register(app) -> None:
+    #: this app's recent Simulate answers (app.compute.answer_cache): per app and process
+    answers = AnswerCache()
+    app.server.extensions["etc_answers"] = answers     # read by the tests and the load test
     # gamma slider <-> field, in the browser (assets/gamma_sync.js): saves a round trip
     app.clientside_callback(
         ClientsideFunction(namespace="etc", function_name="syncGamma"),
@@ -347,15 +352,23 @@ def register(app) -> None:
     )
     def simulate_panels(store, x0, rule_id, gamma, a, t_end, tol, agents=None, *dist_values):
         # everything is recomputed from the scenario (graph, rule, gamma, a, x0, t_end, tol,
-        # agents, the per-agent parameters: all small): no run data is posted back
+        # agents, the per-agent parameters: all small): no run data is posted back; a
+        # class's repeated scenarios are answered from this process's recent answers
+        key = answer_key("simulate", store, x0, rule_id, gamma, a, t_end, tol, agents,
+                         list(dist_values))
+        out = answers.get(key)
         try:
-            graph = graph_from_store(store)
-            # a heavy graph (> 60 agents) runs and draws in a low-priority child with a deadline
-            if is_distributed(rule_id):      # per-agent rule: exact asynchronous engine
-                values = dict(zip(PARAMETERS, dist_values))
-                out = distributed_request(graph, rule_id, values, x0, t_end, tol)
-            else:
-                out = simulate_request(graph, rule_id, gamma, a, x0, t_end, tol, agents=agents)
+            if out is None:
+                graph = graph_from_store(store)
+                # a heavy graph (> 60 agents) runs and draws in a low-priority child with a
+                # deadline
+                if is_distributed(rule_id):      # per-agent rule: exact asynchronous engine
+                    values = dict(zip(PARAMETERS, dist_values))
+                    out = distributed_request(graph, rule_id, values, x0, t_end, tol)
+                else:
+                    out = simulate_request(graph, rule_id, gamma, a, x0, t_end, tol, agents=agents)
+                if out.get("deterministic"):
+                    answers.put(key, out, json_bytes(out))
         except ConsensusError as exc:
             slot = route_error(exc)
             msgs = {"sim": no_update, "a": "", "run": "", "dist": ""}

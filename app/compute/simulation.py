@@ -286,7 +286,9 @@ def simulate_view(graph, rule_id, gamma, a, x0, t_end, tol, isolated=False, agen
     within its byte cap (:func:`bounded`)."""
     res = run_simulation(graph, rule_id, gamma, a, x0, t_end, tol, isolated=isolated)
     out = simulation_outputs(res, agents=agents)
-    return bounded({**out, "playback": playback_payload(res), "note": budget_note(res)})
+    return bounded({**out, "playback": playback_payload(res), "note": budget_note(res),
+                    # the same request gives the same answer, unless a wall-time budget cut it
+                    "deterministic": res.status != "budget"})
 
 
 def simulate_request(graph, rule_id, gamma, a, x0, t_end, tol, agents=None) -> dict:

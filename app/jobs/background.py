@@ -284,10 +284,11 @@ def _release(cache, owner) -> None:
         cache.set(_SLOTS_KEY, slots)
 
 
-#: The niceness of a job process: a sweep takes the CPU the web workers leave (at nice 19
-#: a competing worker gets about 98% of a core against it), so a class's γ changes are
-#: answered first and the sweeps use the idle time between them (issue 18).
-JOB_NICE = 19
+#: The niceness of a job process: a sweep takes the CPU the web workers leave (at nice 10
+#: a competing web worker gets about 90% of a core against it, CFS weights 1024 : 110), so
+#: a class's γ changes are answered first and the sweeps use the time between them
+#: (issue 18). Not 19 (98%): a sweep then crawls whenever anything else runs.
+JOB_NICE = 10
 
 
 def yield_cpu(nice: int = JOB_NICE) -> int:

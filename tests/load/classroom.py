@@ -12,7 +12,8 @@ Starts the deployment's gunicorn (``dashload.gunicorn_command``: 4 workers of 4 
   signed ``endId``) and starting it again when it ends;
 * **exports**: 1 thread exporting the States figure as PNG (kaleido) back to back.
 
-Two phases: the students alone, then the students with the sweeps and the exports.
+Two phases: the students alone, then the students with the sweeps and the exports;
+then the heaviest answers the dashboard gives (``dashload.heavy_bodies``), one at a time.
 Each reports the students' p50/p95/max latency and errors; the server's RSS (master and
 workers, and PSS) is read at boot, after each phase and after an idle pause. Bounded:
 every phase is at most ``MAX_PHASE`` seconds and every thread stops with it.
@@ -179,7 +180,7 @@ def exporter(base, room, stop):
 
 
 def run(n_students=30, seconds=60.0, workers=4, sweeps=2, exports=1, idle=20.0, seed=0,
-        log=print) -> dict:
+        log=print, heavy_requests=16) -> dict:
     proc, base = dashload.start_server(workers)
     report = {"students": n_students, "seconds": seconds, "workers": workers, "sweeps": sweeps,
               "exports": exports, "cpus": os.cpu_count(),
@@ -215,6 +216,17 @@ def run(n_students=30, seconds=60.0, workers=4, sweeps=2, exports=1, idle=20.0, 
         report["heavy"] = heavy_out
         report["memory_after_loaded"] = dashload.server_memory(proc.pid)
         log(f"loaded: {json.dumps(report['loaded'])}; heavy: {json.dumps(heavy_out)}")
+        # the heaviest answers the dashboard gives (a 200-agent ring, thm9, t_end 1e12,
+        # tol 1e-300: Simulate and Compare), each worker several times: what a worker's
+        # memory must come back from
+        lat = []
+        for k in range(heavy_requests):
+            name, body, want = dashload.heavy_bodies(room)[k % 2]
+            t = time.perf_counter()
+            status, raw = _post(base, body)
+            lat.append((name, time.perf_counter() - t, dashload._check(status, raw, want)))
+        report["heavy_requests"] = dashload.summarise(lat)
+        report["memory_after_heavy"] = dashload.server_memory(proc.pid)
         time.sleep(min(idle, MAX_PHASE))
         report["memory_after_idle"] = dashload.server_memory(proc.pid)
         report["loadavg_at_end"] = [round(x, 2) for x in os.getloadavg()]
@@ -232,10 +244,12 @@ def main(argv=None) -> int:
     p.add_argument("--exports", type=int, default=1)
     p.add_argument("--idle", type=float, default=20.0, help="pause before the last memory reading")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--heavy", type=int, default=16, help="heaviest requests after the lecture")
     p.add_argument("--json", help="write the report here")
     a = p.parse_args(argv)
     report = run(min(a.students, MAX_STUDENTS), a.seconds, a.workers, min(a.sweeps, 4),
-                 min(a.exports, 2), a.idle, a.seed, log=lambda s: print(s, file=sys.stderr, flush=True))
+                 min(a.exports, 2), a.idle, a.seed, log=lambda s: print(s, file=sys.stderr, flush=True),
+                 heavy_requests=min(a.heavy, 64))
     text = json.dumps(report, indent=2)
     if a.json:
         Path(a.json).write_text(text)
