@@ -256,7 +256,19 @@ def simulate(
     res = _simulate_events(graph, rule, x0, state, agents, record_every, extras, start, kw)
     if not check_roundoff or digits is not None:
         return res
+    if max_wall_time is not None:
+        # the budget is the whole call's: the check gets what the run left of it
+        left = max_wall_time - (time.perf_counter() - start)
+        if res.status == "budget" or left <= 0:
+            return _unchecked(res, "the wall-time budget was spent by the run")
+        kw = {**kw, "max_wall_time": left}
     return _checked(res, graph, rule, x0, state, kw, record_agents, record_every)
+
+
+def _unchecked(res, why):
+    """``res`` without the round-off check, saying why (no horizon)."""
+    return replace(res, message=res.message + f"; round-off not checked ({why})",
+                   extras={**res.extras, "precision": {"checked": False, "reason": why}})
 
 
 def _simulate_events(graph, rule, x0, state, agents, record_every, extras, start, kw):
@@ -367,6 +379,11 @@ def _checked(res, graph, rule, x0, state, kw, record_agents, record_every):
     """:func:`simulate`'s round-off check: the noise twin, then the oracle where it is needed."""
     start = time.perf_counter()
     d, twin_T1 = roundoff_amplification(graph, rule, x0, state, res.event_times, kw)
+    if kw["max_wall_time"] is not None:
+        left = kw["max_wall_time"] - (time.perf_counter() - start)
+        if left <= 0:  # the twin was cut short: its distances say nothing
+            return _unchecked(res, "the wall-time budget ran out in the noise twin")
+        kw = {**kw, "max_wall_time": left}
     if np.isfinite(res.T1) and res.T1 > 0:
         # T1 is a decided quantity too; a twin that misses it is as far as it can be
         dT1 = abs(twin_T1 - res.T1) / res.T1 if np.isfinite(twin_T1) else np.inf

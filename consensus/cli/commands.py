@@ -21,6 +21,7 @@ from typing import Callable, Sequence
 
 
 from ..errors import ConsensusError, ParameterError
+from .budget import BudgetStop
 from ..readwrite.spec import is_number_text, parse_graph_spec, parse_vector
 
 __all__ = ["Command", "build_parser", "main", "parse_graph_spec", "parse_vector"]
@@ -110,6 +111,9 @@ def build_parser(commands: Sequence[Command] = ()):
     from .distributed import add_arguments as _add_distributed_arguments
 
     _add_distributed_arguments(q)
+    from . import budget as _budget
+
+    _budget.add_arguments(q)
 
     q = sub.add_parser("reproduce", help="reproduce Table N of Section 5")
     q.add_argument("--table", required=True, help="1, 2, 3, 4 or 5")
@@ -120,6 +124,14 @@ def build_parser(commands: Sequence[Command] = ()):
     q.add_argument("--per-agent", action="store_true",
                    help="tables 4, 5: the per-agent rules beside the centralised ones, counted "
                         "in broadcasts to T1 (a centralised instant = m broadcasts)")
+    q.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                   help="run the Monte Carlo chunks on this dask.distributed scheduler")
+    _budget.add_arguments(q, progress=False)
+
+    from .sweep import add_arguments as _add_sweep_command
+
+    _add_sweep_command(sub.add_parser("sweep", help="a sweep's table: rows per gamma or "
+                                                    "per-agent parameter value"))
 
     q = sub.add_parser("figure", help="export a comparison, decay, interval or sweep figure")
     graph_args(q, required=False, matrix_kind=False)
@@ -263,6 +275,11 @@ def _scenario_from_args(args):
 
 
 def _cmd_simulate(args):
+    from . import budget, progress
+
+    budget.check_output(args.csv, "--csv")
+    budget.check_output(args.save_scenario, "--save-scenario")
+    wall = budget.max_wall(args)
     sc = _scenario_from_args(args)
     if sc.distributed:
         from .distributed import run_simulate
@@ -270,17 +287,19 @@ def _cmd_simulate(args):
         return run_simulate(args, sc)
     from ..centralised.simulate import simulate
 
-    g = _read_kind(args) if (args.kind and args.graph) else sc.build_graph(allow_files=True)
-    rule = sc.build_rule()
     digits = None
     if args.digits is not None:
         try:
             digits = int(args.digits)
         except ValueError:
             raise ParameterError(f"--digits: {args.digits!r} is not an integer") from None
-    res = simulate(g, rule, sc.initial_state(g), t_end=sc.t_end, tol=sc.tol,
-                   max_events=args.max_events, digits=digits,
-                   check_roundoff=not args.no_roundoff_check)
+    what = f"simulate --rule {sc.rule}" + (f" --digits {digits}" if digits else "")
+    with budget.hard_stop(wall, what), progress.clock(what, wall, progress.wanted(args)):
+        g = _read_kind(args) if (args.kind and args.graph) else sc.build_graph(allow_files=True)
+        rule = sc.build_rule()
+        res = simulate(g, rule, sc.initial_state(g), t_end=sc.t_end, tol=sc.tol,
+                       max_events=args.max_events, digits=digits, max_wall_time=wall,
+                       check_roundoff=not args.no_roundoff_check)
     if args.save_scenario:
         _write_text(args.save_scenario, sc.to_json(), "--save-scenario")
     if args.csv:
@@ -306,6 +325,9 @@ def _write_text(path, text, flag):
 
 
 def _cmd_figure(args):
+    from .budget import check_output
+
+    check_output(args.out, "--out")
     from ..drawing.composer import compose_figure
     from ..readwrite.export import write_figure
     from ..distributed.rules import is_distributed
@@ -350,6 +372,7 @@ def _cmd_reproduce(args):
     from ..analysis.experiments import reproduce_table
     from ..analysis.paper import table_spec
     from ..readwrite.report import format_table
+    from . import budget
 
     spec = table_spec(args.table)
     if not 0 <= args.seed < 2**63:
@@ -362,6 +385,10 @@ def _cmd_reproduce(args):
         raise ParameterError(f"--tol: {args.tol!r} is not a number") from None
     if not tol > 0:
         raise ParameterError(f"--tol: must be positive, got {args.tol}")
+    if args.scheduler:
+        if args.per_agent:
+            raise ParameterError("--scheduler: the per-agent table runs in-process")
+        return _reproduce_on(args, spec, tol)
     if args.per_agent:
         from ..analysis.distributed_compare import compare_table, format_table as format_compare
 
@@ -369,12 +396,40 @@ def _cmd_reproduce(args):
             raise ParameterError(f"--per-agent: only with --table 4 or 5, got --table {args.table}")
         if args.format == "latex":
             raise ParameterError("--format: the per-agent table is text, csv or json")
-        df = compare_table(int(args.table), runs=args.runs, seed=args.seed, tol=tol)
+        with budget.hard_stop(budget.max_wall(args), f"reproduce --table {args.table}"):
+            df = compare_table(int(args.table), runs=args.runs, seed=args.seed, tol=tol)
         print(format_compare(df, int(args.table), args.runs, args.seed, tol, args.format))
         return 0
-    df = reproduce_table(int(args.table), runs=args.runs, seed=args.seed, tol=tol)
+    with budget.hard_stop(budget.max_wall(args), f"reproduce --table {args.table}"):
+        df = reproduce_table(int(args.table), runs=args.runs, seed=args.seed, tol=tol)
     print(format_table(df, spec, args.format, runs=args.runs, seed=args.seed, tol=tol))
     return 0
+
+
+def _reproduce_on(args, spec, tol):
+    """``reproduce --scheduler``: the table's Monte Carlo chunks on a dask cluster (two per
+    worker thread, :func:`~consensus.analysis.experiments.monte_carlo`'s split), the same rows."""
+    from ..analysis.experiments import reproduce_table
+    from ..readwrite.report import format_table
+    from . import budget
+    from .scheduler import connect
+
+    wall = budget.max_wall(args)
+    client = connect(args.scheduler)
+    try:
+        with budget.hard_stop(wall, f"reproduce --table {args.table}"):
+            df = reproduce_table(int(args.table), runs=args.runs, seed=args.seed, tol=tol,
+                                 executor=client.get_executor())
+    finally:
+        client.close()
+    print(format_table(df, spec, args.format, runs=args.runs, seed=args.seed, tol=tol))
+    return 0
+
+
+def _cmd_sweep(args):
+    from .sweep import run
+
+    return run(args)
 
 
 def main(argv=None, commands: Sequence[Command] = ()) -> int:
@@ -386,7 +441,7 @@ def main(argv=None, commands: Sequence[Command] = ()) -> int:
     parser = build_parser(commands)
     args = parser.parse_args(_fix_negative_values(argv))
     handlers = {"info": _cmd_info, "simulate": _cmd_simulate, "reproduce": _cmd_reproduce,
-                "figure": _cmd_figure, **{c.name: c.run for c in commands}}
+                "figure": _cmd_figure, "sweep": _cmd_sweep, **{c.name: c.run for c in commands}}
     handler = handlers[args.command]
     try:
         return handler(args)
@@ -399,6 +454,10 @@ def main(argv=None, commands: Sequence[Command] = ()) -> int:
     except KeyboardInterrupt:
         print("etc-consensus: interrupted", file=sys.stderr)
         return 130
+    except BudgetStop as exc:
+        from .budget import report_stop
+
+        return report_stop(exc)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -92,11 +92,17 @@ def run_simulate(args, scenario) -> int:
 
     if getattr(args, "digits", None) is not None:
         raise ParameterError("--digits: the multiprecision oracle covers the centralised rules only")
-    g = read_graph(args.graph, kind=args.kind) if (getattr(args, "kind", None) and args.graph) \
-        else scenario.build_graph(allow_files=True)
-    res = simulate_distributed(g, scenario.build_rule(), scenario.initial_state(g),
-                               t_end=scenario.t_end, tol=scenario.tol, max_events=args.max_events,
-                               ties=scenario.ties)
+    from . import budget, progress
+
+    wall = budget.max_wall(args)
+    what = f"simulate --rule {scenario.rule}"
+    with budget.hard_stop(wall, what), progress.clock(what, wall, progress.wanted(args)):
+        g = read_graph(args.graph, kind=args.kind) if (getattr(args, "kind", None) and args.graph) \
+            else scenario.build_graph(allow_files=True)
+        res = simulate_distributed(g, scenario.build_rule(), scenario.initial_state(g),
+                                   t_end=scenario.t_end, tol=scenario.tol,
+                                   max_events=args.max_events, ties=scenario.ties,
+                                   max_wall_time=wall)
     if getattr(args, "save_scenario", None):
         try:
             with open(args.save_scenario, "w", encoding="utf-8") as fh:

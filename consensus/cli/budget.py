@@ -1,0 +1,143 @@
+"""Budgets of the long commands: ``--max-wall``, and output paths checked before a run.
+
+``--max-wall SECONDS`` (default :data:`DEFAULT_MAX_WALL`; ``inf`` for none) is handed
+to the engine, which stops with status ``"budget"`` and keeps what it did (the event
+loop looks at the clock once per instant, a sweep before every chunk). Some work has
+no instant to look at the clock between: the multiprecision oracle's diagnostics
+(mpmath's eigensolver on a large graph), one window of continuous control's
+``T1`` search. :func:`hard_stop` bounds those: a timer :data:`GRACE` after the
+budget raises :class:`BudgetStop` in the command, which prints one line naming
+what was running and exits with :data:`EXIT_BUDGET`.
+
+:func:`check_output` refuses a FIFO (writing one blocks until someone reads it), a
+directory, a missing folder or an unwritable file with one line, before anything runs.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import stat
+import sys
+import time
+from contextlib import contextmanager
+
+from ..errors import ParameterError
+
+__all__ = ["DEFAULT_MAX_WALL", "GRACE", "EXIT_BUDGET", "BudgetStop", "add_arguments",
+           "max_wall", "check_output", "hard_stop"]
+
+#: ``--max-wall`` when not given (seconds): ten minutes.
+DEFAULT_MAX_WALL = 600.0
+
+#: Seconds past the budget before :func:`hard_stop` interrupts work that did not stop
+#: by itself: at least 2 s, and a tenth of the budget.
+GRACE = 2.0
+
+#: Exit code of a command stopped by its budget with no result to print.
+EXIT_BUDGET = 3
+
+
+class BudgetStop(BaseException):
+    """The budget ran out inside work that does not look at the clock.
+
+    A :class:`BaseException`, like :class:`KeyboardInterrupt`, so that no
+    ``except Exception`` on the way swallows it.
+    """
+
+
+def add_arguments(q, progress: bool = True) -> None:
+    """``--max-wall`` (and ``--progress``) on a subcommand's parser."""
+    q.add_argument("--max-wall", default=None, metavar="SECONDS",
+                   help=f"wall-clock budget: the run stops with status 'budget' and prints "
+                        f"what it did (default {DEFAULT_MAX_WALL:g} s; 'inf' for none)")
+    if progress:
+        q.add_argument("--progress", action="store_true",
+                       help="a progress line on stderr (default: on a terminal, after 3 s)")
+
+
+def max_wall(args) -> float | None:
+    """``--max-wall`` as seconds (None: no budget)."""
+    text = getattr(args, "max_wall", None)
+    if text is None:
+        return DEFAULT_MAX_WALL
+    try:
+        v = float(text)
+    except ValueError:
+        raise ParameterError(f"--max-wall: {text!r} is not a number of seconds") from None
+    if not v > 0:
+        raise ParameterError(f"--max-wall: must be positive (or inf), got {text}")
+    return None if math.isinf(v) else v
+
+
+def check_output(path, flag: str) -> None:
+    """Refuse an output path that cannot take a file, before the run (one line naming ``flag``).
+
+    Accepted: a new file in an existing, writable folder; an existing regular file one
+    may write; a character device such as ``/dev/null``. Refused: a FIFO, a directory,
+    a missing folder, an unwritable file or folder.
+    """
+    if path is None:
+        return
+    p = os.fspath(path)
+    if not p:
+        raise ParameterError(f"{flag}: empty path")
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:
+        raise ParameterError(f"{flag}: cannot write {p} ({exc.strerror})") from None
+    if st is not None:
+        if stat.S_ISDIR(st.st_mode):
+            raise ParameterError(f"{flag}: {p} is a directory, not a file")
+        if stat.S_ISFIFO(st.st_mode):
+            raise ParameterError(f"{flag}: {p} is a FIFO (writing would block until it is "
+                                 "read); give a regular file")
+        if stat.S_ISSOCK(st.st_mode):
+            raise ParameterError(f"{flag}: {p} is a socket; give a regular file")
+        if not os.access(p, os.W_OK):
+            raise ParameterError(f"{flag}: cannot write {p} (permission denied)")
+        return
+    folder = os.path.dirname(os.path.abspath(p))
+    if not os.path.isdir(folder):
+        raise ParameterError(f"{flag}: cannot write {p} (no folder {folder})")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ParameterError(f"{flag}: cannot write {p} (folder {folder} is not writable)")
+
+
+@contextmanager
+def hard_stop(seconds: float | None, what: str):
+    """Raise :class:`BudgetStop` in this (main) thread ``seconds`` + grace from now.
+
+    ``what`` names the work in the message. No-op without a budget, off the main
+    thread, or where ``signal.setitimer`` does not exist (Windows): there the
+    engine's own budget is the only one.
+    """
+    import signal
+    import threading
+
+    if seconds is None or not hasattr(signal, "setitimer") \
+            or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    start = time.perf_counter()
+    limit = seconds + max(GRACE, 0.1 * seconds)
+
+    def _ring(signum, frame):
+        raise BudgetStop(f"budget: {what} was stopped after {time.perf_counter() - start:.1f} s "
+                         f"(--max-wall {seconds:g}) before it had a result to print")
+
+    old = signal.signal(signal.SIGALRM, _ring)
+    signal.setitimer(signal.ITIMER_REAL, limit)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def report_stop(exc: BudgetStop) -> int:
+    """Print a :class:`BudgetStop`'s line on stderr; the exit code."""
+    print(f"etc-consensus: {exc}", file=sys.stderr)
+    return EXIT_BUDGET
