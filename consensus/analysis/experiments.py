@@ -215,11 +215,14 @@ def sweep_pairs(graph: Graph, rule: str, gammas, x0s, start: int, stop: int,
     return batch.metrics_rows()
 
 
-def reproduce_table(n: int, runs: int = 50, seed=0, executor=None, tol: float = 1e-4) -> pd.DataFrame:
+def reproduce_table(n: int, runs: int = 50, seed=0, executor=None, tol: float = 1e-4,
+                    chunks: int | None = None) -> pd.DataFrame:
     """Table ``n`` (1..5) of Section 5: our means beside the paper's values and the differences.
 
     ``tol`` is the T1 tolerance (the paper states 1e-4; see docs/REPRODUCTION.md
-    for why Table 1 agrees with 1e-3 instead).
+    for why Table 1 agrees with 1e-3 instead). ``executor`` and ``chunks`` as in
+    :func:`monte_carlo`; ``chunks=1`` over an executor gives the in-process table to
+    the last bit (another split of a batch rounds its runs' last bits differently).
     """
     spec = table_spec(n)
     graph = preset(spec["graph"])
@@ -227,7 +230,7 @@ def reproduce_table(n: int, runs: int = 50, seed=0, executor=None, tol: float = 
     if spec["kind"] == "gamma":
         gammas = [r["gamma"] for r in spec["rows"]]
         ours = gamma_sweep(graph, spec["rule"], gammas, runs=runs, seed=seed, executor=executor,
-                           tol=tol)
+                           chunks=chunks, tol=tol)
         for paper_row, (_, our) in zip(spec["rows"], ours.iterrows()):
             row = {"gamma": paper_row["gamma"]}
             for key in ("tau0", "min_interval", "n_events", "T1"):
@@ -239,7 +242,7 @@ def reproduce_table(n: int, runs: int = 50, seed=0, executor=None, tol: float = 
         x0s = initial_states(graph.n_agents, runs, seed)
         for paper_row in spec["rows"]:
             mc = monte_carlo(graph, paper_row["rule"], gamma=spec["gamma"], x0s=x0s,
-                             executor=executor, tol=tol)
+                             executor=executor, chunks=chunks, tol=tol)
             mean = mc.mean
             row = {"rule": paper_row["rule"]}
             for key in ("min_interval", "n_events", "T1"):

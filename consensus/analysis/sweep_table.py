@@ -10,7 +10,12 @@ draw the same ones), and the work is numbered in (value, run) pairs, value by
 value, as :func:`~consensus.analysis.experiments.sweep_pairs` and
 :func:`~consensus.analysis.parameter_sweep.sweep_runs` number it. Any
 consecutive chunks of pairs, run anywhere (:func:`run_pairs`), give the same
-table: each run of a batch is independent of the others.
+table, to the last bit: the pairs run in fixed *blocks* (:func:`block_size`, a function
+of the graph's size only), each block one batch of the centralised engine wherever it
+runs. (A run's last bits do depend on its batch: the engine's matrix products and
+norms round differently for other batch shapes, about one ulp of an instant; so a
+table with another blocking, ``gamma_sweep``'s single batch for one, agrees to
+round-off, not bit for bit.) A per-agent run is always its own call of the engine.
 
 The counts are named by what they count (the package's convention):
 
@@ -33,7 +38,14 @@ import numpy as np
 
 from ..errors import ParameterError
 
-__all__ = ["SweepSpec", "sweep_spec", "run_pairs", "table_rows", "columns", "sweep_table"]
+__all__ = ["SweepSpec", "sweep_spec", "block_size", "run_pairs", "table_rows", "columns",
+           "sweep_table", "BLOCK_AGENT_RUNS", "MAX_BLOCK"]
+
+#: Agent-runs in one block of the centralised engine (:func:`block_size`): enough that the
+#: Python of each instant is paid for many runs at once on a small graph.
+BLOCK_AGENT_RUNS = 4096
+#: Largest block (pairs).
+MAX_BLOCK = 1024
 
 #: The status counted as ``diverged``: a centralised state that stopped being finite,
 #: a per-agent disagreement that grew without bound.
@@ -136,15 +148,29 @@ def sweep_spec(graph, rule: str, values=None, runs: int = 50, seed: int = 0,
     return SweepSpec(r.id, "gamma", tuple(vals), per_agent=False, fixed=dict(fixed), **common)
 
 
+def block_size(spec: SweepSpec, n_agents: int) -> int:
+    """Pairs per block: ``BLOCK_AGENT_RUNS // m`` within ``1 .. MAX_BLOCK`` (1 for a
+    per-agent rule, whose runs are one call of the engine each).
+
+    >>> from consensus.network.presets import example1
+    >>> block_size(sweep_spec(example1(), "thm5", [0.5], runs=2), 4)
+    1024
+    """
+    if spec.per_agent:
+        return 1
+    return int(max(1, min(MAX_BLOCK, BLOCK_AGENT_RUNS // max(1, int(n_agents)))))
+
+
 def run_pairs(graph, spec: SweepSpec, start: int, stop: int, x0s=None,
               deadline: float | None = None) -> list:
     """The runs of pairs ``start .. stop - 1``: one ``(count, T1, status, shortest)`` each.
 
     ``count`` is ``instants_to_T1`` or ``broadcasts_to_T1`` (see the module), ``shortest``
     the run's shortest interval (per-agent: inter-event time; NaN where there is none).
-    A centralised chunk is one batch of the engine
-    (:func:`~consensus.analysis.experiments.sweep_pairs`), a per-agent one its runs in
-    turn (:func:`~consensus.analysis.parameter_sweep.sweep_runs`). ``deadline`` is a
+    A centralised chunk runs block by block (:func:`block_size`; the blocks at multiples
+    of it, wherever the chunk starts), each block one batch of the engine
+    (:func:`~consensus.analysis.experiments.sweep_pairs`); a per-agent one runs its
+    runs in turn (:func:`~consensus.analysis.parameter_sweep.sweep_runs`). ``deadline`` is a
     ``time.time()`` value (the same on every machine of a cluster, unlike
     ``perf_counter``): runs still going then stop with status ``"budget"``, and a chunk
     that starts after it returns ``None`` for each pair (not run). ``x0s`` are
@@ -166,10 +192,22 @@ def run_pairs(graph, spec: SweepSpec, start: int, stop: int, x0s=None,
                 for r in rows]
     from .experiments import sweep_pairs
 
-    rows = sweep_pairs(graph, spec.rule, list(spec.values), x0s, start, stop, max_wall_time=left,
-                       t_end=spec.t_end, tol=spec.tol, max_events=spec.max_events, **spec.fixed)
-    return [(int(r["n_events"]), float(r["T1"]), str(r["status"]), float(r["min_interval"]))
-            for r in rows]
+    B = block_size(spec, graph.n_agents)
+    out = []
+    a = start
+    while a < stop:
+        b = min(stop, (a // B + 1) * B)
+        if deadline is not None and time.time() >= deadline:
+            out += [None] * (stop - a)
+            break
+        left = None if deadline is None else max(1e-3, deadline - time.time())
+        rows = sweep_pairs(graph, spec.rule, list(spec.values), x0s, a, b, max_wall_time=left,
+                           t_end=spec.t_end, tol=spec.tol, max_events=spec.max_events,
+                           **spec.fixed)
+        out += [(int(r["n_events"]), float(r["T1"]), str(r["status"]), float(r["min_interval"]))
+                for r in rows]
+        a = b
+    return out
 
 
 def columns(spec: SweepSpec) -> list[str]:

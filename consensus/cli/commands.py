@@ -285,6 +285,8 @@ def _cmd_simulate(args):
         from .distributed import run_simulate
 
         return run_simulate(args, sc)
+    import numpy as np
+
     from ..centralised.simulate import simulate
 
     digits = None
@@ -297,9 +299,12 @@ def _cmd_simulate(args):
     with budget.hard_stop(wall, what), progress.clock(what, wall, progress.wanted(args)):
         g = _read_kind(args) if (args.kind and args.graph) else sc.build_graph(allow_files=True)
         rule = sc.build_rule()
+        # the states at every instant only for --csv (the rest needs none of them: on
+        # 10^5 agents they would be gigabytes)
+        keep = None if args.csv else np.zeros(0, dtype=int)
         res = simulate(g, rule, sc.initial_state(g), t_end=sc.t_end, tol=sc.tol,
                        max_events=args.max_events, digits=digits, max_wall_time=wall,
-                       check_roundoff=not args.no_roundoff_check)
+                       check_roundoff=not args.no_roundoff_check, record_agents=keep)
     if args.save_scenario:
         _write_text(args.save_scenario, sc.to_json(), "--save-scenario")
     if args.csv:
@@ -407,8 +412,12 @@ def _cmd_reproduce(args):
 
 
 def _reproduce_on(args, spec, tol):
-    """``reproduce --scheduler``: the table's Monte Carlo chunks on a dask cluster (two per
-    worker thread, :func:`~consensus.analysis.experiments.monte_carlo`'s split), the same rows."""
+    """``reproduce --scheduler``: the table's batches as tasks of a dask cluster.
+
+    Each batch of the in-process table (one per rule; one for a whole gamma table) is one
+    task, so the rows are the in-process ones to the last bit (a batch split in parts
+    rounds its runs' last bits differently); the tables are small (50 runs of 4 to 10
+    agents), so this is for uniformity, not speed."""
     from ..analysis.experiments import reproduce_table
     from ..readwrite.report import format_table
     from . import budget
@@ -419,7 +428,7 @@ def _reproduce_on(args, spec, tol):
     try:
         with budget.hard_stop(wall, f"reproduce --table {args.table}"):
             df = reproduce_table(int(args.table), runs=args.runs, seed=args.seed, tol=tol,
-                                 executor=client.get_executor())
+                                 executor=client.get_executor(), chunks=1)
     finally:
         client.close()
     print(format_table(df, spec, args.format, runs=args.runs, seed=args.seed, tol=tol))

@@ -21,13 +21,14 @@ CONNECT_SECONDS = 10.0
 _SCHEMES = ("tcp://", "tls://", "inproc://", "ucx://", "ws://", "wss://")
 
 
-def connect(address: str, timeout: float = CONNECT_SECONDS):
+def connect(address: str, timeout: float | None = None):
     """A ``dask.distributed.Client`` of the scheduler at ``address`` (close it when done).
 
     Raises :class:`~consensus.errors.ParameterError` (one line, exit 2) for an address
     that is not ``tcp://HOST:PORT`` (or another dask scheme), when dask is not installed,
     and when the scheduler does not answer within ``timeout`` seconds.
     """
+    timeout = CONNECT_SECONDS if timeout is None else float(timeout)
     addr = str(address).strip()
     if not addr.startswith(_SCHEMES) or addr.split("://", 1)[1] in ("", ":"):
         raise ParameterError(f"--scheduler: expected tcp://HOST:PORT, got {address!r}")
@@ -76,7 +77,7 @@ def map_chunks(client, graph, spec, x0s, bounds, deadline, on_done) -> None:
                for a, b in bounds]
     where = {f.key: ab for f, ab in zip(futures, bounds)}
     try:
-        for fut, runs in as_completed(futures, with_results=True):
+        for fut, runs in as_completed(futures, loop=client.loop, with_results=True):
             a, b = where[fut.key]
             on_done(a, b, runs)
     finally:

@@ -4,12 +4,12 @@
 ``--rule seyboth --sweep-param alpha --values 0.5,1,2`` (a per-agent rule); one row per
 value (:mod:`consensus.analysis.sweep_table`), as text, ``--json`` or ``--csv FILE``.
 
-The (value, run) pairs are cut into chunks of about ``--chunk-seconds`` of engine work
-each: two small chunks run first, here, and measure the cost of a pair (a batch of the
-centralised engine has a part paid once per batch); the rest is cut to that size and
-run here, or with ``--scheduler tcp://HOST:PORT`` one task per chunk on the cluster
-(:mod:`consensus.cli.scheduler`). Chunks do not change the rows: every run is the
-same wherever it runs. ``--max-wall`` stops the sweep with status ``budget`` and the
+The (value, run) pairs run in fixed blocks
+(:func:`~consensus.analysis.sweep_table.block_size`), grouped in chunks of about
+``--chunk-seconds`` of engine work each: two blocks run first, here, and measure one;
+the rest is cut into chunks of whole blocks and run here, or with ``--scheduler
+tcp://HOST:PORT`` one task per chunk on the cluster (:mod:`consensus.cli.scheduler`).
+Chunks do not change the rows: every block is the same batch wherever it runs. ``--max-wall`` stops the sweep with status ``budget`` and the
 rows of the runs done; ``--progress`` (or a terminal) shows the runs done on stderr.
 """
 
@@ -22,13 +22,10 @@ import time
 
 from ..errors import ParameterError
 
-__all__ = ["add_arguments", "run", "chunk_size", "execute", "format_text", "CHUNK_SECONDS",
-           "MAX_CHUNK"]
+__all__ = ["add_arguments", "run", "chunk_size", "execute", "format_text", "CHUNK_SECONDS"]
 
 #: Engine seconds one chunk (one task on a cluster) aims at.
 CHUNK_SECONDS = 1.0
-#: Largest chunk (pairs): a batch beyond this gains nothing (docs/PERFORMANCE.md, section 10).
-MAX_CHUNK = 8192
 
 
 def add_arguments(q) -> None:
@@ -113,57 +110,50 @@ def _spec(args, graph):
                       max_events=args.max_events, **fixed)
 
 
-def chunk_size(probes, target: float, remaining: int, per_agent: bool) -> int:
-    """Pairs per chunk from the probes ``[(pairs, seconds), ...]`` so that one takes about
-    ``target`` seconds.
-
-    A per-agent chunk costs its runs in turn (linear in the pairs). A centralised
-    chunk is one batch: a part paid once per batch (the Python of each instant) plus a
-    part per run; two probes of different sizes give both, and the chunk is the
-    target's worth of per-run work, or as much as the fixed part where that alone
-    exceeds the target. Within ``1 .. min(remaining, MAX_CHUNK)``.
-    """
-    n2, t2 = probes[-1]
-    per = max(t2, 1e-9) / max(n2, 1)
-    fixed = 0.0
-    if not per_agent and len(probes) > 1 and probes[-2][0] != n2:
-        n1, t1 = probes[-2]
-        slope = (t2 - t1) / (n2 - n1)
-        if slope > 0:
-            per, fixed = slope, max(0.0, t2 - slope * n2)
-    size = int(max(target - fixed, fixed) / max(per, 1e-9))
-    return int(max(1, min(size, remaining, MAX_CHUNK)))
+def chunk_size(block: int, seconds: float, target: float, remaining: int) -> int:
+    """Pairs per chunk: whole blocks of ``block`` pairs, as many as take about ``target``
+    seconds when one block took ``seconds`` (at least one; at most ``remaining`` pairs,
+    rounded up to whole blocks)."""
+    blocks = int(max(1, target / max(seconds, 1e-9)))
+    return int(min(blocks * block, -(-remaining // block) * block))
 
 
 def execute(graph, spec, client=None, deadline=None, target=CHUNK_SECONDS, show=False):
     """Every pair's run (:func:`~consensus.analysis.sweep_table.run_pairs`), in order;
-    ``None`` for a pair the deadline left out. Returns ``(runs, tasks)``."""
-    from ..analysis.sweep_table import run_pairs
+    ``None`` for a pair the deadline left out. Returns ``(runs, tasks)``.
+
+    The first two blocks run here (the first pays for the graph's diagnostics; the
+    second measures a block); the rest in chunks of whole blocks of about ``target``
+    seconds, here or as tasks on ``client``'s cluster (then at least one per worker).
+    Chunks start and end on block boundaries, so the runs are the same either way.
+    """
+    from ..analysis.sweep_table import block_size, run_pairs
     from . import progress
 
     x0s = spec.x0s(graph.n_agents)
     total = spec.total
     runs = [None] * total
     line = progress.bar(total, f"sweep {spec.rule}", "run", show)
-    first = 1 if spec.per_agent else max(1, min(64, 1024 // max(1, graph.n_agents)))
-    probes, pos, tasks = [], 0, 0
+    B = block_size(spec, graph.n_agents)
+    pos, tasks, took = 0, 0, None
     try:
-        for n in (first, 4 * first):                      # two probes, here
+        for _ in range(2):                                # two probes, here
             if pos >= total:
                 break
-            b = min(total, pos + n)
+            b = min(total, pos + B)
             t0 = time.perf_counter()
             runs[pos:b] = run_pairs(graph, spec, pos, b, x0s, deadline)
-            probes.append((b - pos, time.perf_counter() - t0))
+            took = time.perf_counter() - t0
             line.update(b - pos)
             pos, tasks = b, tasks + 1
         if pos >= total:
             return runs, tasks
-        size = chunk_size(probes, target, total - pos, spec.per_agent)
+        size = chunk_size(B, took, target, total - pos)
         if client is not None:
             from .scheduler import map_chunks, workers
 
-            size = min(size, -(-(total - pos) // workers(client)))  # every worker gets work
+            share = -(-(total - pos) // workers(client))      # every worker gets work
+            size = min(size, max(B, -(-share // B) * B))
         bounds = [(a, min(total, a + size)) for a in range(pos, total, size)]
 
         def done(a, b, chunk):
