@@ -87,6 +87,33 @@ class SweepSpec:
 
         return initial_states(n_agents, self.runs, self.seed)
 
+    def x0s_for(self, n_agents: int, start: int, stop: int) -> np.ndarray:
+        """:meth:`x0s` with only the rows pairs ``start .. stop - 1`` use drawn (the others
+        zero, and on most systems never touched in memory): what a task on a cluster
+        needs, without the whole ``(runs, m)`` array shipped to it.
+
+        Row ``r`` is drawn after skipping ``r m`` draws of the seed's generator
+        (``PCG64.advance``: one 64-bit step per double of ``uniform``), so it is
+        :meth:`x0s`'s row to the last bit.
+
+        >>> from consensus.network.presets import example1
+        >>> s = sweep_spec(example1(), "thm5", [0.5, 0.9], runs=5, seed=3)
+        >>> part = s.x0s_for(4, 7, 9)             # pairs 7, 8: gamma 0.9, runs 2 and 3
+        >>> bool(np.array_equal(part[2:4], s.x0s(4)[2:4])), bool(part[[0, 1, 4]].any())
+        (True, False)
+        """
+        R, m = self.runs, int(n_agents)
+        out = np.zeros((R, m))
+        if stop - start >= R:
+            return self.x0s(m)
+        lo, hi = start % R, (stop - 1) % R
+        spans = [(lo, hi + 1)] if lo <= hi else [(0, hi + 1), (lo, R)]
+        for a, b in spans:
+            rng = np.random.default_rng(self.seed)
+            rng.bit_generator.advance(a * m)
+            out[a:b] = rng.uniform(-5.0, 5.0, size=(b - a, m))
+        return out
+
 
 def sweep_spec(graph, rule: str, values=None, runs: int = 50, seed: int = 0,
                parameter: str | None = None, t_end: float = 50.0, tol: float = 1e-4,
@@ -174,12 +201,13 @@ def run_pairs(graph, spec: SweepSpec, start: int, stop: int, x0s=None,
     ``time.time()`` value (the same on every machine of a cluster, unlike
     ``perf_counter``): runs still going then stop with status ``"budget"``, and a chunk
     that starts after it returns ``None`` for each pair (not run). ``x0s`` are
-    :meth:`SweepSpec.x0s` when already drawn.
+    :meth:`SweepSpec.x0s` when already drawn (else the rows needed are drawn here,
+    :meth:`SweepSpec.x0s_for`).
     """
     if deadline is not None and time.time() >= deadline:
         return [None] * (stop - start)
     left = None if deadline is None else max(1e-3, deadline - time.time())
-    x0s = spec.x0s(graph.n_agents) if x0s is None else x0s
+    x0s = spec.x0s_for(graph.n_agents, start, stop) if x0s is None else x0s
     if spec.per_agent:
         from .parameter_sweep import sweep_runs
 

@@ -3,8 +3,7 @@
 dask is imported here only, and only when ``--scheduler`` is given (``pip install
 'dask[distributed]'``; it is in the ``test`` extra). :func:`connect` gives a client or
 one line (exit 2) when the scheduler cannot be reached within :data:`CONNECT_SECONDS`;
-:func:`map_chunks` scatters the graph and the initial states to every worker once and
-runs one task per chunk of (value, run) pairs
+:func:`map_chunks` scatters the graph to every worker once and runs one task per chunk of (value, run) pairs
 (:func:`consensus.analysis.sweep_table.run_pairs`), handing each chunk's runs back as
 it completes.
 """
@@ -58,13 +57,14 @@ def workers(client) -> int:
         return 1
 
 
-def map_chunks(client, graph, spec, x0s, bounds, deadline, on_done) -> None:
-    """Run ``run_pairs(graph, spec, a, b, x0s, deadline)`` for each ``(a, b)`` of ``bounds``
+def map_chunks(client, graph, spec, bounds, deadline, on_done) -> None:
+    """Run ``run_pairs(graph, spec, a, b, None, deadline)`` for each ``(a, b)`` of ``bounds``
     on the cluster; ``on_done(a, b, runs)`` as each task completes (any order).
 
-    The graph and ``x0s`` are scattered to every worker once (``broadcast=True``), so a
-    task carries only its bounds; ``deadline`` is a ``time.time()`` value. Tasks are
-    cancelled if this is interrupted (Ctrl-C, the budget).
+    The graph is scattered to every worker once (``broadcast=True``), so a task carries
+    only the spec and its bounds, and draws the initial states it needs itself
+    (:meth:`~consensus.analysis.sweep_table.SweepSpec.x0s_for`); ``deadline`` is a
+    ``time.time()`` value. Tasks are cancelled if this is interrupted (Ctrl-C, the budget).
     """
     from dask.distributed import as_completed
 
@@ -72,8 +72,8 @@ def map_chunks(client, graph, spec, x0s, bounds, deadline, on_done) -> None:
 
     if not bounds:
         return
-    g, xs = client.scatter([graph, x0s], broadcast=True, hash=False)
-    futures = [client.submit(run_pairs, g, spec, a, b, xs, deadline, pure=False)
+    g = client.scatter(graph, broadcast=True, hash=False)
+    futures = [client.submit(run_pairs, g, spec, a, b, None, deadline, pure=False)
                for a, b in bounds]
     where = {f.key: ab for f, ab in zip(futures, bounds)}
     try:

@@ -164,7 +164,7 @@ def execute(graph, spec, client=None, deadline=None, target=CHUNK_SECONDS, show=
             for a, b in bounds:
                 done(a, b, run_pairs(graph, spec, a, b, x0s, deadline))
         else:
-            map_chunks(client, graph, spec, x0s, bounds, deadline, done)
+            map_chunks(client, graph, spec, bounds, deadline, done)
         return runs, tasks + len(bounds)
     finally:
         line.close()

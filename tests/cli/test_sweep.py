@@ -183,3 +183,16 @@ def test_the_cluster_gives_the_same_rows(capsys, cluster):
     code, remote, err = _run(capsys, *argv, "--scheduler", addr)
     assert code == 0, err
     assert json.loads(local) == json.loads(remote)
+
+
+def test_a_task_draws_the_rows_it_needs_bit_for_bit():
+    """A task on a cluster draws its own x(0) rows (the generator advanced past the others):
+    the very rows of ``initial_states``, also where a chunk wraps from one value to the next."""
+    from consensus.analysis.sweep_table import sweep_spec
+
+    spec = sweep_spec(example1(), "thm5", [0.2, 0.5, 0.9], runs=7, seed=123)
+    full = initial_states(4, 7, 123)
+    for a, b in [(0, 1), (3, 5), (5, 9), (6, 8), (13, 15), (2, 21), (20, 21)]:
+        part = spec.x0s_for(4, a, b)
+        used = sorted({p % 7 for p in range(a, b)})
+        assert np.array_equal(part[used], full[used]), (a, b)
