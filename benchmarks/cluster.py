@@ -99,45 +99,57 @@ def section(r: dict) -> str:
     c_task = statistics.median(c["mean_task"] for c in cl)
     span = statistics.median(c["span"] for c in cl)
     N = int(statistics.median(c["tasks"] for c in cl))
+    compute = statistics.median(c["compute"] for c in cl)
     fixed = wall - span
     W = r["workers"]
-    work = N * c_task                                # compute of the cluster phase
-    rows = []
-    for w in (W, 10, 100):
-        tasks = max(N, w)                           # cut into at least one task per worker
-        per = work / tasks
-        t = fixed + tasks * (per + o) / w if w != W else wall
-        rows.append((w, t, n / t, (n / t) / (n / local)))
+    c_run = local / n                    # a run's time in one process (fixed costs in: an
+    rows = []                            # upper bound)
+    for w in (10, 100):
+        for scale in (1, 100):
+            runs = n * scale
+            tasks = min(max(N * scale, w), runs)        # a task holds one run at least
+            t = fixed + -(-tasks // w) * (runs * c_run / tasks + o)
+            rows.append((w, runs, t, runs / t, (runs / t) / (n / local)))
     cmd = (f"python -m benchmarks.cluster --graph {r['graph']} --rule {r['rule']} "
            f"--gammas {r['gammas']} --runs {r['runs']} --chunk {r['chunk']:g} --workers {W}")
     L = ["## 12. Sweeps on a dask cluster (`etc-consensus sweep --scheduler`)\n",
          f"`{cmd}`: the same `etc-consensus sweep ... --json` in-process and with "
          f"`--scheduler` on a `LocalCluster` of {W} worker processes (1 thread each, "
          f"127.0.0.1), alternately, {len(r['local'])} times each, medians; "
-         f"{n} runs of `{r['rule']}` on `{r['graph']}` (10^4 agents) per sweep; "
-         f"tasks of about {r['chunk']:g} s (`--chunk-seconds`). Load average (1, 5, 15 min) "
-         f"before and after each run: {'; '.join(r['loads'])} (2 cores shared with other "
-         f"sessions). Rows identical in-process and on the cluster: **{r['same_rows']}**. "
-         f"Cluster start-up {r['startup']:.1f} s, not counted.\n",
-         "| | seconds | runs/s | vs in-process |", "|---|---|---|---|",
-         f"| in-process | {local:.1f} | {n / local:.2f} | 1.00 |",
-         f"| {W} workers (measured) | {wall:.1f} | {n / wall:.2f} | {local / wall:.2f} |"]
-    for w, t, thr, ratio in rows[1:]:
-        L.append(f"| {w} workers (extrapolated) | {t:.1f} | {thr:.2f} | {ratio:.2f} |")
+         f"{n} runs of `{r['rule']}` on `{r['graph']}` (10^4 agents, about 500 instants a "
+         f"run) per sweep, in tasks of about {r['chunk']:g} s (`--chunk-seconds`). Load "
+         f"average (1, 5, 15 min) before and after each run: {'; '.join(r['loads'])} "
+         f"(2 cores shared with other sessions). Rows identical in-process and on the "
+         f"cluster: **{r['same_rows']}**. Cluster start-up {r['startup']:.1f} s, not "
+         f"counted.\n",
+         "| | runs | seconds | runs/s | vs in-process |", "|---|---|---|---|---|",
+         f"| in-process (measured) | {n} | {local:.1f} | {n / local:.2f} | 1.00 |",
+         f"| {W} workers (measured) | {n} | {wall:.1f} | {n / wall:.2f} | "
+         f"{local / wall:.2f} |"]
+    for w, runs, t, thr, ratio in rows:
+        L.append(f"| {w} workers (extrapolated) | {runs:,} | {t:.1f} | {thr:.1f} | "
+                 f"{ratio:.1f} |")
     L += ["",
-          f"Per task: {c_task:.2f} s of compute (dask's task stream) and **{o:.3f} s of "
-          f"overhead** `o = (span x W - compute) / N` ({N} tasks, span {span:.1f} s: "
-          f"scheduling, transfer, the idle tail). Outside the cluster phase the command "
-          f"spent {fixed:.1f} s (connection, the graph scattered, the two probe blocks "
-          f"run in the client, the table): `T_fixed`. Extrapolation: "
-          f"`T(W) = T_fixed + N' (c' + o) / W` with the same compute cut into "
-          f"`N' = max(N, W)` tasks of `c' = N c / N'`; it assumes workers as fast as "
-          f"these and a scheduler that keeps up (dask's handles thousands of tasks a "
-          f"second; here at most {100 / max(c_task, 1e-9):.0f} tasks/s at 100 workers). "
-          f"The fixed part does not shrink with workers: on this sweep it bounds the "
-          f"speed-up by `T / T_fixed`; a sweep of more runs spreads it thinner. On this "
-          f"machine the 2 workers share 2 cores with the client and other sessions, so "
-          f"the measured ratio is below what 2 free cores give.", ""]
+          f"Measured per task: {c_task:.2f} s of compute (dask's task stream; {N} tasks) and "
+          f"**{o * 1e3:.0f} ms of overhead**, `o = (span x W - compute) / N` (span "
+          f"{span:.1f} s from the first task's start to the last one's end: scheduling, "
+          f"transfer, (de)serialisation, the idle tail). Outside the cluster phase the "
+          f"command spent `T_fixed` = {fixed:.1f} s (connecting, the graph scattered once, "
+          f"the two probe blocks run in the client, the table). The workers' compute, "
+          f"{compute:.1f} s for the cluster's share of the runs, is about "
+          f"{compute / max(1e-9, (n - 2) * c_run):.1f}x the in-process time of the same "
+          f"runs: two workers and the other sessions share 2 cores, so 2 workers here are "
+          f"no faster than one process.", "",
+          f"Extrapolation, for workers with a core each: `T(W) = T_fixed + ceil(N'/W) "
+          f"(R c / N' + o)`, with `c` = {c_run:.3f} s a run in one process (the in-process "
+          f"sweep's time per run, its fixed costs included: an upper bound), `R` runs cut "
+          f"into `N' = min(max(N, W), R)` tasks (the same sweep, and one of 100 times the runs), "
+          f"`T_fixed` and `o` as measured. It assumes the scheduler keeps up (here at most "
+          f"{100 / max(c_task, 1e-9):.0f} tasks a second at 100 workers; dask's documentation "
+          f"puts its overhead per task below a millisecond) and that the graph's broadcast ({'~1 MB'} here, to "
+          f"each worker once) stays within `T_fixed`. The fixed part does not shrink with "
+          f"workers: a sweep of {n} runs gains little beyond 10 workers; one of "
+          f"{100 * n:,} runs keeps 100 workers busy.", ""]
     return "\n".join(L)
 
 

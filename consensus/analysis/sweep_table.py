@@ -204,13 +204,14 @@ def run_pairs(graph, spec: SweepSpec, start: int, stop: int, x0s=None,
     :meth:`SweepSpec.x0s` when already drawn (else the rows needed are drawn here,
     :meth:`SweepSpec.x0s_for`).
     """
+    from .experiments import sweep_pairs          # the engine's modules load first (a
+    from .parameter_sweep import sweep_runs        # second or two, not the runs' time)
+
     if deadline is not None and time.time() >= deadline:
         return [None] * (stop - start)
     left = None if deadline is None else max(1e-3, deadline - time.time())
     x0s = spec.x0s_for(graph.n_agents, start, stop) if x0s is None else x0s
     if spec.per_agent:
-        from .parameter_sweep import sweep_runs
-
         dl = None if left is None else time.perf_counter() + left
         rows = sweep_runs(graph, spec.rule, spec.parameter, list(spec.values), x0s, start, stop,
                           t_end=spec.t_end, tol=spec.tol, max_events=spec.max_events,
@@ -218,8 +219,6 @@ def run_pairs(graph, spec: SweepSpec, start: int, stop: int, x0s=None,
         return [(int(r["broadcasts"]), float(r["T1"]), str(r["status"]),
                  float(r["min_inter_event"]) if math.isfinite(r["min_inter_event"]) else math.nan)
                 for r in rows]
-    from .experiments import sweep_pairs
-
     B = block_size(spec, graph.n_agents)
     out = []
     a = start

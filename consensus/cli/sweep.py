@@ -217,6 +217,8 @@ def run(args) -> int:
                                                                       args.chunk_seconds)
     if not target > 0:
         raise ParameterError(f"--chunk-seconds: must be positive, got {args.chunk_seconds}")
+    from ..analysis import experiments, parameter_sweep  # noqa: F401  (the engines load
+    #                                                      before the clock starts)
     start = time.time()
     deadline = None if wall is None else start + wall
     client = None
@@ -228,6 +230,7 @@ def run(args) -> int:
         with budget.hard_stop(wall, "the sweep"):
             graph = parse_graph_spec(args.graph)
             spec = _spec(args, graph)
+            ready = time.time() - start
             runs, tasks = execute(graph, spec, client, deadline, target, progress.wanted(args))
     finally:
         if client is not None:
@@ -240,6 +243,10 @@ def run(args) -> int:
     if done == spec.total and not stopped:
         status, message = "done", (f"{len(spec.values)} values x {spec.runs} runs, "
                                    f"{tasks} chunk{'' if tasks == 1 else 's'} {where}")
+    elif done == 0:
+        status = "budget"
+        message = (f"stopped by --max-wall {wall:g} s before the first run ended (the graph "
+                   f"and its diagnostics took {ready:.1f} s): no run done")
     else:
         status = "budget"
         message = (f"stopped by --max-wall {wall:g} s: {done} of {spec.total} runs done "

@@ -40,9 +40,11 @@ def test_max_wall_stops_a_long_simulate_with_what_it_did(capsys):
 
 
 def test_max_wall_stops_a_sweep_with_the_rows_done(capsys):
-    code, out, err, took = _run(capsys, "sweep", "--graph", "ring:2000", "--rule", "thm6",
+    # Theorem 9 on a 2,000-agent ring to t = 10^6: about 2 * 10^6 instants a run (its
+    # diagnostics take no time: T0 needs the degrees only)
+    code, out, err, took = _run(capsys, "sweep", "--graph", "ring:2000", "--rule", "thm9",
                                 "--gammas", "0.5,0.9", "--runs", "20", "--t-end", "1e6",
-                                "--max-wall", "1", "--json")
+                                "--max-events", "100000000", "--max-wall", "1", "--json")
     assert code == 0, err
     d = json.loads(out)
     assert d["status"] == "budget" and "stopped by --max-wall 1 s" in d["message"]
