@@ -185,8 +185,11 @@ def sweep_pairs(graph: Graph, rule: str, gammas, x0s, start: int, stop: int,
     pair ``p`` is ``gammas[p // R]`` with ``x0s[p % R]`` (``R = len(x0s)``, the
     same initial states for every gamma). Running ``0 .. len(gammas) * R`` in
     any number of consecutive chunks gives the runs of one :func:`gamma_sweep`
-    with the same ``x0s``, run for run (each run of a batch is independent of
-    the others); the dashboard's background sweep calls this chunk by chunk to
+    with the same ``x0s``, run for run, to round-off (each run of a batch is
+    independent of the others, but its last bits are not: the batch's matrix
+    products and norms round differently for other batch shapes, about an ulp
+    of an instant; the same chunks give the same bits,
+    :mod:`consensus.analysis.sweep_table`); the dashboard's background sweep calls this chunk by chunk to
     publish its progress. ``max_wall_time`` is the budget of this chunk as a
     whole (runs still going get status ``"budget"``); ``params`` are the
     rule's and :func:`~consensus.centralised.batch.simulate_batch`'s (``t_end``, ``tol``,
