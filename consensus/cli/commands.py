@@ -1,4 +1,4 @@
-"""Command-line interface: ``etc-consensus info | simulate | reproduce | figure``.
+"""Command-line interface: ``etc-consensus info | simulate | reproduce | figure | sweep``.
 
 Bad input gets one line on stderr naming what is wrong, and exit code 2;
 there is never a traceback. Run ``etc-consensus COMMAND --help`` for details.
