@@ -7,7 +7,11 @@ no instant to look at the clock between: the multiprecision oracle's diagnostics
 (mpmath's eigensolver on a large graph), one window of continuous control's
 ``T1`` search. :func:`hard_stop` bounds those: a timer :data:`GRACE` after the
 budget raises :class:`BudgetStop` in the command, which prints one line naming
-what was running and exits with :data:`EXIT_BUDGET`.
+what was running and exits with :data:`EXIT_BUDGET`. A signal waits for the
+Python interpreter, and one call into compiled code (LAPACK's dense eigensolver on
+a few thousand agents, minutes) does not return to it: a watchdog thread
+:data:`LAST_GRACE` later prints the same line and ends the process (``os._exit``,
+the same exit code).
 
 :func:`check_output` refuses a FIFO (writing one blocks until someone reads it), a
 directory, a missing folder or an unwritable file with one line, before anything runs.
@@ -24,7 +28,7 @@ from contextlib import contextmanager
 
 from ..errors import ParameterError
 
-__all__ = ["DEFAULT_MAX_WALL", "GRACE", "EXIT_BUDGET", "BudgetStop", "add_arguments",
+__all__ = ["DEFAULT_MAX_WALL", "GRACE", "LAST_GRACE", "EXIT_BUDGET", "BudgetStop", "add_arguments",
            "max_wall", "check_output", "hard_stop"]
 
 #: ``--max-wall`` when not given (seconds): ten minutes.
@@ -33,6 +37,10 @@ DEFAULT_MAX_WALL = 600.0
 #: Seconds past the budget before :func:`hard_stop` interrupts work that did not stop
 #: by itself: at least 2 s, and a tenth of the budget.
 GRACE = 2.0
+
+#: Seconds after the signal before the watchdog ends the process: at least 10 s, and a
+#: tenth of the budget.
+LAST_GRACE = 10.0
 
 #: Exit code of a command stopped by its budget with no result to print.
 EXIT_BUDGET = 3
@@ -128,11 +136,22 @@ def hard_stop(seconds: float | None, what: str):
         raise BudgetStop(f"budget: {what} was stopped after {time.perf_counter() - start:.1f} s "
                          f"(--max-wall {seconds:g}) before it had a result to print")
 
+    def _end():  # the main thread is inside compiled code: end the process
+        sys.stderr.write(f"\netc-consensus: budget: {what} was stopped after "
+                         f"{time.perf_counter() - start:.1f} s (--max-wall {seconds:g}) inside "
+                         "a computation that cannot be interrupted; the process ended\n")
+        sys.stderr.flush()
+        os._exit(EXIT_BUDGET)
+
+    watchdog = threading.Timer(limit + max(LAST_GRACE, 0.1 * seconds), _end)
+    watchdog.daemon = True
     old = signal.signal(signal.SIGALRM, _ring)
     signal.setitimer(signal.ITIMER_REAL, limit)
+    watchdog.start()
     try:
         yield
     finally:
+        watchdog.cancel()
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old)
 

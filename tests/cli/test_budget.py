@@ -54,6 +54,7 @@ def test_max_wall_stops_a_sweep_with_the_rows_done(capsys):
     assert took < 30
 
 
+@pytest.mark.slow
 def test_work_without_a_clock_ends_with_one_line():
     """The oracle's diagnostics on 200 agents (mpmath's eigensolver, minutes) look at no
     clock: the hard stop ends them, one line and exit 3."""
@@ -128,3 +129,23 @@ def test_no_progress_line_off_a_terminal_without_the_flag(capsys):
     code, out, err, _ = _run(capsys, "sweep", "--graph", "example1", "--rule", "thm5",
                              "--gammas", "0.5", "--runs", "3", "--json")
     assert code == 0 and err == ""
+
+
+@pytest.mark.slow
+def test_compiled_code_that_never_returns_ends_the_process():
+    """seyboth on 3,000 agents computes lambda_2 by LAPACK's dense eigensolver (minutes
+    here), one call the signal cannot interrupt: the watchdog ends the process."""
+    from consensus.cli.budget import GRACE, LAST_GRACE
+
+    t0 = time.perf_counter()
+    p = subprocess.run([sys.executable, "-m", "app.entry", "simulate", "--graph", "ring:3000",
+                        "--rule", "seyboth", "--t-end", "1e9", "--max-wall", "1"],
+                       capture_output=True, text=True, timeout=180, cwd=ROOT,
+                       env={**os.environ, "PYTHONPATH": str(ROOT)})
+    took = time.perf_counter() - t0
+    assert p.returncode == 3, p.stderr[-500:]
+    assert p.stdout == ""
+    (line,) = [x for x in p.stderr.splitlines() if x.strip()]
+    assert line.startswith("etc-consensus: budget: simulate --rule seyboth was stopped after")
+    assert "cannot be interrupted" in line
+    assert took < 1 + GRACE + LAST_GRACE + 30          # the imports, on a loaded machine
