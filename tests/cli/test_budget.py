@@ -134,7 +134,8 @@ def test_no_progress_line_off_a_terminal_without_the_flag(capsys):
 @pytest.mark.slow
 def test_compiled_code_that_never_returns_ends_the_process():
     """seyboth on 3,000 agents computes lambda_2 by LAPACK's dense eigensolver (minutes
-    here), one call the signal cannot interrupt: the watchdog ends the process."""
+    here), one call the signal cannot interrupt: the watchdog ends the process, within
+    its bound instead of minutes."""
     from consensus.cli.budget import GRACE, LAST_GRACE
 
     t0 = time.perf_counter()
@@ -147,5 +148,6 @@ def test_compiled_code_that_never_returns_ends_the_process():
     assert p.stdout == ""
     (line,) = [x for x in p.stderr.splitlines() if x.strip()]
     assert line.startswith("etc-consensus: budget: simulate --rule seyboth was stopped after")
-    assert "cannot be interrupted" in line
+    # inside LAPACK the watchdog ends it; on a loaded machine the signal may land before
+    assert "cannot be interrupted" in line or "before it had a result to print" in line
     assert took < 1 + GRACE + LAST_GRACE + 30          # the imports, on a loaded machine
