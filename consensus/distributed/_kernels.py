@@ -1324,6 +1324,23 @@ def run_chunk(kind, P, h, S, H, indptr, indices, data, rptr, rind, rdata,
 
 # ------------------------------------------------------------------ replay (figures)
 @_jit
+def _replay_advance(r, t, y, u, tau, last, wanted, out_a, out_t, out_y, nv):
+    """Agent ``r``'s state advanced to ``t`` (linear since its last update), and a vertex
+    written there when ``r`` is wanted and has none at ``t`` yet; the new vertex count."""
+    dt = t - tau[r]
+    if dt != 0.0:
+        y[r] = y[r] + u[r] * dt
+        tau[r] = t
+    if wanted[r] and last[r] != t:
+        out_a[nv] = r
+        out_t[nv] = t
+        out_y[nv] = y[r]
+        last[r] = t
+        nv += 1
+    return nv
+
+
+@_jit
 def replay_vertices(m, ip, ix, dat, rp, rx, rdat, y, xh, u, ag, tm, wanted, out_a, out_t, out_y):
     """The vertices of the exact trajectories, replayed from a broadcast log
     (:func:`consensus.distributed.replay.trajectory_vertices`, which documents it), with
@@ -1339,17 +1356,7 @@ def replay_vertices(m, ip, ix, dat, rp, rx, rdat, y, xh, u, ag, tm, wanted, out_
     for k in range(ag.shape[0]):
         i = ag[k]
         t = tm[k]
-        # advance(i, t)
-        dt = t - tau[i]
-        if dt != 0.0:
-            y[i] = y[i] + u[i] * dt
-            tau[i] = t
-        if wanted[i] and last[i] != t:
-            out_a[nv] = i
-            out_t[nv] = t
-            out_y[nv] = y[i]
-            last[i] = t
-            nv += 1
+        nv = _replay_advance(i, t, y, u, tau, last, wanted, out_a, out_t, out_y, nv)
         dxh = y[i] - xh[i]
         xh[i] = y[i]
         acc = 0.0
@@ -1359,16 +1366,7 @@ def replay_vertices(m, ip, ix, dat, rp, rx, rdat, y, xh, u, ag, tm, wanted, out_
         for p in range(rp[i], rp[i + 1]):
             r = rx[p]
             if r != i:
-                dt = t - tau[r]
-                if dt != 0.0:
-                    y[r] = y[r] + u[r] * dt
-                    tau[r] = t
-                if wanted[r] and last[r] != t:
-                    out_a[nv] = r
-                    out_t[nv] = t
-                    out_y[nv] = y[r]
-                    last[r] = t
-                    nv += 1
+                nv = _replay_advance(r, t, y, u, tau, last, wanted, out_a, out_t, out_y, nv)
                 u[r] = u[r] + rdat[p] * dxh
     out_t[out_t.shape[0] - m:] = tau
     return nv
