@@ -41,8 +41,14 @@ def _payload(key, spec, values, changed):
             "state": items(spec.get("state", [])), "changedPropIds": [changed]}
 
 
-def gamma_change_latency(graph, x0, rule_id, gammas=(0.5, 0.6, 0.7, 0.8, 0.9), reps=3):
-    """Median seconds per callback (and their sum) for a gamma change on ``graph``."""
+def gamma_change_latency(graph, x0, rule_id, gammas=(0.5, 0.6, 0.7, 0.8, 0.9), reps=3,
+                         repeat=False):
+    """Median seconds per callback (and their sum) for a gamma change on ``graph``.
+
+    Every request asks a γ not asked before (each repetition moves the γ values by
+    0.001): the server's recent answers (app.compute.answer_cache) would otherwise answer
+    the repetitions. ``repeat=True``: the same γ values each time, i.e. the medians of
+    answers a class asks again (from the cache after the first round)."""
     from app import ids
     from app.server import create_app
     from app.state import graph_to_store
@@ -65,9 +71,9 @@ def gamma_change_latency(graph, x0, rule_id, gammas=(0.5, 0.6, 0.7, 0.8, 0.9), r
     for key, spec in targets.items():
         name = key.strip(".").split("...")[0]
         times = []
-        for _ in range(reps):
+        for rep in range(reps):
             for g in gammas:
-                values[changed] = g
+                values[changed] = g if repeat else round(g + 0.001 * rep, 3)
                 body = json.dumps(_payload(key, spec, values, changed))
                 t = time.perf_counter()
                 resp = client.post("/_dash-update-component", data=body,
