@@ -57,12 +57,14 @@ def _exact_min(t, Y, s):
     return np.min([np.interp(s, t, Y[:, j]) for j in range(Y.shape[1])], axis=0)
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(8))
 def test_lower_envelope_is_the_exact_minimum(seed):
     rng = np.random.default_rng(seed)
-    n, m = 60, 1 + seed * 3
+    n, m = 60, 1 + seed * 3 if seed < 6 else 40
     t = np.cumsum(rng.uniform(0.1, 1.0, n))
     Y = rng.normal(size=(n, m))
+    if seed == 7:     # agents near agreement: many lines may be lowest in an interval
+        Y = Y * np.geomspace(1.0, 1e-6, n)[:, None] + 0.3
     tt, lo = lower_envelope(t, Y)
     s = np.sort(np.concatenate([rng.uniform(t[0], t[-1], 4000), tt]))
     assert np.allclose(np.interp(s, tt, lo), _exact_min(t, Y, s), atol=1e-9)
