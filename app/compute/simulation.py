@@ -27,11 +27,16 @@ __all__ = ["parse_a", "parse_gamma", "parse_positive", "parse_seed", "a_range_te
            "paper_example", "check_x0_values", "preset_graph", "relayout",
            "run_simulation", "simulation_outputs", "playback_payload", "check_size", "budget_note",
            "simulate_view", "simulate_request", "is_heavy", "trajectories_view", "bounded",
-           "MAX_EVENTS", "WALL_TIME", "COMPARE_WALL_TIME", "MAX_NODES", "MAX_EDGES"]
+           "MAX_EVENTS", "WALL_TIME", "CHECK_WALL_TIME", "COMPARE_WALL_TIME", "MAX_NODES", "MAX_EDGES"]
 
 #: Per-request budget of one interactive run (events, wall-clock seconds).
 MAX_EVENTS = 20_000
 WALL_TIME = 3.0
+#: Wall-clock budget of one run's round-off check (issue 24), beside the run's own: the noise
+#: twin costs about one more run (measured 4-20 ms on Examples 1-2); a run the twin hands to
+#: the multiprecision oracle (4 oracle runs, ~2.1 s CPU on issue 24's 7-agent Corollary 6
+#: case) needs seconds. Where the budget stops the check, the statistics say so.
+CHECK_WALL_TIME = 3.0
 #: Up to this many agents the continuous rule runs in the request itself (measured
 #: <= 0.3 s for a 60-agent ring at any t_end); above, in a child process killed at
 #: the budget (app/limits/isolate.py), since the engine's continuous solver ignores it.
@@ -262,9 +267,11 @@ def run_simulation(graph, rule_id: str, gamma, a, x0, t_end, tol, max_wall_time=
         return run_with_deadline(simulate, graph, rule, x0, t_end=t_end, tol=tol,
                                  max_events=MAX_EVENTS, max_wall_time=wall, timeout=wall,
                                  what=f"{rule_id}")
-    # the dashboard does not show the round-off check yet (issue 24, later step): no twin
+    # the CLI's run: the round-off check (noise twin, the oracle where round-off is
+    # amplified, the decision horizon) within the same budget (issue 24)
     return simulate(graph, rule, x0, t_end=t_end, tol=tol, max_events=MAX_EVENTS,
-                    max_wall_time=wall, digits=digits, check_roundoff=False)
+                    max_wall_time=wall, digits=digits,
+                    check_wall_time=CHECK_WALL_TIME * wall / WALL_TIME)
 
 
 #: Seconds the figure building after a heavy run may take (in its child, app/limits/isolate.py).
@@ -298,7 +305,8 @@ def simulate_request(graph, rule_id, gamma, a, x0, t_end, tol, agents=None) -> d
     from ..limits.isolate import run_with_deadline
 
     return run_with_deadline(simulate_view, graph, rule_id, gamma, a, x0, t_end, tol,
-                             isolated=True, agents=agents, timeout=WALL_TIME + FIGURE_SECONDS,
+                             isolated=True, agents=agents,
+                             timeout=WALL_TIME + CHECK_WALL_TIME + FIGURE_SECONDS,
                              nice=HEAVY_NICE, what="simulate")
 
 

@@ -259,16 +259,66 @@ class SimulationResult:
         return head + "\n  " + self.horizon_text() + ">"
 
     def horizon_text(self) -> str:
-        """One line on the decision horizon (:attr:`horizon`), "" when it was not measured."""
+        """One line on the decision horizon (:attr:`horizon`), "" when it was not measured:
+        :meth:`horizon_summary`, the tolerance, and :meth:`horizon_advice` where there is one."""
         h = self.horizon
         if h is None:
             return ""
         if h["instant"] is None:
-            return (f"decided to its end: one-ulp changes of x(0) move no instant by more "
+            return (f"{self.horizon_summary()}: one-ulp changes of x(0) move no instant by more "
                     f"than {h['tolerance']:g} (relative)")
-        return (f"decided to instant {h['instant']} of {self.n_events_total} "
-                f"(t = {h['time']:.6g}); beyond, the instants depend on the last digits of x(0) "
-                f"(more than {h['tolerance']:g}, relative)")
+        t = "" if h.get("time") is None else f" (t = {h['time']:.6g})"
+        head, _, tail = self.horizon_summary().partition(";")
+        text = f"{head}{t}{';' if tail else ''}{tail} (more than {h['tolerance']:g}, relative)"
+        advice = self.horizon_advice()
+        return text + (f"; {advice}" if advice else "")
+
+    def horizon_summary(self) -> str:
+        """The decision horizon in a few words, as the statistics show it ("" when it was not
+        measured): "decided to T1", or "decided to instant k of N; beyond, ..." saying what
+        moves the later instants (the last digits of x(0), float64 round-off, ...)."""
+        h = self.horizon
+        if h is None:
+            return ""
+        k, n = h["instant"], self.n_events_total
+        if k is None:
+            if np.isfinite(self.T1):
+                return "decided to T1" + (" and to the run's end" if self.t_final > self.T1 else "")
+            return "decided to its end"
+        kind = h.get("kind", "x0")
+        if kind == "float64":
+            return (f"decided to instant {k} of {n} at most; beyond, float64 round-off could "
+                    f"move the events")
+        if kind == "oracle":
+            return (f"decided to instant {k} of {n} at most; beyond, the oracle at two "
+                    f"precisions disagrees")
+        if kind == "unchecked":
+            return (f"checked to instant {k - 1} of {n}; beyond, not checked (the wall-time "
+                    f"budget stopped the round-off check)")
+        return f"decided to instant {k} of {n}; beyond, the events depend on the last digits of x(0)"
+
+    def horizon_advice(self) -> str:
+        """What helps when the horizon falls before T1 ("" otherwise): the oracle at D digits
+        decides the events for the exact input given; T1 rounded may still be decided."""
+        h = self.horizon
+        if h is None or h["instant"] is None or not np.isfinite(self.T1) \
+                or h["instant"] > self.metrics.n_events:
+            return ""
+        kind = h.get("kind", "x0")
+        if kind == "x0":
+            out = (f"the oracle at {h.get('digits') or 50} digits decides them for the exact "
+                   f"binary x(0) given, not for the decimals typed")
+            T1_ok = h.get("T1_decided")
+            if T1_ok:
+                return out + "; T1 itself is decided to that tolerance"
+            return out + "; T1 rounded to fewer digits may still be decided"
+        if kind == "float64":
+            return ("the multiprecision oracle (simulate --digits 50, graphs of up to about 50 "
+                    "agents, or without the wall-time budget) decides them for the exact input; "
+                    "T1 rounded to fewer digits may still be decided")
+        if kind == "unchecked":
+            return "a run without the wall-time budget (the CLI) checks every instant"
+        return "more digits (simulate --digits) may decide them"
 
     # ------------------------------------------------------------ notebooks
     def figure(self, kind: str = "trajectories", *, title: str | None = None):

@@ -156,6 +156,7 @@ def simulate(
     continuous_samples: int = 400,
     digits: int | None = None,
     check_roundoff: bool = True,
+    check_wall_time: float | None = None,
     **rule_params,
 ) -> SimulationResult:
     """Simulate system (mg2) under a triggering rule, exactly.
@@ -184,7 +185,9 @@ def simulate(
         Zeno detection: intervals below ``zeno_floor`` (default
         ``1e-12 / max_i(-L_ii)``) for ``zeno_patience`` events in a row.
     max_wall_time : float, optional
-        Wall-clock budget in seconds (status ``"budget"`` when exceeded).
+        Wall-clock budget in seconds (status ``"budget"`` when exceeded), of the
+        whole call: the round-off check gets what the run leaves of it (and says
+        from which instant it did not check, where the budget stopped it).
     digits : int, optional
         Run the multiprecision oracle: the same rule, loop and diagnostics in
         mpmath at ``digits`` decimal digits (graphs of up to about 50 agents;
@@ -203,6 +206,10 @@ def simulate(
         oracle for a run it took over, and the run's end for a run the twin
         kept in float64 (docs/REPRODUCTION.md, issue 24). Turn it off for
         sweeps (``result.horizon`` is then None).
+    check_wall_time : float, optional
+        Wall-clock budget of the round-off check (default: what ``max_wall_time``
+        leaves of itself after the run; unbounded without it). Where it stops the
+        check, the result says from which instant the run was not checked.
 
     Returns
     -------
@@ -256,7 +263,9 @@ def simulate(
     res = _simulate_events(graph, rule, x0, state, agents, record_every, extras, start, kw)
     if not check_roundoff or digits is not None:
         return res
-    return _checked(res, graph, rule, x0, state, kw, record_agents, record_every)
+    if check_wall_time is not None:
+        check_wall_time = _positive("check_wall_time", check_wall_time)
+    return _checked(res, graph, rule, x0, state, kw, record_agents, record_every, check_wall_time)
 
 
 def _simulate_events(graph, rule, x0, state, agents, record_every, extras, start, kw):
@@ -342,9 +351,11 @@ def roundoff_amplification(graph, rule, x0, state, events, kw, seed=0):
     (one twin draws one random direction per step), and the exact
     input's own sensitivity beyond what the jitter excites.
 
-    Returns ``(d, twin_T1)``: the relative distances per instant of
-    ``events`` (index ``k`` is instant ``k + 1``, counted as ``n_events``
-    counts) up to the twin's last instant, and the twin's ``T1``.
+    Returns ``(d, twin_T1, twin_status)``: the relative distances per instant
+    of ``events`` (index ``k`` is instant ``k + 1``, counted as ``n_events``
+    counts) up to the twin's last instant, the twin's ``T1`` and its status
+    (``"budget"`` when ``max_wall_time`` stopped it: the instants past its last
+    one are then not checked).
     """
     twin = [0.0]
 
@@ -360,20 +371,35 @@ def roundoff_amplification(graph, rule, x0, state, events, kw, seed=0):
     n = min(len(ev), len(tw))
     with np.errstate(invalid="ignore", divide="ignore"):
         d = np.abs(tw[:n] - ev[:n]) / np.where(ev[:n] > 0, ev[:n], 1.0)
-    return d, float(runs.T1[0])
+    return d, float(runs.T1[0]), str(runs.status[0])
 
 
-def _checked(res, graph, rule, x0, state, kw, record_agents, record_every):
-    """:func:`simulate`'s round-off check: the noise twin, then the oracle where it is needed."""
+def _checked(res, graph, rule, x0, state, kw, record_agents, record_every, check_wall_time=None):
+    """:func:`simulate`'s round-off check: the noise twin, then the oracle where it is needed.
+
+    ``check_wall_time`` bounds the check; without it ``max_wall_time`` bounds the
+    whole call (the check gets what the run left of it).
+    Where the budget stops the twin, the instants past the twin's last are reported
+    as not checked; where it stops an oracle re-run, the float64 run is kept and says
+    from which instant it is not decided.
+    """
     start = time.perf_counter()
-    d, twin_T1 = roundoff_amplification(graph, rule, x0, state, res.event_times, kw)
-    if np.isfinite(res.T1) and res.T1 > 0:
+    budget = check_wall_time if check_wall_time is not None else (
+        None if kw["max_wall_time"] is None else kw["max_wall_time"] - res.wall_time)
+
+    def left():
+        return None if budget is None else max(budget - (time.perf_counter() - start), 1e-3)
+
+    d, twin_T1, twin_status = roundoff_amplification(graph, rule, x0, state, res.event_times,
+                                                     {**kw, "max_wall_time": left()})
+    n_main = len(res.event_times)
+    cut = twin_status == "budget" and len(d) < n_main
+    if np.isfinite(res.T1) and res.T1 > 0 and not cut:
         # T1 is a decided quantity too; a twin that misses it is as far as it can be
         dT1 = abs(twin_T1 - res.T1) / res.T1 if np.isfinite(twin_T1) else np.inf
     else:
         dT1 = 0.0
-    n_main = len(res.event_times)
-    if len(d) < n_main:  # the twin stopped early: the later instants are not matched
+    if len(d) < n_main and not cut:  # the twin stopped early: the later instants are not matched
         d = np.append(d, np.full(n_main - len(d), max(dT1, d.max(initial=0.0))))
     est = d * (_KAPPA * _U / _JITTER)
     worst = float(max(est.max(initial=0.0), dT1 * _KAPPA * _U / _JITTER))
@@ -385,31 +411,61 @@ def _checked(res, graph, rule, x0, state, kw, record_agents, record_every):
             "error_estimate": worst if np.isfinite(worst) else None,
             "first_instant": first, "escalated": False, "digits": None,
             "check_time": time.perf_counter() - start}
+    if first is None and cut:
+        k = len(d) + 1
+        info["checked_to"] = len(d)
+        msg = (f"; the round-off check was stopped by its wall-time budget at instant {len(d)}: "
+               f"the instants from {k} on are not checked")
+        return replace(res, message=res.message + msg, extras={**res.extras, "precision": info},
+                       horizon=_horizon(k, float(res.event_times[k - 1]),
+                                        "noise twin (stopped by the wall-time budget)", "unchecked"))
     if first is None:
         # float64 round-off (a few ulps at every step) moves no instant by ROUNDOFF_TOL, so
         # one ulp of x(0), one such error at the first step, moves none by HORIZON_TOL
         return replace(res, extras={**res.extras, "precision": info},
                        horizon=_horizon(None, None, "noise twin"))
     at = res.event_times[first - 1]
-    if graph.n_agents > ESCALATE_AGENTS:
+
+    def float64_limit(why, source):
         msg = (f"; float64 round-off could move the instants from instant {first} "
                f"(t = {at:.6g}) on by more than {ROUNDOFF_TOL:g} (relative): beyond it the "
-               f"float64 run is not decided (more than {ESCALATE_AGENTS} agents: no oracle re-run)")
+               f"float64 run is not decided ({why})")
         # the float64 run's own limit, not the model's: the oracle cannot separate them here
         return replace(res, message=res.message + msg, extras={**res.extras, "precision": info},
-                       horizon=_horizon(first, float(at), "float64 round-off (no oracle re-run)"))
+                       horizon=_horizon(first, float(at), source, "float64"))
+
+    if graph.n_agents > ESCALATE_AGENTS:
+        return float64_limit(f"more than {ESCALATE_AGENTS} agents: no oracle re-run",
+                             "float64 round-off (no oracle re-run)")
     D = _oracle_digits(d, n_main)
     okw = dict(t_end=kw["t_end"], tol=kw["tol"], margin=kw["margin"], max_events=kw["max_events"],
                record_agents=record_agents, record_every=record_every,
                zeno_floor=kw["zeno_floor"], zeno_patience=kw["zeno_patience"],
-               max_wall_time=kw["max_wall_time"], check_roundoff=False)
+               check_roundoff=False)
+
+    def oracle(x, digits, **more):
+        return simulate(graph, rule, x, digits=digits, **{**okw, "max_wall_time": left(), **more})
+
+    def stopped(run):
+        return run.status == "budget"
+
+    slow = ("the multiprecision oracle at {} digits did not finish within the wall-time budget; "
+            "'etc-consensus simulate' without a budget decides it")
     # the oracle checks itself: a second run at more digits must give the same instants
-    exact = simulate(graph, rule, x0, digits=D, **okw)
+    exact = oracle(x0, D)
+    if stopped(exact):
+        info["oracle_stopped"] = True
+        return float64_limit(slow.format(D), "float64 round-off (oracle re-run stopped by the "
+                                             "wall-time budget)")
     tried = [D]
     undecided = None
     for _ in range(3):
         D2 = min(MAX_DIGITS, D + max(10, D // 2))
-        check = simulate(graph, rule, x0, digits=D2, **okw)
+        check = oracle(x0, D2)
+        if stopped(check):
+            info["oracle_stopped"] = True
+            return float64_limit(slow.format(D2), "float64 round-off (oracle re-run stopped by the "
+                                                  "wall-time budget)")
         tried.append(D2)
         undecided = _first_apart(exact.event_times, check.event_times, ORACLE_SELF_TOL)
         if undecided is None or D2 == MAX_DIGITS:
@@ -424,34 +480,46 @@ def _checked(res, graph, rule, x0, state, kw, record_agents, record_every):
     if undecided is not None:
         msg += (f"; the oracle at {tried[-2]} and {tried[-1]} digits part from instant {undecided} on: "
                 "beyond it not even the oracle decides the instants")
-    k, T1_decided = _oracle_horizon(graph, rule, x0, exact, D, okw)
-    source = f"one-ulp twins of x(0) in the oracle at {D} digits"
+    k, T1_decided, twins_to = _oracle_horizon(graph, rule, x0, exact, D, okw, run=oracle)
+    source, kind = f"one-ulp twins of x(0) in the oracle at {D} digits", "x0"
     if undecided is not None and (k is None or undecided < k):
-        k, source = undecided, f"the oracle at {tried[-2]} and {tried[-1]} digits"
+        k, source, kind = undecided, f"the oracle at {tried[-2]} and {tried[-1]} digits", "oracle"
+    elif twins_to is not None and (k is None or twins_to < k):
+        k, source, kind = twins_to, "one-ulp twins of x(0) (stopped by the wall-time budget)", "unchecked"
     n_ev = len(exact.event_times)
     horizon = _horizon(k, float(exact.event_times[k - 1]) if k is not None and k <= n_ev else
-                       (None if k is None else float(exact.t_final)), source)
+                       (None if k is None else float(exact.t_final)), source, kind)
     horizon["T1_decided"] = T1_decided
-    if k is not None and source.startswith("one-ulp"):
+    horizon["digits"] = D
+    if kind == "x0":
         msg += (f"; decided to instant {k} of {n_ev}: beyond, the instants depend on the last "
                 f"digits of x(0) (one ulp moves them by more than {HORIZON_TOL:g}); the oracle "
-                f"decides them for the exact binary x(0) given")
+                f"at {D} digits decides them for the exact binary x(0) given")
         if T1_decided is not None:
             msg += ("; T1 itself is decided to that tolerance" if T1_decided else
                     "; a coarser quantity (T1 to fewer digits) may still be decided")
-    elif k is not None:
+    elif kind == "oracle":
         msg += f"; decided to instant {k} of {n_ev} at most (the oracle's own limit)"
+    elif kind == "unchecked":
+        msg += (f"; the one-ulp twins of x(0) were stopped by the wall-time budget: the instants "
+                f"from {k} on are not checked")
     info["check_time"] = time.perf_counter() - start
     return replace(exact, message=exact.message + msg,
                    wall_time=res.wall_time + info["check_time"],
                    extras={**exact.extras, "precision": info}, horizon=horizon)
 
 
-def _horizon(instant, t, source):
-    return {"instant": instant, "time": t, "tolerance": HORIZON_TOL, "source": source}
+def _horizon(instant, t, source, kind=None):
+    """The horizon dict; ``kind`` says what limits the run from ``instant`` on: ``"x0"``
+    (one-ulp changes of x(0): the model's horizon), ``"oracle"`` (the oracle at two
+    digits disagrees), ``"float64"`` (float64 round-off, no oracle re-run) or
+    ``"unchecked"`` (the check was stopped by the wall-time budget there); None when the
+    run is decided to its end."""
+    return {"instant": instant, "time": t, "tolerance": HORIZON_TOL, "source": source,
+            "kind": None if instant is None else kind}
 
 
-def _oracle_horizon(graph, rule, x0, exact, D, okw, seed=0):
+def _oracle_horizon(graph, rule, x0, exact, D, okw, seed=0, run=None):
     """The model's decision horizon of a run the oracle took over: one-ulp twins of ``x(0)``.
 
     Each of :data:`HORIZON_TWINS` twins moves every ``x_i(0)`` by one ulp, up
@@ -459,20 +527,43 @@ def _oracle_horizon(graph, rule, x0, exact, D, okw, seed=0):
     own round-off is far below one ulp). Returns the first instant (counted as
     ``n_events`` counts) at which any twin's time differs from the run's by
     more than :data:`HORIZON_TOL` (relative), or None; and whether ``T1``
-    stays within that tolerance in every twin (None without a ``T1``).
+    stays within that tolerance in every twin (None without a ``T1``); and, where
+    the wall-time budget stopped a twin before it parted, the first instant it did
+    not reach (else None). ``run(x, digits, **kw)`` runs the oracle (default
+    :func:`simulate` with ``okw``). Once a twin has parted and ``T1`` is known not
+    to be decided, the later twins stop at that instant (they cannot lower it).
     """
+    if run is None:
+        def run(x, digits, **more):
+            return simulate(graph, rule, x, digits=digits, **{**okw, **more})
     rng = np.random.default_rng(seed)
     first = None
+    cut = None
     T1_ok = True if np.isfinite(exact.T1) else None
     for _ in range(HORIZON_TWINS):
         signs = rng.choice([-1.0, 1.0], size=len(x0))
-        twin = simulate(graph, rule, np.nextafter(x0, signs * np.inf), digits=D, **okw)
+        more = {"max_events": first} if first is not None and T1_ok is not True else {}
+        twin = run(np.nextafter(x0, signs * np.inf), D, **more)
+        n = len(twin.event_times)
         k = _first_apart(twin.event_times, exact.event_times, HORIZON_TOL)
+        if more:      # capped on purpose at the instant found: only a parting before it counts
+            if k is not None and k <= n:
+                first = min(first, k)
+            elif twin.status == "budget" and (cut is None or n + 1 < cut):
+                cut = n + 1
+            continue
+        if twin.status == "budget" and exact.status != "budget":
+            if k is not None and k <= n:
+                first = k if first is None else min(first, k)
+            elif cut is None or n + 1 < cut:
+                cut = n + 1
+            T1_ok = None if T1_ok is True else T1_ok
+            continue
         if k is not None and (first is None or k < first):
             first = k
         if T1_ok is not None:
             T1_ok &= bool(abs(twin.T1 - exact.T1) <= HORIZON_TOL * exact.T1)
-    return first, T1_ok
+    return first, T1_ok, cut
 
 
 def _oracle_digits(d, n):

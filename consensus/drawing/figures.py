@@ -32,7 +32,7 @@ from .plotly_objects import bar, figure, scatter
 __all__ = [
     "log_ticks", "log_range_of", "mark_level", "TEMPLATE", "PALETTE", "SCC_PALETTE", "agent_colour", "scc_colour",
     "trajectories_figure", "lyapunov_figure", "intervals_figure",
-    "compare_label", "is_per_agent", "run_label", "statistics_table",
+    "compare_label", "is_per_agent", "run_label", "statistics_table", "horizon_rows", "HORIZON_ROW",
     "empty_figure", "lyapunov_grid", "interval_histogram", "emptiest_corner",
 ]
 
@@ -480,6 +480,10 @@ INSTANTS = "instants (t = 0 included)"
 EVENTS_AFTER_0 = "events after t = 0"
 
 
+#: The statistics' row that shows the decision horizon (issue 24).
+HORIZON_ROW = "decision horizon"
+
+
 def statistics_table(res) -> pd.DataFrame:
     """The statistics of one run as a two-column table (quantity, value)."""
     m = res.metrics
@@ -500,7 +504,22 @@ def statistics_table(res) -> pd.DataFrame:
     ]
     if res.status in ("zeno", "overflow", "settled"):
         rows.append(("why it stopped", res.message))
+    rows += horizon_rows(res)
     return pd.DataFrame(rows, columns=["quantity", "value"])
+
+
+def horizon_rows(res) -> list:
+    """The statistics' decision-horizon rows (issue 24), the CLI's words: "decided to T1",
+    or "decided to instant k of N; beyond, ..." and what helps when that is before T1.
+    None where it was not measured (the round-off check off, continuous control)."""
+    summary = getattr(res, "horizon_summary", lambda: "")()
+    if not summary:
+        return []
+    rows = [(HORIZON_ROW, summary)]
+    advice = res.horizon_advice()
+    if advice:
+        rows.append(("what may decide it", advice))
+    return rows
 
 
 def run_label(res) -> str:

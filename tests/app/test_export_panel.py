@@ -172,9 +172,11 @@ def test_statistics_and_compare_tables_csv_and_latex(call, shown):
     stats = F.statistics_table(res).to_dict("records")
     data, _ = _data(call, "export-table-btn.n_clicks", stats=stats)
     csv = pd.read_csv(io.StringIO(data["content"]))
-    # status, the two counts by name (issue 17, trap 2), four metrics, nu, the arithmetic
-    assert csv.shape == (9, 2)
+    # status, the two counts by name (issue 17, trap 2), four metrics, nu, the arithmetic,
+    # the decision horizon (issue 24)
+    assert csv.shape == (10, 2)
     counts = dict(zip(csv["quantity"], csv["value"].astype(str)))
+    assert counts["decision horizon"] == "decided to T1" == res.horizon_summary()
     assert counts["instants (t = 0 included)"] == str(res.metrics.n_events)
     assert counts["events after t = 0"] == str(res.metrics.n_events - 1)
     data, _ = _data(call, "export-table-btn.n_clicks", fmt="latex", stats=stats)

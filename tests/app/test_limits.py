@@ -85,7 +85,8 @@ def test_simulation_stops_at_the_budget_with_a_clear_status():
 def test_single_run_cap_cannot_be_raised_by_the_caller():
     start = time.perf_counter()
     run_simulation(**_long_run(), max_wall_time=1e9)
-    assert time.perf_counter() - start < compute.WALL_TIME + 1.5
+    # the run's budget, then its round-off check's (issue 24)
+    assert time.perf_counter() - start < compute.WALL_TIME + compute.CHECK_WALL_TIME + 1.5
 
 
 def test_compare_shares_one_budget():

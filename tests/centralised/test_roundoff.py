@@ -155,8 +155,8 @@ def test_examples_are_decided_to_T1_and_the_check_can_be_switched_off():
     for g, x0, rid in ((example1(), EXAMPLE1_X0, "thm5"), (example2(), EXAMPLE2_X0, "cor6")):
         run = simulate(g, rid, x0)
         assert run.horizon == {"instant": None, "time": None, "tolerance": 1e-9,
-                               "source": "noise twin"}
-        assert "decided to its end" in repr(run)
+                               "source": "noise twin", "kind": None}
+        assert "decided to T1" in repr(run) and run.horizon_summary() == "decided to T1"
         off = simulate(g, rid, x0, check_roundoff=False)
         assert off.horizon is None and off.to_dict()["horizon"] is None
         assert repr(off).count("\n") == 0
@@ -171,7 +171,7 @@ def test_cli_json_and_text_show_the_horizon(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["horizon"] == {"instant": None, "time": None, "tolerance": 1e-9}
     assert main(["simulate", "--graph", "example1", "--rule", "thm5"]) == 0
-    assert "horizon     decided to its end" in capsys.readouterr().out
+    assert "horizon     decided to T1" in capsys.readouterr().out
     assert main(["simulate", "--graph", "example1", "--rule", "thm5", "--json",
                  "--no-roundoff-check"]) == 0
     off = json.loads(capsys.readouterr().out)
