@@ -26,7 +26,7 @@ __all__ = ["register", "compare_runs", "compare_records", "compare_view", "per_a
 
 #: The Compare table's columns; "broadcasts" is the common axis of centralised and per-agent
 #: rules (a centralised instant counts as m broadcasts, :mod:`consensus.analysis.distributed_compare`).
-TABLE_COLUMNS = ("rule", "theorem", "min interval", "events", "broadcasts", "T1", "status")
+TABLE_COLUMNS = ("rule", "theorem", "min interval", "events", "broadcasts", "T1", "decided", "status")
 
 
 #: The oracle line of Compare: precision, and the largest graph it is offered for.
@@ -90,8 +90,10 @@ def compare_runs(graph, rule_ids, gamma, x0, t_end, tol, budget=COMPARE_WALL_TIM
                 results.append(run_distributed(graph, rid, values or {}, x0, t_end, tol,
                                                max_wall_time=share))
                 continue
+            # the run and its round-off check (issue 24) share the rule's part of the budget
             results.append(run_simulation(graph, rid, gamma, "auto", x0, t_end, tol,
-                                          max_wall_time=share, isolated=isolated, digits=digits))
+                                          max_wall_time=share if digits else share / 2,
+                                          isolated=isolated, digits=digits))
         except ConsensusError as exc:
             skipped.append((name, str(exc)))
     return results, skipped

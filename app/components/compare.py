@@ -64,7 +64,7 @@ def compare_panel(options, value):
                 className="stats-title"),
         dash_table.DataTable(id=ids.COMPARE_TABLE, data=[], columns=[
             {"name": COLUMN_NAMES.get(c, c), "id": c}
-            for c in ("rule", "theorem", "min interval", "events", "broadcasts", "T1", "status")],
+            for c in ("rule", "theorem", "min interval", "events", "broadcasts", "T1", "decided", "status")],
             # long cells (a per-agent rule's source, a status naming an agent) wrap: the table
             # is never wider than the panel
             style_table={"width": "100%", "maxWidth": "100%"},

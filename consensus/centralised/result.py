@@ -201,13 +201,24 @@ class SimulationResult:
 
     # ------------------------------------------------------------ export
     def to_dataframe(self) -> pd.DataFrame:
-        """One row per recorded sample: ``t``, ``kind`` (event/final/sample), ``x_<label>``."""
+        """One row per recorded sample: ``t``, ``kind`` (event/final/sample), ``decided``
+        (where the decision horizon was measured: ``yes`` for an instant before it, ``no``
+        from it on, ``unchecked`` where the check's budget stopped it; the final state
+        counts as the instant after the last), ``x_<label>``."""
         labels = [self.graph.labels[i] for i in self.recorded_agents]
         df = pd.DataFrame(self.states, columns=[f"x_{lab}" for lab in labels])
         if self.is_continuous:
             kind = ["sample"] * len(self.times)
         else:
             kind = np.where(np.isin(self.times, self.event_times), "event", "final").tolist()
+        if self.horizon is not None and not self.is_continuous:
+            k = self.horizon["instant"]
+            # instant numbers as n_events counts them (t = 0 is instant 1); the final row last
+            number = np.where(np.asarray(kind) == "event",
+                              np.searchsorted(self.event_times, self.times) + 1,
+                              len(self.event_times) + 1)
+            later = "unchecked" if self.horizon.get("kind") == "unchecked" else "no"
+            df.insert(0, "decided", ["yes" if k is None or j < k else later for j in number])
         df.insert(0, "kind", kind)
         df.insert(0, "t", self.times)
         return df

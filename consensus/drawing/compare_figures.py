@@ -24,7 +24,7 @@ from .figures import log_ticks
 from .plotly_objects import scatter
 from .text import plain
 
-__all__ = ["compare_figure", "compare_table", "compare_vertices", "compare_disagreement",
+__all__ = ["compare_figure", "compare_table", "decided_cell", "compare_vertices", "compare_disagreement",
            "compare_broadcasts"]
 
 
@@ -113,9 +113,27 @@ def compare_table(results) -> pd.DataFrame:
             "min interval": "/" if cont else _fmt(m.min_interval),
             "events": "/" if cont else str(m.n_events),
             "T1": _fmt(m.T1),
+            "decided": decided_cell(res),
             "status": res.status,
         })
-    return pd.DataFrame(rows, columns=["rule", "theorem", "min interval", "events", "T1", "status"])
+    return pd.DataFrame(rows, columns=["rule", "theorem", "min interval", "events", "T1", "decided",
+                                       "status"])
+
+
+def decided_cell(res) -> str:
+    """The decision horizon in a table cell (issue 24): "to T1", "to instant k of N" (with
+    what limits it when it is not x(0)'s last digits), "/" where it was not measured."""
+    h = getattr(res, "horizon", None)
+    if h is None:
+        return "/"
+    if h["instant"] is None:
+        return "to T1" if np.isfinite(res.T1) else "to its end"
+    k, n = h["instant"], res.n_events_total
+    why = {"float64": " (float64 round-off)", "oracle": " (the oracle's limit)",
+           "unchecked": " (checked no further)"}.get(h.get("kind"), "")
+    if h.get("kind") == "unchecked":
+        return f"to instant {k - 1} of {n}{why}"
+    return f"to instant {k} of {n}{why}"
 
 
 def _compare_overlay(results, title):

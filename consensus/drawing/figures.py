@@ -525,6 +525,9 @@ def horizon_rows(res) -> list:
 def run_label(res) -> str:
     """A result's name in legends and tables: its rule id, plus the oracle's digits."""
     digits = res.extras.get("digits")
+    if digits and (res.extras.get("precision") or {}).get("escalated"):
+        # handed to the oracle by the round-off check, not asked for (issue 24)
+        return f"{res.rule.id} (oracle, {digits} digits)"
     return f"{res.rule.id} @{digits} digits" if digits else res.rule.id
 
 

@@ -162,7 +162,9 @@ def test_events_csv_has_the_event_times_and_states(call, shown):
     data, msg = _data(call, "export-events-btn.n_clicks")
     assert data["filename"] == "run-events.csv"
     df = pd.read_csv(io.StringIO(data["content"]))
-    assert list(df.columns) == ["t", "kind", "x_1", "x_2", "x_3", "x_4"]
+    assert list(df.columns) == ["t", "kind", "decided", "x_1", "x_2", "x_3", "x_4"]
+    # the decision horizon (issue 24): Example 1 is decided to its end, every row
+    assert res.horizon["instant"] is None and set(df["decided"]) == {"yes"}
     assert np.array_equal(df.loc[df["kind"] == "event", "t"].to_numpy(), np.asarray(res.event_times))
     assert np.allclose(df[["x_1", "x_2", "x_3", "x_4"]].iloc[0], X0)
 
@@ -188,7 +190,10 @@ def test_statistics_and_compare_tables_csv_and_latex(call, shown):
     compared = compare_figures.compare_table([res, run_simulation(example1(), "continuous", 0.9, "auto", X0, 20,
                                                     1e-4)]).to_dict("records")
     data, _ = _data(call, "export-table-btn.n_clicks", which="compare", fmt="latex", compared=compared)
-    assert r"\begin{tabular}{llrrrl}" in data["content"] and r"& -- & -- & 2.8752 & converged \\" in data["content"]
+    # the decided column (issue 24): thm5 decided to T1, continuous control not measured
+    assert r"\begin{tabular}{llrrrll}" in data["content"]
+    assert r"& -- & -- & 2.8752 & -- & converged \\" in data["content"]
+    assert r"& to $T_1$ & converged \\" in data["content"]
     data, msg = _data(call, "export-table-btn.n_clicks", which="compare", compared=[])
     assert data is no_update and "run the comparison first" in msg.children
 

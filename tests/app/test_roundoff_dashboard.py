@@ -20,7 +20,7 @@ from app.compute import simulation as compute
 from app.compute.simulation import make_x0
 from app.state import graph_from_store, graph_to_store
 from consensus import example1, example2, simulate
-from consensus.drawing.figures import HORIZON_ROW
+from consensus.drawing.figures import HORIZON_ROW, run_label
 
 from callback_harness import call, dash_app  # noqa: F401 -- fixtures
 
@@ -60,7 +60,7 @@ def _cli(capsys, *args):
 def test_cor6_case_shows_the_clis_T1_and_its_horizon(call, capsys, tmp_path, monkeypatch):
     # the check's budget is a property of the server, not of what is shown: without this a
     # busy test machine would stop the oracle re-run (the next test shows what is shown then)
-    monkeypatch.setattr(compute, "CHECK_WALL_TIME", 120.0)
+    monkeypatch.setattr(compute, "CHECK_WALL_TIME", 1e4)
     store = _upload(call, COR6_CSV)
     graph = graph_from_store(store)
     x0, _ = make_x0(graph, "edit", 0, COR6_X0)
@@ -117,3 +117,48 @@ def test_examples_are_decided_to_T1_on_the_dashboard(call, build, rule):
     assert stats["instants (t = 0 included)"] == str(plain.metrics.n_events)
     assert stats["arithmetic"].startswith("float64")
     assert np.isfinite(plain.T1) and stats["T1"] == f"{plain.T1:.4f}"
+
+
+def test_cor6_exports_carry_the_horizon(call, monkeypatch):
+    """The events CSV says which rows are decided, the Compare table which rule is decided
+    how far, the statistics' CSV the horizon rows: each the run's own horizon."""
+    import io
+
+    import pandas as pd
+
+    monkeypatch.setattr(compute, "CHECK_WALL_TIME", 1e4)    # see the first test
+    store = _upload(call, COR6_CSV)
+    graph = graph_from_store(store)
+    x0, _ = make_x0(graph, "edit", 0, COR6_X0)
+    res = compute.run_simulation(graph, "cor6", 0.6, "auto", x0, 400, 1e-4)
+    k = res.horizon["instant"]
+    assert res.horizon["kind"] == "x0" and 100 <= k <= 200
+
+    data, _ = call("export-data-download.data", "export-events-btn.n_clicks", 1, 1, 1, "run",
+                   "stats", "csv", "graphml", None, None, store, x0, "cor6", 0.6, "auto", 400, 1e-4)
+    df = pd.read_csv(io.StringIO(data["content"]))
+    events = df[df["kind"] == "event"].reset_index(drop=True)
+    assert np.array_equal(events["t"].to_numpy(), res.event_times)
+    # instant j (t = 0 is instant 1) is decided exactly when j < k
+    assert list(events["decided"]) == ["yes"] * (k - 1) + ["no"] * (len(events) - k + 1)
+    assert df["decided"].iloc[-1] == "no"                         # the final state
+
+    stats = [{"quantity": q, "value": v} for q, v in
+             (("T1", f"{res.T1:.4f}"), (HORIZON_ROW, res.horizon_summary()))]
+    data, _ = call("export-data-download.data", "export-table-btn.n_clicks", 1, 1, 1, "run",
+                   "stats", "csv", "graphml", stats, None, store, x0, "cor6", 0.6, "auto", 400, 1e-4)
+    table = pd.read_csv(io.StringIO(data["content"]))
+    assert f"decided to instant {k} of 408" in dict(zip(table["quantity"], table["value"]))[HORIZON_ROW]
+
+    from app.callbacks.compare import compare_records, compare_runs
+
+    # the Compare tab's runs and table (its callback's budget is fixed at import: a busy
+    # test machine would stop the second rule)
+    results, skipped = compare_runs(graph, ["cor6", "thm8"], 0.6, x0, 400, 1e-4, budget=240.0)
+    assert skipped == []
+    rows = compare_records(results)
+    cells = {r["rule"]: r["decided"] for r in rows}
+    assert cells["cor6 (oracle, 50 digits)"] == f"to instant {k} of 408"
+    thm8 = simulate(graph, "thm8", x0, gamma=0.6, t_end=400)
+    assert cells[run_label(thm8)] == ("to T1" if thm8.horizon["instant"] is None else
+                             f"to instant {thm8.horizon['instant']} of {thm8.n_events_total}")

@@ -60,7 +60,8 @@ def test_simulate_csv(tmp_path, capsys):
     import pandas as pd
 
     df = pd.read_csv(path)
-    assert code == 0 and list(df.columns[:3]) == ["t", "kind", "x_1"] and df["t"].iloc[0] == 0
+    assert code == 0 and list(df.columns[:4]) == ["t", "kind", "decided", "x_1"] and df["t"].iloc[0] == 0
+    assert set(df["decided"]) == {"yes"}       # Example 2 is decided to its end (issue 24)
 
 
 def test_reproduce_json_keys(capsys):
