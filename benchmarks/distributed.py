@@ -60,14 +60,15 @@ def run_scale(m: int, n: int, rid: str, seed: int = 0) -> dict:
     from consensus.distributed.engine import simulate_distributed
 
     # compile (or load the cache) on a small graph first: not part of the timing
-    simulate_distributed(sparse_graph(100), _rule(rid), seed=1, max_events=100, check=False)
+    simulate_distributed(sparse_graph(100), _rule(rid), seed=1, max_events=100, check=False,
+                         check_roundoff=False)
     load0 = os.getloadavg()[0]
     t0 = time.perf_counter()
     g = sparse_graph(m, seed)
     t_graph = time.perf_counter() - t0
     x0 = np.random.default_rng(seed).uniform(-5, 5, m)
     res = simulate_distributed(g, _rule(rid), x0, t_end=1e9, tol=1e-300, max_events=n,
-                               check=False)
+                               check=False, check_roundoff=False)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # MB (Linux: kB)
     mean_deg = float(np.diff(g.adjacency.indptr).mean())
     t_floor = floor_time(g, res.broadcast_agents)
@@ -152,8 +153,10 @@ def euler_vs_exact(m: int, rid: str = "seyboth", h: float = 1e-3, T: float = 1.0
     x0 = np.random.default_rng(2).uniform(-5, 5, m)
     rule = _rule(rid)
     # compile (or load the cache) first: not part of the timing
-    simulate_distributed(sparse_graph(100), rule, seed=1, max_events=100, check=False)
-    res = simulate_distributed(g, rule, x0, t_end=T, tol=1e-300, max_events=10 ** 8, check=False)
+    simulate_distributed(sparse_graph(100), rule, seed=1, max_events=100, check=False,
+                         check_roundoff=False)
+    res = simulate_distributed(g, rule, x0, t_end=T, tol=1e-300, max_events=10 ** 8, check=False,
+                             check_roundoff=False)
     t0 = time.perf_counter()
     a, t = euler_peer(g, rule, x0, h, T, resolved=res.params)
     te = time.perf_counter() - t0
@@ -189,11 +192,11 @@ import numpy as np
 from benchmarks.distributed import sparse_graph, _rule
 from consensus.distributed.engine import simulate_distributed
 m, n, rid = {m}, {n}, {rid!r}
-simulate_distributed(sparse_graph(100), _rule(rid), seed=1, max_events=100, check=False)
+simulate_distributed(sparse_graph(100), _rule(rid), seed=1, max_events=100, check=False, check_roundoff=False)
 g = sparse_graph(m, 0)
 x0 = np.random.default_rng(0).uniform(-5, 5, m)
 load0 = os.getloadavg()[0]
-res = simulate_distributed(g, _rule(rid), x0, t_end=1e9, tol=1e-300, max_events=n, check=False)
+res = simulate_distributed(g, _rule(rid), x0, t_end=1e9, tol=1e-300, max_events=n, check=False, check_roundoff=False)
 print(json.dumps({{"m": m, "rule": rid, "broadcasts": res.n_broadcasts, "sim_s": res.wall_time,
                   "cpu_s": res.extras["cpu_time"], "load_before": load0,
                   "load_after": os.getloadavg()[0],

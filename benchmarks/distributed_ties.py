@@ -54,9 +54,11 @@ def measure():
                 for mode in MODES:
                     kw = dict(seed=0) if x0 is None else {}
                     a = simulate_distributed(g, rid, x0, t_end=4.0, tol=1e-300, check_t1=False,
-                                             period=h, ties=mode, max_events=10 ** 6, **kw)
+                                             period=h, ties=mode, max_events=10 ** 6,
+                                             check_roundoff=False, **kw)
                     b = simulate_distributed(g, rid, x0, t_end=50.0, tol=1e-4, period=h,
-                                             ties=mode, max_events=10 ** 6, **kw)
+                                             ties=mode, max_events=10 ** 6, check_roundoff=False,
+                                             **kw)
                     row[mode] = {"to4": a.n_broadcasts, "shared": a.n_shared,
                                  "steps": int(a.steps.max()) + 1 if a.n_broadcasts else 0,
                                  "T1": b.T1, "to_T1": b.n_broadcasts}

@@ -121,6 +121,7 @@ def compare_records(results) -> list[dict]:
             out.append({"rule": res.rule.id, "theorem": res.rule.source + " (per-agent)",
                         "min interval": _fmt(float(mie.min())) if res.n_broadcasts else "/",
                         "events": str(inst), "broadcasts": str(bc), "T1": _fmt(res.T1),
+                        "decided": compare_figures.decided_cell(res),
                         "status": status_text(res)})
         else:
             row = next(rows)

@@ -218,6 +218,8 @@ def broadcasts_file(res, name) -> dict:
     labels = np.asarray(res.graph.labels, dtype=object)
     df = pd.DataFrame({"time": res.broadcast_times, "agent": labels[res.broadcast_agents],
                        "value": res.broadcast_values})
+    if res.horizon is not None:           # the decision horizon (issue 24), as the CLI writes it
+        df["decided"] = res.broadcast_decided()
     text = df.to_csv(index=False, float_format=lambda v: repr(float(v)))
     return dcc.send_string(text, f"{safe_stem(name)}-broadcasts.csv", type="text/csv")
 

@@ -191,6 +191,9 @@ def statistics_records(res) -> list[dict]:
             ("drift from ξᵀx(0)", f"{res.drift:.3g}"),
             ("parameters", ", ".join(f"{k}={_g(v, 4)}" for k, v in res.params.items()
                                      if k in PARAMETERS and v is not None) or "defaults")]
+    from consensus.drawing.figures import horizon_rows
+
+    rows += horizon_rows(res)       # the decision horizon, the CLI's words (issue 24)
     if res.n_agents <= PER_AGENT_ROWS:
         rows += [(f"agent {labels[i]}", f"{int(per[i])} broadcasts · min gap {_g(mie[i], 4)}")
                  for i in range(res.n_agents)]

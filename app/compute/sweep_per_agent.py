@@ -132,7 +132,8 @@ def warm_engine(rule_id) -> None:
     from consensus.distributed.engine import simulate_distributed
     from consensus.network.presets import path_graph
 
-    simulate_distributed(path_graph(2), rule_id, [0.0, 1.0], t_end=1e-3, max_events=2)
+    simulate_distributed(path_graph(2), rule_id, [0.0, 1.0], t_end=1e-3, max_events=2,
+                         check_roundoff=False)
 
 
 def step_job(job: dict, budget: float, graph=None, deadline: float | None = None,

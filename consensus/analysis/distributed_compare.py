@@ -96,7 +96,7 @@ def compare_table(table: int, runs: int = 50, seed: int = 0, tol: float = 1e-4,
             used = None
             for x0 in x0s:
                 r = simulate_distributed(graph, rid, x0, tol=tol, t_end=t_end,
-                                         max_events=1_000_000, **params)
+                                         max_events=1_000_000, check_roundoff=False, **params)
                 used = r.params
                 i, b = distributed_broadcasts(r)
                 inst.append(i)

@@ -142,9 +142,14 @@ def gamma_sweep(graph: Graph, rule: str, gammas=GAMMAS, runs: int = 50, seed=0,
 
     Every gamma uses the same initial states (common random numbers). All
     (gamma, run) pairs advance as one batch (or ``chunks`` batches over an
-    ``executor``).
+    ``executor``). ``check_roundoff=True`` adds the column ``decided_to_T1``: the share of
+    the runs decided by their input to ``T1`` (:mod:`consensus.analysis.roundoff`; each
+    run once more by :func:`consensus.simulate` with its round-off check, so it costs
+    about three batches more).
     """
-    params, sim_kwargs = _split_params(dict(params))
+    params = dict(params)
+    check_roundoff = bool(params.pop("check_roundoff", False))
+    params, sim_kwargs = _split_params(params)
     gammas = [float(g) for g in gammas]
     for g in gammas:
         make_rule(rule, gamma=g, **params)  # validate before fanning out
@@ -158,8 +163,15 @@ def gamma_sweep(graph: Graph, rule: str, gammas=GAMMAS, runs: int = 50, seed=0,
     d = graph.diagnostics
     a = params.get("a")
     a_root = None if a is None else float(np.atleast_1d(a)[-1])  # tau0 is the root SCC's bound
-    return pd.DataFrame([sweep_means(d, g, df.iloc[k * n:(k + 1) * n], a_root)
-                         for k, g in enumerate(gammas)])
+    out = pd.DataFrame([sweep_means(d, g, df.iloc[k * n:(k + 1) * n], a_root)
+                        for k, g in enumerate(gammas)])
+    if check_roundoff:
+        from .roundoff import DECIDED_COLUMN, decided_share
+
+        kw = {k: v for k, v in sim_kwargs.items() if k != "keep_final"}
+        out[DECIDED_COLUMN] = [decided_share(graph, rule, x0s, gamma=g, **params, **kw)
+                               for g in gammas]
+    return out
 
 
 def sweep_means(diagnostics, gamma: float, runs: pd.DataFrame, a_root=None) -> dict:

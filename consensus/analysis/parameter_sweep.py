@@ -132,15 +132,20 @@ def run_metrics(res) -> dict:
     from .distributed_compare import distributed_broadcasts
 
     mie = res.min_inter_event
-    return {"broadcasts": int(distributed_broadcasts(res)[1]), "T1": float(res.T1),
-            "status": res.status, "min_inter_event": float(mie.min()) if len(mie) else math.inf,
-            "drift": float(res.drift)}
+    out = {"broadcasts": int(distributed_broadcasts(res)[1]), "T1": float(res.T1),
+           "status": res.status, "min_inter_event": float(mie.min()) if len(mie) else math.inf,
+           "drift": float(res.drift)}
+    if res.horizon is not None:       # measured (check_roundoff): decided to T1 or not
+        from .roundoff import decided_to_T1
+
+        out["decided"] = decided_to_T1(res)
+    return out
 
 
 def sweep_runs(graph, rule_id, parameter, values, x0s, start: int, stop: int, *,
                t_end: float = 50.0, tol: float = 1e-4, max_events: int = 100_000,
                max_wall_time: float | None = None, deadline: float | None = None,
-               **fixed) -> list[dict]:
+               check_roundoff: bool = False, **fixed) -> list[dict]:
     """Metrics (:func:`run_metrics`) of the (value, run) pairs ``start .. stop - 1``.
 
     Pair ``p`` is ``values[p // R]`` with ``x0s[p % R]`` (``R = len(x0s)``), so
@@ -148,7 +153,9 @@ def sweep_runs(graph, rule_id, parameter, values, x0s, start: int, stop: int, *,
     :func:`parameter_sweep`, run for run. ``max_wall_time`` is each run's
     budget (a run still going stops with status ``"budget"``); ``deadline``, a
     ``time.perf_counter()`` value, caps every run's budget at the time left.
-    The values are not checked here (:func:`check_sweep` does).
+    The values are not checked here (:func:`check_sweep` does). ``check_roundoff``:
+    measure each run's decision horizon (off for sweeps by default; each metrics dict
+    then has ``decided``, :func:`consensus.analysis.roundoff.decided_to_T1`).
     """
     import time
 
@@ -167,6 +174,7 @@ def sweep_runs(graph, rule_id, parameter, values, x0s, start: int, stop: int, *,
             wall = left if wall is None else min(wall, left)
         res = simulate_distributed(graph, rule_id, x0s[p % n_runs], t_end=t_end, tol=tol,
                                    max_events=max_events, max_wall_time=wall,
+                                   check_roundoff=check_roundoff,
                                    **fixed, **{parameter: values[p // n_runs]})
         out.append(run_metrics(res))
     return out
@@ -189,6 +197,11 @@ def sweep_row(parameter: str, value: float, runs) -> dict:
     mie = np.array([r["min_inter_event"] for r in runs], dtype=float)
     drift = np.abs(np.array([r["drift"] for r in runs], dtype=float))
     finite = mie[np.isfinite(mie)]
+    extra = {}
+    if any("decided" in r for r in runs):
+        from .roundoff import DECIDED_COLUMN, share_of
+
+        extra[DECIDED_COLUMN] = share_of(r.get("decided") for r in runs)
     return {parameter: float(value),
             "broadcasts": float(bc[conv].mean()) if conv.any() else math.nan,
             "T1": float(T1[conv].mean()) if conv.any() else math.nan,
@@ -196,13 +209,13 @@ def sweep_row(parameter: str, value: float, runs) -> dict:
             "zeno": int(sum(r["status"] == "zeno" for r in runs)),
             "diverged": int(sum(r["status"] == "diverged" for r in runs)),
             "min_inter_event": float(finite.min()) if len(finite) else math.nan,
-            "mean_abs_drift": float(drift.mean()) if len(runs) else math.nan}
+            "mean_abs_drift": float(drift.mean()) if len(runs) else math.nan, **extra}
 
 
 def parameter_sweep(graph, rule_id: str, parameter: str | None = None, values=None,
                     runs: int = 50, seed=0, t_end: float = 50.0, tol: float = 1e-4,
                     max_events: int = 100_000, max_wall_time: float | None = None,
-                    **fixed_params) -> pd.DataFrame:
+                    check_roundoff: bool = False, **fixed_params) -> pd.DataFrame:
     """Monte Carlo sweep of one parameter of a per-agent rule.
 
     Parameters
@@ -225,6 +238,10 @@ def parameter_sweep(graph, rule_id: str, parameter: str | None = None, values=No
         same for every value (and the same as ``gamma_sweep``'s for that seed).
     t_end, tol, max_events, max_wall_time
         Each run's stops (:func:`~consensus.distributed.engine.simulate_distributed`).
+    check_roundoff : bool
+        Measure each run's decision horizon and add the column ``decided_to_T1``, the
+        share of the runs that reached ``T1`` decided by their input to it (issue 24;
+        about twice the sweep's time).
     **fixed_params
         The rule's other parameters (defaults otherwise).
 
@@ -258,7 +275,7 @@ def parameter_sweep(graph, rule_id: str, parameter: str | None = None, values=No
     x0s = initial_states(graph.n_agents, int(runs), seed)
     metrics = sweep_runs(graph, key, parameter, values, x0s, 0, len(values) * len(x0s),
                          t_end=t_end, tol=tol, max_events=max_events,
-                         max_wall_time=max_wall_time, **fixed)
+                         max_wall_time=max_wall_time, check_roundoff=check_roundoff, **fixed)
     R = len(x0s)
     return pd.DataFrame([sweep_row(parameter, v, metrics[k * R:(k + 1) * R])
                          for k, v in enumerate(values)])

@@ -18,7 +18,8 @@ from scipy.sparse.linalg import expm_multiply
 
 from ..errors import ParameterError
 
-__all__ = ["SimulationResult", "Metrics", "STATUSES", "FIGURE_KINDS", "zeno_interval_bound"]
+__all__ = ["SimulationResult", "Metrics", "STATUSES", "FIGURE_KINDS", "zeno_interval_bound",
+           "horizon_summary", "horizon_advice", "horizon_text"]
 
 #: Why a run stopped.
 STATUSES = {
@@ -272,64 +273,19 @@ class SimulationResult:
     def horizon_text(self) -> str:
         """One line on the decision horizon (:attr:`horizon`), "" when it was not measured:
         :meth:`horizon_summary`, the tolerance, and :meth:`horizon_advice` where there is one."""
-        h = self.horizon
-        if h is None:
-            return ""
-        if h["instant"] is None:
-            return (f"{self.horizon_summary()}: one-ulp changes of x(0) move no instant by more "
-                    f"than {h['tolerance']:g} (relative)")
-        t = "" if h.get("time") is None else f" (t = {h['time']:.6g})"
-        head, _, tail = self.horizon_summary().partition(";")
-        text = f"{head}{t}{';' if tail else ''}{tail} (more than {h['tolerance']:g}, relative)"
-        advice = self.horizon_advice()
-        return text + (f"; {advice}" if advice else "")
+        return horizon_text(self.horizon, self.n_events_total, self.T1, self.t_final,
+                            self.metrics.n_events)
 
     def horizon_summary(self) -> str:
         """The decision horizon in a few words, as the statistics show it ("" when it was not
         measured): "decided to T1", or "decided to instant k of N; beyond, ..." saying what
         moves the later instants (the last digits of x(0), float64 round-off, ...)."""
-        h = self.horizon
-        if h is None:
-            return ""
-        k, n = h["instant"], self.n_events_total
-        if k is None:
-            if np.isfinite(self.T1):
-                return "decided to T1" + (" and to the run's end" if self.t_final > self.T1 else "")
-            return "decided to its end"
-        kind = h.get("kind", "x0")
-        if kind == "float64":
-            return (f"decided to instant {k} of {n} at most; beyond, float64 round-off could "
-                    f"move the events")
-        if kind == "oracle":
-            return (f"decided to instant {k} of {n} at most; beyond, the oracle at two "
-                    f"precisions disagrees")
-        if kind == "unchecked":
-            return (f"checked to instant {k - 1} of {n}; beyond, not checked (the wall-time "
-                    f"budget stopped the round-off check)")
-        return f"decided to instant {k} of {n}; beyond, the events depend on the last digits of x(0)"
+        return horizon_summary(self.horizon, self.n_events_total, self.T1, self.t_final)
 
     def horizon_advice(self) -> str:
         """What helps when the horizon falls before T1 ("" otherwise): the oracle at D digits
         decides the events for the exact input given; T1 rounded may still be decided."""
-        h = self.horizon
-        if h is None or h["instant"] is None or not np.isfinite(self.T1) \
-                or h["instant"] > self.metrics.n_events:
-            return ""
-        kind = h.get("kind", "x0")
-        if kind == "x0":
-            out = (f"the oracle at {h.get('digits') or 50} digits decides them for the exact "
-                   f"binary x(0) given, not for the decimals typed")
-            T1_ok = h.get("T1_decided")
-            if T1_ok:
-                return out + "; T1 itself is decided to that tolerance"
-            return out + "; T1 rounded to fewer digits may still be decided"
-        if kind == "float64":
-            return ("the multiprecision oracle (simulate --digits 50, graphs of up to about 50 "
-                    "agents, or without the wall-time budget) decides them for the exact input; "
-                    "T1 rounded to fewer digits may still be decided")
-        if kind == "unchecked":
-            return "a run without the wall-time budget (the CLI) checks every instant"
-        return "more digits (simulate --digits) may decide them"
+        return horizon_advice(self.horizon, self.T1, self.metrics.n_events)
 
     # ------------------------------------------------------------ notebooks
     def figure(self, kind: str = "trajectories", *, title: str | None = None):
@@ -447,3 +403,72 @@ def _a_used(res):
     if a is None:
         return None
     return float(a[0]) if len(a) == 1 else [float(v) for v in a]
+
+
+# ---------------------------------------------------------------- the decision horizon's words
+def horizon_summary(h, n, T1, t_final) -> str:
+    """:meth:`SimulationResult.horizon_summary` of a horizon dict ``h`` on a run of ``n``
+    instants (shared with :class:`consensus.distributed.engine.DistributedResult`)."""
+    if h is None:
+        return ""
+    k = h["instant"]
+    if k is None:
+        if np.isfinite(T1):
+            return "decided to T1" + (" and to the run's end" if t_final > T1 else "")
+        return "decided to its end"
+    kind = h.get("kind", "x0")
+    if kind == "float64":
+        return (f"decided to instant {k} of {n} at most; beyond, float64 round-off could "
+                f"move the events")
+    if kind == "oracle":
+        return (f"decided to instant {k} of {n} at most; beyond, the oracle at two "
+                f"precisions disagrees")
+    if kind == "unchecked":
+        return (f"checked to instant {k - 1} of {n}; beyond, not checked (the wall-time "
+                f"budget stopped the round-off check)")
+    return f"decided to instant {k} of {n}; beyond, the events depend on the last digits of x(0)"
+
+
+def horizon_advice(h, T1, n_to_T1) -> str:
+    """:meth:`SimulationResult.horizon_advice`: what helps when the horizon ``h`` falls
+    before ``T1`` (the ``n_to_T1``-th instant), "" otherwise. ``h["digits"]``: the
+    oracle's digits (absent for a per-agent run: no oracle)."""
+    if h is None or h["instant"] is None or not np.isfinite(T1) or h["instant"] > n_to_T1:
+        return ""
+    kind = h.get("kind", "x0")
+    rounded = "T1 rounded to fewer digits may still be decided"
+    if kind == "x0":
+        if h.get("digits"):
+            out = (f"the oracle at {h['digits']} digits decides them for the exact binary x(0) "
+                   f"given, not for the decimals typed")
+        else:
+            out = ("they depend on x(0) below its last binary digit, which no precision of "
+                   "the run can decide (the per-agent engine has no oracle)")
+        if h.get("T1_decided"):
+            return out + "; T1 itself is decided to that tolerance"
+        return out + "; " + rounded
+    if kind == "float64":
+        if "digits" in h:
+            return ("the multiprecision oracle (simulate --digits 50, graphs of up to about 50 "
+                    "agents, or without the wall-time budget) decides them for the exact input; "
+                    + rounded)
+        return rounded
+    if kind == "unchecked":
+        return "a run without the wall-time budget (the CLI) checks every instant"
+    return "more digits (simulate --digits) may decide them"
+
+
+def horizon_text(h, n, T1, t_final, n_to_T1) -> str:
+    """:meth:`SimulationResult.horizon_text` of a horizon dict (shared with the per-agent
+    result)."""
+    if h is None:
+        return ""
+    summary = horizon_summary(h, n, T1, t_final)
+    if h["instant"] is None:
+        return (f"{summary}: one-ulp changes of x(0) move no instant by more "
+                f"than {h['tolerance']:g} (relative)")
+    t = "" if h.get("time") is None else f" (t = {h['time']:.6g})"
+    head, _, tail = summary.partition(";")
+    text = f"{head}{t}{';' if tail else ''}{tail} (more than {h['tolerance']:g}, relative)"
+    advice = horizon_advice(h, T1, n_to_T1)
+    return text + (f"; {advice}" if advice else "")

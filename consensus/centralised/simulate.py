@@ -516,7 +516,7 @@ def _horizon(instant, t, source, kind=None):
     ``"unchecked"`` (the check was stopped by the wall-time budget there); None when the
     run is decided to its end."""
     return {"instant": instant, "time": t, "tolerance": HORIZON_TOL, "source": source,
-            "kind": None if instant is None else kind}
+            "kind": None if instant is None else kind, "digits": None}
 
 
 def _oracle_horizon(graph, rule, x0, exact, D, okw, seed=0, run=None):

@@ -96,7 +96,8 @@ def run_simulate(args, scenario) -> int:
         else scenario.build_graph(allow_files=True)
     res = simulate_distributed(g, scenario.build_rule(), scenario.initial_state(g),
                                t_end=scenario.t_end, tol=scenario.tol, max_events=args.max_events,
-                               ties=scenario.ties)
+                               ties=scenario.ties,
+                               check_roundoff=not getattr(args, "no_roundoff_check", False))
     if getattr(args, "save_scenario", None):
         try:
             with open(args.save_scenario, "w", encoding="utf-8") as fh:
@@ -108,9 +109,11 @@ def run_simulate(args, scenario) -> int:
         import pandas as pd
 
         try:
-            pd.DataFrame({"agent": res.broadcast_agents, "time": res.broadcast_times,
-                          "value": res.broadcast_values,
-                          "step": res.broadcast_steps}).to_csv(args.csv, index=False)
+            cols = {"agent": res.broadcast_agents, "time": res.broadcast_times,
+                    "value": res.broadcast_values, "step": res.broadcast_steps}
+            if res.horizon is not None:       # the decision horizon (issue 24), per broadcast
+                cols["decided"] = res.broadcast_decided()
+            pd.DataFrame(cols).to_csv(args.csv, index=False)
         except OSError as exc:
             raise ParameterError(f"--csv: cannot write {args.csv} ({exc.strerror})") from None
     if args.json:
@@ -232,4 +235,7 @@ def format_result(res) -> str:
         f"per agent broadcasts min {per.min() if len(per) else 0}, max "
         f"{per.max() if len(per) else 0}; min inter-event {res.min_inter_event.min():.4g}",
     ]
+    if res.horizon is not None:
+        lines.append(f"horizon   {res.horizon_text()}")
     return "\n".join(lines)
+

@@ -197,6 +197,11 @@ class DistributedResult:
     extras: dict = field(default_factory=dict)
     broadcast_steps: np.ndarray | None = None
     ties: str = "simultaneous"
+    #: The decision horizon (issue 24, :mod:`consensus.distributed.horizon`):
+    #: ``{"instant", "time", "tolerance", "source", "kind", ...}`` with ``instant`` counted
+    #: as :attr:`event_times` counts (the first instant is 1), None and None when decided to
+    #: its end; None when not measured (``check_roundoff=False``).
+    horizon: dict | None = None
 
     @property
     def steps(self) -> np.ndarray:
@@ -368,6 +373,8 @@ class DistributedResult:
             "zeno_agent": self.zeno_agent, "zeno_time": f(self.zeno_time),
             "backend": self.backend, "wall_time": self.wall_time, "ties": self.ties,
             "n_shared_instant": self.n_shared,
+            "horizon": None if self.horizon is None else {
+                k: self.horizon[k] for k in ("instant", "time", "tolerance")},
         }
         if not summary:
             out["x0"] = [float(v) for v in self.x0]
@@ -381,8 +388,43 @@ class DistributedResult:
         return out
 
     def __repr__(self) -> str:
-        return (f"<DistributedResult {self.rule.id}: {self.status}, "
-                f"{self.n_broadcasts} broadcasts, T1={self.T1:.4g}>")
+        head = (f"<DistributedResult {self.rule.id}: {self.status}, "
+                f"{self.n_broadcasts} broadcasts, T1={self.T1:.4g}")
+        return head + (f"\n  {self.horizon_text()}>" if self.horizon is not None else ">")
+
+    def _to_T1(self) -> int:
+        """Instants up to ``T1`` (all of them when it is not reached)."""
+        t = self.event_times
+        return int(np.count_nonzero(t <= self.T1)) if np.isfinite(self.T1) else len(t)
+
+    def broadcast_decided(self) -> list[str]:
+        """Per broadcast, whether its instant is before the decision horizon ("yes"), from it
+        on ("no") or where the check's budget stopped it ("unchecked"); the CSV logs'
+        ``decided`` column. Needs a measured :attr:`horizon`."""
+        k = self.horizon["instant"]
+        number = self.broadcast_instants + 1         # instants after t = 0, the first is 1
+        later = "unchecked" if self.horizon.get("kind") == "unchecked" else "no"
+        return ["yes" if k is None or j < k else later for j in number]
+
+    def horizon_summary(self) -> str:
+        """The decision horizon in a few words ("decided to T1", "decided to instant k of
+        N; beyond, ..."), as for a centralised run; "" when not measured."""
+        from ..centralised.result import horizon_summary
+
+        return horizon_summary(self.horizon, len(self.event_times), self.T1, self.t_final)
+
+    def horizon_advice(self) -> str:
+        """What may still be decided when the horizon falls before ``T1`` ("" otherwise)."""
+        from ..centralised.result import horizon_advice
+
+        return horizon_advice(self.horizon, self.T1, self._to_T1())
+
+    def horizon_text(self) -> str:
+        """One line on the decision horizon, as the CLI prints it ("" when not measured)."""
+        from ..centralised.result import horizon_text
+
+        return horizon_text(self.horizon, len(self.event_times), self.T1, self.t_final,
+                            self._to_T1())
 
 
 def _steps_of(times) -> np.ndarray:
@@ -467,7 +509,7 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
                          max_wall_time: float | None = None, zeno_patience: int = 40,
                          zeno_ratio: float = 0.9, backend: str = "auto", check: bool = True,
                          check_t1: bool = True, ties: str = "simultaneous",
-                         **params) -> DistributedResult:
+                         check_roundoff: bool = True, **params) -> DistributedResult:
     """Simulate a per-agent rule exactly and asynchronously.
 
     Parameters
@@ -512,6 +554,12 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
           again at the same sample). The engine's behaviour before issue 21.
 
         :attr:`DistributedResult.broadcast_steps` says which step each broadcast was in.
+    check_roundoff : bool
+        Measure the decision horizon (default True; :mod:`consensus.distributed.horizon`):
+        one twin from ``x(0)`` moved by 4096 ulps per agent (about the run's own cost),
+        and a second one (65536 ulps, as far as the first flags) that tells the model's
+        sensitivity from float64 round-off. ``result.horizon`` is None without it; turn
+        it off for sweeps.
     """
     from ..centralised.simulate import check_x0, random_x0
 
@@ -611,7 +659,7 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
     if status == "diverged":
         msg = _diverged_message(graph, A, h, d0, float(np.sqrt(np.sum(y_fin ** 2))), d_max,
                                 t_fin, nlog)
-    return DistributedResult(
+    res = DistributedResult(
         graph=graph, rule=rule, params=resolved, x0=x0, reference=reference, xi=xi,
         broadcast_agents=log_a[:nlog].copy(), broadcast_times=log_t[:nlog].copy(),
         broadcast_values=log_v[:nlog] + reference, x_final=y_fin + reference, t_final=t_fin,
@@ -619,6 +667,24 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
         zeno_agent=zeno_agent, zeno_time=float(scal[2]) if status == "zeno" else float("nan"),
         extras={"cpu_time": cpu}, broadcast_steps=log_s[:nlog].copy(),
         ties=ties)
+    if not check_roundoff:
+        return res
+    from dataclasses import replace
+
+    from .horizon import measure_horizon
+
+    def again(x, **more):
+        # max_wall_time bounds the whole call: the twins get what the run left of it
+        left = None if max_wall_time is None else max(1e-3, max_wall_time - (time.perf_counter() - t0))
+        kw = dict(t_end=t_end, tol=tol, max_events=max_events, max_wall_time=left,
+                  zeno_patience=zeno_patience, zeno_ratio=zeno_ratio, backend=backend,
+                  check=False, check_t1=check_t1, ties=ties, check_roundoff=False)
+        return simulate_distributed(graph, rule, x, **{**kw, **more})
+
+    start = time.perf_counter()
+    horizon = measure_horizon(res, again)
+    return replace(res, horizon=horizon,
+                   extras={**res.extras, "check_time": time.perf_counter() - start})
 
 
 def _xi(graph, A, m):

@@ -128,7 +128,8 @@ def decided_cell(res) -> str:
         return "/"
     if h["instant"] is None:
         return "to T1" if np.isfinite(res.T1) else "to its end"
-    k, n = h["instant"], res.n_events_total
+    k = h["instant"]
+    n = getattr(res, "n_events_total", None) or len(res.event_times)
     why = {"float64": " (float64 round-off)", "oracle": " (the oracle's limit)",
            "unchecked": " (checked no further)"}.get(h.get("kind"), "")
     if h.get("kind") == "unchecked":

@@ -155,7 +155,7 @@ def test_examples_are_decided_to_T1_and_the_check_can_be_switched_off():
     for g, x0, rid in ((example1(), EXAMPLE1_X0, "thm5"), (example2(), EXAMPLE2_X0, "cor6")):
         run = simulate(g, rid, x0)
         assert run.horizon == {"instant": None, "time": None, "tolerance": 1e-9,
-                               "source": "noise twin", "kind": None}
+                               "source": "noise twin", "kind": None, "digits": None}
         assert "decided to T1" in repr(run) and run.horizon_summary() == "decided to T1"
         off = simulate(g, rid, x0, check_roundoff=False)
         assert off.horizon is None and off.to_dict()["horizon"] is None

@@ -1,0 +1,145 @@
+"""The decision horizon of a per-agent run (issue 24): x(0) twins, checked for linearity.
+
+The centralised engine measures its horizon with one-ulp twins in the
+multiprecision oracle (:mod:`consensus.centralised.simulate`); the per-agent
+engine has no oracle. Its horizon is measured with two float64 twins of the run
+whose ``x(0)`` moves by ``N`` ulps per agent, with random signs (the same signs
+in both): ``N1 = 2^12`` and ``N2 = 2^16``.
+
+* Each broadcast of the run is matched with the same agent's broadcast of the
+  same rank in the twin (a reordering of two nearly simultaneous broadcasts is
+  not a change); ``r_j`` is the relative distance of their times, and an
+  instant's is the largest of its broadcasts'. A broadcast the twin does not
+  make (or one more, which shifts the ranks) counts as an infinite distance.
+* While the twin responds linearly, one ulp moves an instant by ``r_j / N1``.
+  The horizon is the first instant where that passes :data:`HORIZON_TOL`
+  (1e-9), as the centralised horizon counts it (instants as ``event_times``
+  counts them, the first is 1).
+* **An engine error cannot pass for it.** The twins' own round-off (a few ulps
+  per step, amplified by the run) is the same in both twins, while the model's
+  response to ``x(0)`` is 16 times larger in the second. Where the twins part
+  and their distances do not scale (the median of ``r2 / r1`` over the last
+  instants before the horizon, above the round-off floor, is below 4), the
+  parting is float64 round-off: the horizon is then reported as the float64
+  run's limit (``kind`` ``"float64"``), not the model's.
+
+What it cannot see: directions the random signs miss; the model's response to
+changes of less than ``N1`` ulps where it is not linear (a broadcast that a
+4096-ulp change adds or removes is counted as undecided, although one ulp may
+not change it: the horizon errs early). The second twin runs only when the
+first flags an instant, and only as far as that instant, so a decided run costs
+one more run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["HORIZON_TOL", "TWIN_ULPS", "measure_horizon", "matched_distances"]
+
+#: Relative change of an instant one ulp of x(0) may cause for it to count as decided.
+HORIZON_TOL = 1e-9
+#: Ulps per agent by which the two twins move x(0).
+TWIN_ULPS = (4096, 65536)
+#: Distances below this are the twins' own round-off (about 64 ulps of a time).
+_FLOOR = 64 * 2.0 ** -52
+#: Instants before the horizon used for the linearity check.
+_WINDOW = 20
+
+
+def matched_distances(run, twin) -> np.ndarray:
+    """Per broadcast of ``run`` (log order), the relative distance of its time to the twin's
+    broadcast of the same agent and rank (``inf`` where the twin has none)."""
+    a, b = np.asarray(run.broadcast_agents), np.asarray(twin.broadcast_agents)
+    ta, tb = np.asarray(run.broadcast_times), np.asarray(twin.broadcast_times)
+    m = run.n_agents
+    out = np.full(len(ta), np.inf)
+    if not len(ta):
+        return out
+    oa = np.argsort(a, kind="stable")
+    ob = np.argsort(b, kind="stable")
+    ca = np.bincount(a, minlength=m)
+    cb = np.bincount(b, minlength=m)
+    sa = np.concatenate(([0], np.cumsum(ca)[:-1]))
+    sb = np.concatenate(([0], np.cumsum(cb)[:-1]))
+    rank = np.empty(len(ta), dtype=np.int64)
+    rank[oa] = np.arange(len(ta)) - np.repeat(sa, ca)
+    ok = rank < cb[a]
+    j = ob[(sb[a] + rank)[ok]]
+    t = ta[ok]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out[ok] = np.where(t == tb[j], 0.0, np.abs(t - tb[j]) / np.maximum(np.abs(t), 1e-300))
+    return out
+
+
+def _per_instant(run, r, upto=None):
+    """The largest distance per instant of ``run`` (instants of broadcasts at times
+    ``<= upto`` only; later ones are NaN: not compared)."""
+    inst = run.broadcast_instants
+    n = len(run.event_times)
+    out = np.zeros(n)
+    np.maximum.at(out, inst, r)
+    if upto is not None:
+        out[run.event_times > upto] = np.nan
+    return out
+
+
+def _twin(run, simulate, ulps, signs, **kw):
+    x = np.asarray(run.x0, dtype=float)
+    return simulate(x + signs * ulps * np.spacing(np.abs(x)), **kw)
+
+
+def measure_horizon(run, simulate, seed=0) -> dict:
+    """The decision horizon of the per-agent ``run``; ``simulate(x0, **kw)`` re-runs it
+    from another ``x(0)`` (the same graph, rule, ties and stops, no check).
+
+    Returns ``{"instant", "time", "tolerance", "source", "kind", "T1_decided",
+    "ulps", "linearity"}``; ``instant`` and ``time`` are None when the run is decided
+    to its end. ``kind``: ``"x0"`` (the model's horizon), ``"float64"`` (the twins
+    part without scaling with their perturbation: float64 round-off), ``"unchecked"``
+    (a twin was stopped by the wall-time budget before it parted).
+    """
+    rng = np.random.default_rng(seed)
+    signs = rng.choice([-1.0, 1.0], size=run.n_agents)
+    n1, n2 = TWIN_ULPS
+    t1 = _twin(run, simulate, n1, signs)
+    cut = t1.status == "budget" and run.status != "budget"
+    # the runs stop at their own T1 (or budget): compare where both ran
+    upto = min(run.t_final, t1.t_final)
+    r1 = _per_instant(run, matched_distances(run, t1), upto)
+    est = r1 / n1
+    over = np.flatnonzero(est > HORIZON_TOL)
+    T1_decided = None
+    if np.isfinite(run.T1) and np.isfinite(t1.T1) and run.T1 > 0:
+        T1_decided = bool(abs(t1.T1 - run.T1) / run.T1 / n1 <= HORIZON_TOL)
+    elif np.isfinite(run.T1):
+        T1_decided = False
+    base = {"tolerance": HORIZON_TOL, "T1_decided": T1_decided, "ulps": TWIN_ULPS}
+    times = run.event_times
+    if not len(over):
+        if cut:
+            k = int(np.count_nonzero(times <= t1.t_final)) + 1
+            if k <= len(times):
+                return {**base, "instant": k, "time": float(times[k - 1]), "kind": "unchecked",
+                        "source": "x(0) twins (stopped by the wall-time budget)",
+                        "linearity": None}
+        return {**base, "instant": None, "time": None, "kind": None,
+                "source": f"x(0) twins ({n1} and {n2} ulps)", "linearity": None}
+    k0 = int(over[0])
+    # the second twin, as far as the flagged instant (its broadcasts and one more round)
+    n_bc = int(np.searchsorted(run.broadcast_times, times[k0], side="right"))
+    t2 = _twin(run, simulate, n2, signs, max_events=n_bc + run.n_agents + 1)
+    r2 = _per_instant(run, matched_distances(run, t2), min(upto, t2.t_final))
+    lo = max(0, k0 - 200)
+    win = np.arange(lo, k0 + 1)
+    good = win[np.isfinite(r1[win]) & (r1[win] > _FLOOR) & ~np.isnan(r2[win])]
+    good = good[-_WINDOW:]
+    ratio = float(np.median(r2[good] / r1[good])) if len(good) else None
+    linear = ratio is None or ratio >= 4.0
+    kind = "x0" if linear else "float64"
+    source = (f"x(0) twins ({n1} and {n2} ulps, scaling {ratio:.3g})" if ratio is not None else
+              f"x(0) twins ({n1} and {n2} ulps; the log changes discretely)")
+    if not linear:
+        source = f"float64 round-off (x(0) twins part without scaling: {ratio:.3g} for 16)"
+    return {**base, "instant": k0 + 1, "time": float(times[k0]), "kind": kind, "source": source,
+            "linearity": ratio}

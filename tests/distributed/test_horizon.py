@@ -1,0 +1,125 @@
+"""The decision horizon of a per-agent run (issue 24, consensus.distributed.horizon).
+
+The sensitive case is constructed: seyboth on Example 1 run to a tight tolerance
+(1e-10), where the model amplifies a change of x(0) by about 1e9 before T1. Its
+horizon is checked against the independent brute-force simulator of
+tests/distributed/tie_oracle.py (written from the papers, not from the engine):
+the oracle's own twins, moved by 2^16 ulps with the same signs, must first move an
+instant by more than 1e-9 per ulp at the engine's horizon. An engine that makes
+errors of its own must not report them as the model's horizon.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from consensus import EXAMPLE1_X0, example1, example2, EXAMPLE2_X0, simulate_distributed
+from consensus.distributed import engine
+from consensus.distributed.horizon import HORIZON_TOL, matched_distances
+
+from tie_oracle import simulate_continuous
+
+TIGHT = dict(t_end=200.0, tol=1e-10)
+
+
+class _Log:
+    """A tie_oracle log with the attributes :func:`matched_distances` reads."""
+
+    def __init__(self, log, m):
+        self.broadcast_agents = np.array([e[0] for e in log], dtype=np.int64)
+        self.broadcast_times = np.array([e[1] for e in log])
+        self.n_agents = m
+        self.event_times, self.broadcast_instants = np.unique(self.broadcast_times,
+                                                              return_inverse=True)
+
+
+def _sensitive(**kw):
+    return simulate_distributed(example1(), "seyboth", EXAMPLE1_X0, **{**TIGHT, **kw})
+
+
+def test_sensitive_case_reports_the_models_horizon_as_an_independent_simulator_sees_it():
+    res = _sensitive()
+    h = res.horizon
+    n = len(res.event_times)
+    assert h["kind"] == "x0" and h["tolerance"] == HORIZON_TOL
+    assert 10 < h["instant"] < n and h["time"] == res.event_times[h["instant"] - 1]
+    assert h["time"] < res.T1 and h["T1_decided"] is False
+    assert 12 <= h["linearity"] <= 20             # 16 for a linear response
+    # the independent simulator, from x(0) and from x(0) moved by 2^16 ulps (the same signs)
+    g, x0 = example1(), np.asarray(EXAMPLE1_X0)
+    signs = np.random.default_rng(0).choice([-1.0, 1.0], size=g.n_agents)
+    N = 2 ** 16
+    main = _Log(simulate_continuous(g, "seyboth", res.params, x0, res.T1, "simultaneous"), 4)
+    twin = _Log(simulate_continuous(g, "seyboth", res.params, x0 + signs * N * np.spacing(np.abs(x0)),
+                                    res.T1, "simultaneous"), 4)
+    assert len(main.event_times) == n
+    r = np.zeros(n)
+    np.maximum.at(r, main.broadcast_instants, matched_distances(main, twin))
+    first = int(np.flatnonzero(r / N > HORIZON_TOL)[0]) + 1
+    assert abs(first - h["instant"]) <= 2, (first, h["instant"])
+    # what is shown
+    assert f"decided to instant {h['instant']} of {n}" in repr(res)
+    assert res.horizon_summary() == (f"decided to instant {h['instant']} of {n}; beyond, the "
+                                     f"events depend on the last digits of x(0)")
+    assert "T1 rounded" in res.horizon_advice()
+    assert res.to_dict(summary=True)["horizon"] == {"instant": h["instant"], "time": h["time"],
+                                                    "tolerance": HORIZON_TOL}
+
+
+def test_an_engine_error_does_not_pass_for_the_horizon(monkeypatch):
+    """Relative errors of 1e-10 in every crossing time (an engine losing digits) make the
+    twins part without scaling with their perturbation: reported as round-off, not x(0)."""
+    K = engine.kernels("python")
+    clean = _sensitive(backend="python")
+    assert clean.horizon["kind"] == "x0"
+    rng = np.random.default_rng(1)
+    exact = K.next_event
+
+    def noisy(*args):
+        t = exact(*args)
+        return t * (1.0 + 1e-10 * rng.uniform(-1, 1)) if np.isfinite(t) and t > 0 else t
+
+    monkeypatch.setattr(K, "next_event", noisy)
+    res = _sensitive(backend="python")
+    assert res.horizon["instant"] is not None
+    assert res.horizon["kind"] == "float64", res.horizon
+    assert res.horizon["linearity"] < 4
+    assert "float64 round-off" in res.horizon_summary() and "x(0)" not in res.horizon_summary()
+
+
+@pytest.mark.parametrize("graph, x0, rule", [(example1(), EXAMPLE1_X0, "seyboth"),
+                                             (example2(), EXAMPLE2_X0, "seyboth"),
+                                             (example1(), EXAMPLE1_X0, "seyboth-dyn")])
+def test_the_examples_are_decided_to_T1(graph, x0, rule):
+    res = simulate_distributed(graph, rule, x0, t_end=50.0, tol=1e-4)
+    assert res.horizon["instant"] is None and res.horizon["T1_decided"]
+    assert res.horizon_summary() == "decided to T1"
+    assert set(res.broadcast_decided()) <= {"yes"}
+    off = simulate_distributed(graph, rule, x0, t_end=50.0, tol=1e-4, check_roundoff=False)
+    assert off.horizon is None and off.to_dict(summary=True)["horizon"] is None
+    assert np.array_equal(off.broadcast_times, res.broadcast_times)
+    assert "\n" not in repr(off)
+
+
+def test_cli_shows_the_per_agent_horizon(capsys, tmp_path):
+    from consensus.cli.commands import main
+
+    args = ["simulate", "--graph", "example1", "--rule", "seyboth", "--t-end", "200",
+            "--tol", "1e-10", "--x0=" + ",".join(repr(float(v)) for v in EXAMPLE1_X0)]
+    path = tmp_path / "log.csv"
+    assert main(args + ["--json", "--summary", "--csv", str(path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    k = out["horizon"]["instant"]
+    assert k == _sensitive().horizon["instant"]
+    import pandas as pd
+
+    log = pd.read_csv(path)
+    inst = np.unique(log["time"], return_inverse=True)[1] + 1
+    assert list(log["decided"]) == ["yes" if j < k else "no" for j in inst]
+    assert main(args) == 0
+    assert f"horizon   decided to instant {k} of" in capsys.readouterr().out
+    assert main(args + ["--json", "--summary", "--no-roundoff-check"]) == 0
+    assert json.loads(capsys.readouterr().out)["horizon"] is None
