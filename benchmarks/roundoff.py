@@ -1,5 +1,8 @@
 """Round-off of the float64 engine against the oracle on random reducible graphs (issue 24).
 
+``python -m benchmarks.roundoff --cost`` measures the check's cost instead (CPU time with
+the check over without, Examples 1-2: docs/PERFORMANCE.md section 12).
+
 ``python -m benchmarks.roundoff [--cases N] [--start S] [--digits D]`` runs ``N``
 cases of :func:`random_case` (the protocol of issue 24: 2-3 SCCs of 2-3 agents,
 dyadic weights, Corollary 6 / Theorem 7 / Theorem 8, gamma 0.6, t_end 400) and
@@ -102,12 +105,63 @@ def compare_case(edges, x0, rule, digits=60):
             "t_plain": t_plain, "t_run": t_run}
 
 
+def _cpu(fn, repeats):
+    """Median CPU seconds of ``fn()`` over ``repeats`` calls."""
+    out = []
+    for _ in range(repeats):
+        c = time.process_time()
+        fn()
+        out.append(time.process_time() - c)
+    return float(np.median(out))
+
+
+def cost(repeats=31):
+    """The round-off check's cost (docs/PERFORMANCE.md section 12): CPU time of a run with
+    the check over one without, interleaved in one process, on Examples 1 and 2 (the
+    paper's x(0), gamma 0.9, t_end 50): the ten centralised rules of Tables 4-5 and the
+    two Seyboth rules per agent. Prints one line per case and the medians."""
+    import os
+
+    from consensus import EXAMPLE1_X0, EXAMPLE2_X0, example1, example2, simulate_distributed
+
+    cases = [(example1(), EXAMPLE1_X0, r) for r in ("thm1", "thm5", "cor3", "thm6", "thm9")]
+    cases += [(example2(), EXAMPLE2_X0, r) for r in ("thm4", "thm7", "cor6", "thm8", "thm9")]
+    print(f"load average {os.getloadavg()[0]:.2f} at the start")
+    ratios = []
+    for g, x0, rid in cases:
+        on = _cpu(lambda: simulate(g, rid, x0, gamma=0.9), repeats)
+        off = _cpu(lambda: simulate(g, rid, x0, gamma=0.9, check_roundoff=False), repeats)
+        ratios.append(on / off)
+        print(f"{g.name} {rid:5s} check on {on * 1e3:7.2f} ms, off {off * 1e3:7.2f} ms: {on / off:.2f}x")
+    print(f"centralised: {min(ratios):.2f}-{max(ratios):.2f}x, median {np.median(ratios):.2f}x")
+    per = []
+    simulate_distributed(example1(), "seyboth", EXAMPLE1_X0)       # numba: compile first
+    for g, x0 in ((example1(), EXAMPLE1_X0), (example2(), EXAMPLE2_X0)):
+        for rid in ("seyboth", "seyboth-dyn"):
+            for tol in (1e-4, 1e-10):
+                on = _cpu(lambda: simulate_distributed(g, rid, x0, tol=tol), repeats)
+                off = _cpu(lambda: simulate_distributed(g, rid, x0, tol=tol, check_roundoff=False),
+                           repeats)
+                res = simulate_distributed(g, rid, x0, tol=tol)
+                per.append(on / off)
+                print(f"{g.name} {rid:11s} tol {tol:g}: on {on * 1e3:7.2f} ms, off "
+                      f"{off * 1e3:7.2f} ms: {on / off:.2f}x ({res.horizon_summary()})")
+    print(f"per agent: {min(per):.2f}-{max(per):.2f}x, median {np.median(per):.2f}x")
+    print(f"load average {os.getloadavg()[0]:.2f} at the end")
+    return ratios, per
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m benchmarks.roundoff")
     ap.add_argument("--cases", type=int, default=300)
     ap.add_argument("--start", type=int, default=8)
     ap.add_argument("--digits", type=int, default=60)
+    ap.add_argument("--cost", action="store_true",
+                    help="measure the check's cost on Examples 1-2 instead (docs/PERFORMANCE.md)")
+    ap.add_argument("--repeats", type=int, default=31)
     args = ap.parse_args(argv)
+    if args.cost:
+        return cost(args.repeats)
     rows = []
     for seed in range(args.start, args.start + args.cases):
         r = compare_case(*random_case(seed), digits=args.digits)

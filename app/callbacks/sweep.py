@@ -175,7 +175,9 @@ _VERSIONS = (ids.SWEEP_PENDING, ids.SWEEP_LIVE, ids.SWEEP_FINAL)
 _PARAMS = (State(ids.GRAPH_STORE, "data"), State(ids.SWEEP_RULE, "value"),
            State(ids.SWEEP_GMIN, "value"), State(ids.SWEEP_GMAX, "value"),
            State(ids.SWEEP_STEPS, "value"), State(ids.SWEEP_RUNS, "value"),
-           State(ids.SWEEP_SEED, "value"), State(ids.SWEEP_PARAM, "value"))
+           State(ids.SWEEP_SEED, "value"), State(ids.SWEEP_PARAM, "value"),
+           # a per-agent rule's runs use the tie semantics of the per-agent row (issue 21)
+           State(ids.DIST_FIELDS["ties"], "value"))
 
 
 def register(app) -> None:
@@ -197,10 +199,10 @@ def register(app) -> None:
         prevent_initial_call=True,
     )
     def sweep(set_progress, n_start, store, rule_id, gmin, gmax, steps, runs, seed,
-              parameter=None):
+              parameter=None, ties=None):
         """The background job: run the whole sweep, publishing as it goes."""
         try:
-            job = new_job(store, rule_id, gmin, gmax, steps, runs, seed, n_start, parameter)
+            job = new_job(store, rule_id, gmin, gmax, steps, runs, seed, n_start, parameter, ties)
         except ConsensusError:
             return no_update                      # `started` shows the message
         last = [published(job)]
@@ -240,11 +242,12 @@ def register(app) -> None:
         prevent_initial_call=True,
         message=(ids.SWEEP_MSG, "children"),
     )
-    def started(n_start, store, rule_id, gmin, gmax, steps, runs, seed, parameter=None):
+    def started(n_start, store, rule_id, gmin, gmax, steps, runs, seed, parameter=None,
+                ties=None):
         """At once, beside the background job: validate, and clear the plot."""
         try:
             return published(new_job(store, rule_id, gmin, gmax, steps, runs, seed, n_start,
-                                     parameter)), no_update
+                                     parameter, ties)), no_update
         except ConsensusError as exc:
             return no_update, error(exc)
 

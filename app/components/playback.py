@@ -134,6 +134,18 @@ _KIND = MappingProxyType({
 })
 
 
+def _shared_instant(info: dict):
+    """The head's note when broadcast ``k`` shares its instant with others (issue 21): how
+    many, and which step of the instant it belongs to (a cascade decides step by step)."""
+    size = int(info.get("instant_size") or 1)
+    if size <= 1:
+        return None
+    labels = info["labels"]
+    with_ = ", ".join(labels[a] for a in info.get("step_agents") or ())
+    return html.Span(f"  ·  one instant shared by {size} broadcasts; step {int(info['step']) + 1}"
+                     f" of it: agents {with_}", className="bcast-shared")
+
+
 def broadcast_explanation(info: dict):
     """Broadcast ``info`` of a per-agent run (:func:`app.compute.playback.step_record`,
     :meth:`consensus.distributed.broadcast_steps.BroadcastStep.to_dict`) as the page shows it: who sent,
@@ -145,6 +157,7 @@ def broadcast_explanation(info: dict):
         html.Span(f"  ·  {info['theorem']}: {info['condition']}"),
         html.Span(f"  ·  its previous broadcast at t = {number(info['previous_broadcast'])}"
                   if info["previous_broadcast"] is not None else "  ·  its first broadcast"),
+        _shared_instant(info),
     ], className="event-head")
     sent = html.Table([
         html.Tr([html.Th("agent"), html.Th("x̂_j sent before"), html.Th("x_j(t_k) = sent now"),
@@ -185,8 +198,15 @@ def broadcast_explanation(info: dict):
         html.Div(f"agent {j}'s own control from t_k: u_j = {number(info['u_after'])}",
                  className="b-own"),
     ], className="event-listen")
-    note = ("per-agent rule: each agent decides from its own state and its neighbours' "
-            "broadcast values; only agent " + j + " sends now, and only its listeners' controls "
-            "change (x is continuous).")
+    together = [info["labels"][a] for a in info.get("step_agents") or () if a != info["agent"]]
+    if together:
+        note = ("per-agent rule: each agent decides from its own state and its neighbours' "
+                "broadcast values; agents " + ", ".join([j] + together) + " decided together "
+                "at this instant, from the values held before it (ties: simultaneous), and only "
+                "their listeners' controls change (x is continuous).")
+    else:
+        note = ("per-agent rule: each agent decides from its own state and its neighbours' "
+                "broadcast values; only agent " + j + " sends now, and only its listeners' "
+                "controls change (x is continuous).")
     return html.Div([head, html.Div(note, className="event-note"),
                      html.Div(sent, style=dict(_SCROLL)), cond, listen], style=dict(_PANEL))

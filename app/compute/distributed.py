@@ -288,7 +288,8 @@ def distributed_outputs(res, points: int = FIGURE_POINTS, markers: int = MARKER_
     traj = _compact(raster_figure(res, vertices, raster=False),
                     f"State trajectories<br><sup>{head}</sup>")
     raster = _compact(raster_figure(res, trajectories=False),
-                      f"Event raster<br><sup>one row per agent, a tick per broadcast · {head}</sup>")
+                      f"Event raster<br><sup>one row per agent, a tick per broadcast"
+                      f"{' (○: shares its instant)' if res.n_shared else ''} · {head}</sup>")
     return {
         "traj": cap_figure(traj, points, markers),
         "lyap": cap_figure(disagreement_figure(res, vertices), points, markers),

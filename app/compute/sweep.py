@@ -113,16 +113,19 @@ def count_fields(steps, runs, seed) -> tuple[int, int, int]:
             whole_number("seed", seed, 0, MAX_SEED, "2^63 - 1"))
 
 
-def new_job(store, rule_id, gmin, gmax, steps, runs, seed, job_id=0, parameter=None) -> dict:
+def new_job(store, rule_id, gmin, gmax, steps, runs, seed, job_id=0, parameter=None,
+            ties=None) -> dict:
     """Validate the sweep parameters and describe the job (JSON-ready).
 
     ``job_id`` tells one sweep of a page from the next (the Start button's
     click count, which every callback of the sweep sees). For a per-agent rule
-    ``gmin``, ``gmax`` are the span of ``parameter`` (:func:`app.compute.sweep_per_agent.new_job`).
+    ``gmin``, ``gmax`` are the span of ``parameter`` (:func:`app.compute.sweep_per_agent.new_job`),
+    and ``ties`` its runs' tie semantics (the per-agent row's field).
     """
     if is_distributed(rule_id):
         steps, runs, seed = count_fields(steps, runs, seed)
-        return per_agent.new_job(store, rule_id, parameter, gmin, gmax, steps, runs, seed, job_id)
+        return per_agent.new_job(store, rule_id, parameter, gmin, gmax, steps, runs, seed, job_id,
+                                 ties)
     gmin, gmax, steps, runs, seed = sweep_fields(gmin, gmax, steps, runs, seed)
     graph = check_size(graph_from_store(store))
     make_rule(rule_id, gamma=gmin).check_applicable(graph.diagnostics)

@@ -98,10 +98,15 @@ def span_fields(graph, rule_id, parameter, vmin, vmax) -> tuple[float, float]:
     return out[0], out[1]
 
 
-def new_job(store, rule_id, parameter, vmin, vmax, steps, runs, seed, job_id=0) -> dict:
+def new_job(store, rule_id, parameter, vmin, vmax, steps, runs, seed, job_id=0,
+            ties=None) -> dict:
     """Validate a per-agent sweep and describe its job (JSON-ready); ``steps``, ``runs``
-    and ``seed`` are already checked (:func:`app.callbacks.sweep.sweep_fields`)."""
+    and ``seed`` are already checked (:func:`app.callbacks.sweep.sweep_fields`). ``ties``:
+    the per-agent row's field (blank: simultaneous; issue 21), used by every run."""
+    from .distributed import parse_parameters
+
     graph = check_size(graph_from_store(store))
+    ties = parse_parameters(graph, rule_id, {"ties": ties}).get("ties", "simultaneous")
     parameter = chosen_parameter(rule_id, parameter)
     vmin, vmax = span_fields(graph, rule_id, parameter, vmin, vmax)
     values = np.linspace(vmin, vmax, steps).round(6).tolist() if steps > 1 else [vmin]
@@ -112,7 +117,7 @@ def new_job(store, rule_id, parameter, vmin, vmax, steps, runs, seed, job_id=0) 
     return {"graph": store, "rule": rule_id, "parameter": parameter, "values": values,
             "runs": runs, "seed": seed, "rows": [], "partial": [], "stopped": 0,
             "state": "running", "id": job_id, "chunk": min(runs * len(values), FIRST_CHUNK),
-            "paper": None}
+            "paper": None, "ties": ties}
 
 
 def _json_row(row: dict) -> dict:
@@ -166,7 +171,8 @@ def step_job(job: dict, budget: float, graph=None, deadline: float | None = None
         t0 = time.perf_counter()
         metrics = sweep_runs(graph, job["rule"], parameter, values, x0s, done, stop,
                              t_end=T_END, tol=TOL, max_events=max_events,
-                             max_wall_time=run_seconds, deadline=deadline)
+                             max_wall_time=run_seconds, deadline=deadline,
+                             ties=job.get("ties") or "simultaneous")
         per_run = (time.perf_counter() - t0) / max(1, stop - done)
         size = max(1, min(GROWTH * size, int(target / max(per_run, 1e-6)))) if target > 0 else size
         stopped += sum(m["status"] in ("budget", "max_events") for m in metrics)

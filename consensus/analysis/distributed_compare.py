@@ -59,7 +59,7 @@ def _row(rid, kind, label, inst, bc, T1, mi, conv, drift=np.nan):
 
 
 def compare_table(table: int, runs: int = 50, seed: int = 0, tol: float = 1e-4,
-                  t_end: float = 200.0) -> pd.DataFrame:
+                  t_end: float = 200.0, ties: str = "simultaneous") -> pd.DataFrame:
     """Means over the ``runs`` draws of ``x(0)`` that reached ``T1`` (the same draws for
     every rule, those of :func:`~consensus.analysis.experiments.reproduce_table`).
 
@@ -67,12 +67,15 @@ def compare_table(table: int, runs: int = 50, seed: int = 0, tol: float = 1e-4,
     ``T1``, ``T1``, ``min_inter_event`` (centralised: the minimum interval;
     per-agent: the minimum over agents and runs), ``converged`` of ``runs``,
     ``max_abs_drift`` (per-agent: the largest ``|xi^T x(T1) - xi^T x(0)|``), ``note``.
+    ``ties``: the per-agent runs' tie semantics (issue 21; the default, simultaneous, is
+    :func:`~consensus.distributed.engine.simulate_distributed`'s).
     """
-    from ..distributed.engine import simulate_distributed
+    from ..distributed.engine import check_ties, simulate_distributed
     from .experiments import initial_states
     from ..network.presets import example1, example2
     from ..centralised.simulate import simulate
 
+    ties = check_ties(ties)
     graph = {4: example1, 5: example2}[int(table)]()
     x0s = initial_states(graph.n_agents, runs, seed)
     rows = []
@@ -96,7 +99,8 @@ def compare_table(table: int, runs: int = 50, seed: int = 0, tol: float = 1e-4,
             used = None
             for x0 in x0s:
                 r = simulate_distributed(graph, rid, x0, tol=tol, t_end=t_end,
-                                         max_events=1_000_000, check_roundoff=False, **params)
+                                         max_events=1_000_000, check_roundoff=False,
+                                         ties=ties, **params)
                 used = r.params
                 i, b = distributed_broadcasts(r)
                 inst.append(i)

@@ -32,6 +32,7 @@ import pandas as pd
 
 from ..errors import ParameterError
 from ..distributed.admissible import admissible_ranges, check_parameters
+from ..distributed.engine import check_ties
 from ..distributed.rules import DIST_RULES, make_distributed_rule
 from .experiments import initial_states
 
@@ -145,7 +146,8 @@ def run_metrics(res) -> dict:
 def sweep_runs(graph, rule_id, parameter, values, x0s, start: int, stop: int, *,
                t_end: float = 50.0, tol: float = 1e-4, max_events: int = 100_000,
                max_wall_time: float | None = None, deadline: float | None = None,
-               check_roundoff: bool = False, **fixed) -> list[dict]:
+               check_roundoff: bool = False, ties: str = "simultaneous",
+               **fixed) -> list[dict]:
     """Metrics (:func:`run_metrics`) of the (value, run) pairs ``start .. stop - 1``.
 
     Pair ``p`` is ``values[p // R]`` with ``x0s[p % R]`` (``R = len(x0s)``), so
@@ -155,7 +157,8 @@ def sweep_runs(graph, rule_id, parameter, values, x0s, start: int, stop: int, *,
     ``time.perf_counter()`` value, caps every run's budget at the time left.
     The values are not checked here (:func:`check_sweep` does). ``check_roundoff``:
     measure each run's decision horizon (off for sweeps by default; each metrics dict
-    then has ``decided``, :func:`consensus.analysis.roundoff.decided_to_T1`).
+    then has ``decided``, :func:`consensus.analysis.roundoff.decided_to_T1`). ``ties``:
+    the tie semantics of every run (:func:`~consensus.distributed.engine.simulate_distributed`).
     """
     import time
 
@@ -174,7 +177,7 @@ def sweep_runs(graph, rule_id, parameter, values, x0s, start: int, stop: int, *,
             wall = left if wall is None else min(wall, left)
         res = simulate_distributed(graph, rule_id, x0s[p % n_runs], t_end=t_end, tol=tol,
                                    max_events=max_events, max_wall_time=wall,
-                                   check_roundoff=check_roundoff,
+                                   check_roundoff=check_roundoff, ties=ties,
                                    **fixed, **{parameter: values[p // n_runs]})
         out.append(run_metrics(res))
     return out
@@ -215,7 +218,8 @@ def sweep_row(parameter: str, value: float, runs) -> dict:
 def parameter_sweep(graph, rule_id: str, parameter: str | None = None, values=None,
                     runs: int = 50, seed=0, t_end: float = 50.0, tol: float = 1e-4,
                     max_events: int = 100_000, max_wall_time: float | None = None,
-                    check_roundoff: bool = False, **fixed_params) -> pd.DataFrame:
+                    check_roundoff: bool = False, ties: str = "simultaneous",
+                    **fixed_params) -> pd.DataFrame:
     """Monte Carlo sweep of one parameter of a per-agent rule.
 
     Parameters
@@ -242,6 +246,9 @@ def parameter_sweep(graph, rule_id: str, parameter: str | None = None, values=No
         Measure each run's decision horizon and add the column ``decided_to_T1``, the
         share of the runs that reached ``T1`` decided by their input to it (issue 24;
         about twice the sweep's time).
+    ties : {"simultaneous", "sequential"}
+        What every run does when several agents are due at one instant (issue 21,
+        :func:`~consensus.distributed.engine.simulate_distributed`).
     **fixed_params
         The rule's other parameters (defaults otherwise).
 
@@ -275,7 +282,8 @@ def parameter_sweep(graph, rule_id: str, parameter: str | None = None, values=No
     x0s = initial_states(graph.n_agents, int(runs), seed)
     metrics = sweep_runs(graph, key, parameter, values, x0s, 0, len(values) * len(x0s),
                          t_end=t_end, tol=tol, max_events=max_events,
-                         max_wall_time=max_wall_time, check_roundoff=check_roundoff, **fixed)
+                         max_wall_time=max_wall_time, check_roundoff=check_roundoff,
+                         ties=check_ties(ties), **fixed)
     R = len(x0s)
     return pd.DataFrame([sweep_row(parameter, v, metrics[k * R:(k + 1) * R])
                          for k, v in enumerate(values)])

@@ -28,7 +28,8 @@ from .text import plain
 from .figures import TEMPLATE, agent_colour, log_range_of, log_ticks, mark_level
 from .plotly_objects import scatter
 
-__all__ = ["raster_figure", "disagreement_figure", "MAX_RASTER_TICKS", "MAX_RASTER_ROWS"]
+__all__ = ["raster_figure", "disagreement_figure", "shared_instants", "MAX_RASTER_TICKS",
+           "MAX_RASTER_ROWS"]
 
 #: Budgets of one figure: ticks drawn, rows (agents) drawn.
 MAX_RASTER_TICKS = 200_000
@@ -42,6 +43,35 @@ def _labels(graph, m):
     labels = getattr(graph, "labels", None)
     return [plain(v) for v in labels] if labels is not None and len(labels) == m else \
         [str(i + 1) for i in range(m)]
+
+
+def shared_instants(res):
+    """Per broadcast: how many broadcasts share its instant (equal float times; issue 21),
+    and its step there (:attr:`~consensus.distributed.engine.DistributedResult.broadcast_steps`)."""
+    inst = res.broadcast_instants
+    size = np.bincount(inst, minlength=len(res.event_times))[inst] if len(inst) else \
+        np.zeros(0, dtype=np.int64)
+    return size, np.asarray(res.steps)
+
+
+def _shared_ticks(fig, res, sel, y, labels, row):
+    """A ring on every tick whose broadcast shares its instant with another (the ticks of
+    one instant: one column of rings), its hover naming the instant's size and step."""
+    size, steps = shared_instants(res)
+    size, steps = size[sel], steps[sel]
+    on = size > 1
+    if not on.any():
+        return
+    ag = res.broadcast_agents[sel][on]
+    text = np.asarray([f"agent {labels[int(a)]}: one of {int(n)} broadcasts at this instant, "
+                       f"step {int(s) + 1}" for a, n, s in zip(ag, size[on], steps[on])],
+                      dtype=object)
+    fig.add_trace(scatter(
+        x=res.broadcast_times[sel][on], y=y[on], mode="markers", name="shared instant",
+        showlegend=True, marker=dict(symbol="circle-open", size=7, color="#1f2933",
+                                     line=dict(width=1.0)),
+        customdata=text, hovertemplate="%{customdata}<br>t=%{x:.9g}<extra></extra>"),
+        row=row, col=1)
 
 
 def raster_figure(res, vertices=None, *, agents=None, title: str | None = None,
@@ -59,8 +89,9 @@ def raster_figure(res, vertices=None, *, agents=None, title: str | None = None,
     trajectories, raster : bool
         Which panels to draw.
 
-    Marks ``T1`` (dashed) and, for a Zeno stop, the estimated accumulation point
-    of the named agent (red, dotted).
+    Marks ``T1`` (dashed), the broadcasts that share their instant with another (a
+    ring on each of their ticks, trace ``shared instant``: issue 21) and, for a Zeno
+    stop, the estimated accumulation point of the named agent (red, dotted).
     """
     if not (trajectories or raster):
         raise ParameterError("figure: draw the trajectories, the raster or both")
@@ -106,6 +137,7 @@ def raster_figure(res, vertices=None, *, agents=None, title: str | None = None,
             customdata=np.asarray([labels[int(a)] for a in ag], dtype=object),
             hovertemplate="agent %{customdata}<br>broadcast at t=%{x:.9g}<extra></extra>"),
             row=rs_row, col=1)
+        _shared_ticks(fig, res, sel, y, labels, rs_row)
         fig.update_yaxes(title_text="agent", tickmode="array", tickvals=list(range(len(agents))),
                          ticktext=[labels[a] for a in agents], autorange="reversed",
                          range=[len(agents) - 0.5, -0.5], showgrid=False, row=rs_row, col=1)

@@ -52,7 +52,8 @@ def _x0(graph, spec):
 
 def _engine(graph, rid, x0, ties, t_end, h=None, backend="python"):
     return simulate_distributed(graph, rid, x0, t_end=t_end, tol=1e-300, check_t1=False,
-                                ties=ties, period=h, max_events=20000, backend=backend)
+                                ties=ties, period=h, max_events=20000, backend=backend,
+                                check_roundoff=False)      # the logs, not the horizon
 
 
 def _compare(res, log, t_end):
