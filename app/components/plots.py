@@ -42,7 +42,9 @@ def plots_panel(figs=None, stats=None, chooser=None):
         style_cell={"fontFamily": "inherit", "fontSize": "var(--table-font)",
                     "padding": "1px 8px", "textAlign": "left"},
         style_data={"whiteSpace": "normal", "height": "auto"},  # a stop reason wraps in its cell
-        style_header={"fontWeight": 600, "backgroundColor": "#f5f7fa"},
+        # no header row ("quantity", "value" say nothing the rows do not): its height
+        # holds the decision horizon's row within 1366x768 (issue 24)
+        css=[{"selector": "tr:has(> th)", "rule": "display: none;"}],
         style_cell_conditional=[{"if": {"column_id": "value"}, "textAlign": "right",
                                  "fontVariantNumeric": "tabular-nums"},
                                 {"if": {"column_id": "quantity"}, "whiteSpace": "nowrap"}],
