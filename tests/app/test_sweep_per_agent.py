@@ -168,3 +168,25 @@ def test_the_first_job_of_a_fresh_process_stops_no_run_early():
                          timeout=300, env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "0"
+
+
+@pytest.mark.parametrize("ties", ["sequential", "simultaneous"])
+def test_the_job_runs_with_the_per_agent_rows_ties(ties):
+    """The per-agent row's ties field reaches every run of the sweep (issue 21): the job
+    equals parameter_sweep with the same ties, and the two semantics differ on the 5-path."""
+    from consensus.network.presets import path_graph
+
+    g = path_graph(5)
+    values = np.linspace(0.2, 0.8, 2).round(6)
+    ref = parameter_sweep(g, "dfj-dist", "sigma", values, runs=4, seed=1,
+                          max_events=MAX_EVENTS, ties=ties)
+    job = sweep_job.new_job(graph_to_store(g), "dfj-dist", 0.2, 0.8, 2, 4, 1, 0, "sigma",
+                            "" if ties == "simultaneous" else ties)
+    assert job["ties"] == ties
+    out = sweep_job.run_job(job, lambda p: None, chunk=0.0)
+    _frame_equal(sweep_cb.job_frame(out), ref)
+    other = parameter_sweep(g, "dfj-dist", "sigma", values, runs=4, seed=1, max_events=MAX_EVENTS,
+                            ties="simultaneous" if ties == "sequential" else "sequential")
+    assert not np.array_equal(other["broadcasts"].to_numpy(), ref["broadcasts"].to_numpy())
+    with pytest.raises(ConsensusError):
+        sweep_job.new_job(graph_to_store(g), "dfj-dist", 0.2, 0.8, 2, 4, 1, 0, "sigma", "both")
