@@ -277,6 +277,24 @@ def playback_from_vertices(res, vertices, frames: int = PLAYBACK_FRAMES) -> dict
     return out
 
 
+def _cap_raster(fig, points, ticks, n_broadcasts):
+    """The raster within its tick budget; the rings of shared instants
+    (:func:`consensus.drawing.raster.raster_figure`) do not take from it: they are put
+    back on the ticks drawn only (the first ones in time)."""
+    rings = [t for t in fig.data if t.name == "shared instant"]
+    fig.data = [t for t in fig.data if t.name != "shared instant"]
+    fig = cap_figure(fig, points, ticks, events=n_broadcasts)
+    if rings:
+        drawn = next((t for t in fig.data if t.name == "broadcasts"), None)
+        last = float(np.max(drawn.x)) if drawn is not None and len(drawn.x) else -np.inf
+        r = rings[0]
+        keep = np.flatnonzero(np.asarray(r.x, dtype=float) <= last)[:ticks]
+        if len(keep):
+            fig.add_trace(r.update(x=np.asarray(r.x)[keep], y=np.asarray(r.y)[keep],
+                                   customdata=np.asarray(r.customdata)[keep]))
+    return fig
+
+
 def distributed_outputs(res, points: int = FIGURE_POINTS, markers: int = MARKER_POINTS,
                         ticks: int = RASTER_TICKS) -> dict:
     """The Simulate panels of one per-agent run: ``traj``, ``lyap`` (the disagreement),
@@ -293,7 +311,7 @@ def distributed_outputs(res, points: int = FIGURE_POINTS, markers: int = MARKER_
     return {
         "traj": cap_figure(traj, points, markers),
         "lyap": cap_figure(disagreement_figure(res, vertices), points, markers),
-        "int": cap_figure(raster, points, ticks, events=res.n_broadcasts),
+        "int": _cap_raster(raster, points, ticks, res.n_broadcasts),
         "stats": statistics_records(res),
         "playback": playback_from_vertices(res, vertices),
     }

@@ -62,15 +62,14 @@ def _shared_ticks(fig, res, sel, y, labels, row):
     on = size > 1
     if not on.any():
         return
-    ag = res.broadcast_agents[sel][on]
-    text = np.asarray([f"agent {labels[int(a)]}: one of {int(n)} broadcasts at this instant, "
-                       f"step {int(s) + 1}" for a, n, s in zip(ag, size[on], steps[on])],
-                      dtype=object)
+    # (size, step) per ring: a few bytes each (the ticks' own hover names the agent)
+    data = np.column_stack([size[on], steps[on] + 1]).astype(np.int64)
     fig.add_trace(scatter(
         x=res.broadcast_times[sel][on], y=y[on], mode="markers", name="shared instant",
         showlegend=True, marker=dict(symbol="circle-open", size=7, color="#1f2933",
                                      line=dict(width=1.0)),
-        customdata=text, hovertemplate="%{customdata}<br>t=%{x:.9g}<extra></extra>"),
+        customdata=data, hovertemplate="one of %{customdata[0]} broadcasts at this instant, "
+                                       "step %{customdata[1]}<br>t=%{x:.9g}<extra></extra>"),
         row=row, col=1)
 
 

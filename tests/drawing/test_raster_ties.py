@@ -36,8 +36,10 @@ def test_the_raster_rings_every_broadcast_that_shares_its_instant():
     ticks = next(t for t in fig.data if t.name == "broadcasts")
     on_ticks = set(zip(ticks.x, ticks.y))
     assert all((x, y) in on_ticks for x, y in zip(rings.x, rings.y))
-    for x, text in zip(rings.x, rings.customdata):
-        assert f"one of {shared[x]} broadcasts at this instant" in text
+    assert "one of %{customdata[0]} broadcasts at this instant" in rings.hovertemplate
+    steps = dict(zip(zip(res.broadcast_times, res.broadcast_agents), res.steps))
+    for x, (size, step) in zip(rings.x, rings.customdata):
+        assert size == shared[x] and 1 <= step <= size
 
 
 def test_a_run_without_shared_instants_has_no_rings():
@@ -66,3 +68,17 @@ def test_the_playback_step_names_the_shared_instant_and_who_decided_together():
     if k is not None:
         _, info = step_record(seq, k)
         assert "decided together" not in str(broadcast_explanation(info))
+
+
+def test_the_dashboards_raster_keeps_its_tick_budget_and_rings_only_drawn_ticks():
+    from app.compute.distributed import distributed_outputs
+
+    res = _tied()
+    full = distributed_outputs(res)["int"]
+    (rings,) = _rings(full)
+    assert len(rings.x) == res.n_shared
+    capped = distributed_outputs(res, ticks=20)["int"]
+    (ticks,) = [t for t in capped.data if t.name == "broadcasts"]
+    assert len(ticks.x) == 20                         # the rings take nothing from the budget
+    drawn = set(zip(ticks.x, ticks.y))
+    assert all((x, y) in drawn for x, y in zip(*(_rings(capped)[0].x, _rings(capped)[0].y)))
