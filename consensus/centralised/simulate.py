@@ -383,6 +383,11 @@ def _checked(res, graph, rule, x0, state, kw, record_agents, record_every, check
     as not checked; where it stops an oracle re-run, the float64 run is kept and says
     from which instant it is not decided.
     """
+    if res.status == "budget":
+        # the twin would need the run's whole budget again to check a run that is cut
+        # short anyway: not measured (result.horizon None), and said so
+        return replace(res, message=res.message + "; the round-off check was not run (the "
+                       "run was stopped by its wall-time budget)")
     start = time.perf_counter()
     budget = check_wall_time if check_wall_time is not None else (
         None if kw["max_wall_time"] is None else kw["max_wall_time"] - res.wall_time)
