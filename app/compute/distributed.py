@@ -191,6 +191,9 @@ def statistics_records(res) -> list[dict]:
             ("drift from ξᵀx(0)", f"{res.drift:.3g}"),
             ("parameters", ", ".join(f"{k}={_g(v, 4)}" for k, v in res.params.items()
                                      if k in PARAMETERS and v is not None) or "defaults")]
+    from consensus.drawing.figures import horizon_rows
+
+    rows += horizon_rows(res)       # the decision horizon, the CLI's words (issue 24)
     if res.n_agents <= PER_AGENT_ROWS:
         rows += [(f"agent {labels[i]}", f"{int(per[i])} broadcasts · min gap {_g(mie[i], 4)}")
                  for i in range(res.n_agents)]
@@ -275,6 +278,24 @@ def playback_from_vertices(res, vertices, frames: int = PLAYBACK_FRAMES) -> dict
     return out
 
 
+def _cap_raster(fig, points, ticks, n_broadcasts):
+    """The raster within its tick budget; the rings of shared instants
+    (:func:`consensus.drawing.raster.raster_figure`) do not take from it: they are put
+    back on the ticks drawn only (the first ones in time)."""
+    rings = [t for t in fig.data if t.name == "shared instant"]
+    fig.data = [t for t in fig.data if t.name != "shared instant"]
+    fig = cap_figure(fig, points, ticks, events=n_broadcasts)
+    if rings:
+        drawn = next((t for t in fig.data if t.name == "broadcasts"), None)
+        last = float(np.max(drawn.x)) if drawn is not None and len(drawn.x) else -np.inf
+        r = rings[0]
+        keep = np.flatnonzero(np.asarray(r.x, dtype=float) <= last)[:ticks]
+        if len(keep):
+            fig.add_trace(r.update(x=np.asarray(r.x)[keep], y=np.asarray(r.y)[keep],
+                                   customdata=np.asarray(r.customdata)[keep]))
+    return fig
+
+
 def distributed_outputs(res, points: int = FIGURE_POINTS, markers: int = MARKER_POINTS,
                         ticks: int = RASTER_TICKS) -> dict:
     """The Simulate panels of one per-agent run: ``traj``, ``lyap`` (the disagreement),
@@ -286,11 +307,12 @@ def distributed_outputs(res, points: int = FIGURE_POINTS, markers: int = MARKER_
     traj = _compact(raster_figure(res, vertices, raster=False, fixed_height=False),
                     f"State trajectories<br><sup>{head}</sup>")
     raster = _compact(raster_figure(res, trajectories=False, fixed_height=False),
-                      f"Event raster<br><sup>one row per agent, a tick per broadcast · {head}</sup>")
+                      f"Event raster<br><sup>one row per agent, a tick per broadcast"
+                      f"{' (○: shares its instant)' if res.n_shared else ''} · {head}</sup>")
     return {
         "traj": cap_figure(traj, points, markers),
         "lyap": cap_figure(disagreement_figure(res, vertices), points, markers),
-        "int": cap_figure(raster, points, ticks, events=res.n_broadcasts),
+        "int": _cap_raster(raster, points, ticks, res.n_broadcasts),
         "stats": statistics_records(res),
         "playback": playback_from_vertices(res, vertices),
     }

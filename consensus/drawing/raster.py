@@ -27,7 +27,8 @@ from .text import plain
 from .figures import TEMPLATE, agent_colour, log_range_of, log_ticks, mark_level
 from .plotly_objects import figure, scatter
 
-__all__ = ["raster_figure", "disagreement_figure", "MAX_RASTER_TICKS", "MAX_RASTER_ROWS"]
+__all__ = ["raster_figure", "disagreement_figure", "shared_instants", "MAX_RASTER_TICKS",
+           "MAX_RASTER_ROWS"]
 
 #: Budgets of one figure: ticks drawn, rows (agents) drawn.
 MAX_RASTER_TICKS = 200_000
@@ -41,6 +42,34 @@ def _labels(graph, m):
     labels = getattr(graph, "labels", None)
     return [plain(v) for v in labels] if labels is not None and len(labels) == m else \
         [str(i + 1) for i in range(m)]
+
+
+def shared_instants(res):
+    """Per broadcast: how many broadcasts share its instant (equal float times; issue 21),
+    and its step there (:attr:`~consensus.distributed.engine.DistributedResult.broadcast_steps`)."""
+    inst = res.broadcast_instants
+    size = np.bincount(inst, minlength=len(res.event_times))[inst] if len(inst) else \
+        np.zeros(0, dtype=np.int64)
+    return size, np.asarray(res.steps)
+
+
+def _shared_ticks(fig, res, sel, y, labels, row):
+    """A ring on every tick whose broadcast shares its instant with another (the ticks of
+    one instant: one column of rings), its hover naming the instant's size and step."""
+    size, steps = shared_instants(res)
+    size, steps = size[sel], steps[sel]
+    on = size > 1
+    if not on.any():
+        return
+    # (size, step) per ring: a few bytes each (the ticks' own hover names the agent)
+    data = np.column_stack([size[on], steps[on] + 1]).astype(np.int64)
+    fig.add_trace(scatter(
+        x=res.broadcast_times[sel][on], y=y[on], mode="markers", name="shared instant",
+        showlegend=True, marker=dict(symbol="circle-open", size=7, color="#1f2933",
+                                     line=dict(width=1.0)),
+        customdata=data, hovertemplate="one of %{customdata[0]} broadcasts at this instant, "
+                                       "step %{customdata[1]}<br>t=%{x:.9g}<extra></extra>"),
+        row=row, col=1)
 
 
 def raster_figure(res, vertices=None, *, agents=None, title: str | None = None,
@@ -62,8 +91,9 @@ def raster_figure(res, vertices=None, *, agents=None, title: str | None = None,
         Set the figure's height from its rows (a standalone figure); ``False``: leave it
         to the page (the dashboard's panels).
 
-    Marks ``T1`` (dashed) and, for a Zeno stop, the estimated accumulation point
-    of the named agent (red, dotted).
+    Marks ``T1`` (dashed), the broadcasts that share their instant with another (a
+    ring on each of their ticks, trace ``shared instant``: issue 21) and, for a Zeno
+    stop, the estimated accumulation point of the named agent (red, dotted).
     """
     if not (trajectories or raster):
         raise ParameterError("figure: draw the trajectories, the raster or both")
@@ -119,6 +149,7 @@ def raster_figure(res, vertices=None, *, agents=None, title: str | None = None,
     if trajectories:
         fig.update_yaxes(title_text=_XI_T, row=tx_row, col=1)
     if raster:
+        _shared_ticks(fig, res, sel, y, labels, rs_row)
         fig.update_yaxes(title_text="agent", tickmode="array", tickvals=list(range(len(agents))),
                          ticktext=[labels[a] for a in agents], autorange="reversed",
                          range=[len(agents) - 0.5, -0.5], showgrid=False, row=rs_row, col=1)

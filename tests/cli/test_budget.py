@@ -34,7 +34,7 @@ def test_max_wall_stops_a_long_simulate_with_what_it_did(capsys):
     d = json.loads(out)
     assert d["status"] == "budget"
     assert "stopped by the wall-time budget" in d["message"]
-    assert "round-off not checked" in d["message"]
+    assert "round-off check was not run" in d["message"]
     assert d["n_events_total"] > 10 and d["t_final"] > 0      # what it did
     assert took < 30                                         # not hours
 
