@@ -332,7 +332,9 @@ def distributed_view(graph, rule_id, values, x0, t_end, tol, isolated=False) -> 
 
     res = run_distributed(graph, rule_id, values, x0, t_end, tol)
     out = distributed_outputs(res)
-    return bounded({**out, "note": budget_note(res), "deterministic": res.status != "budget"})
+    from .simulation import replayable
+
+    return bounded({**out, "note": budget_note(res), "deterministic": replayable(res)})
 
 
 def distributed_request(graph, rule_id, values, x0, t_end, tol) -> dict:

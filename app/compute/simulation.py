@@ -46,6 +46,13 @@ COMPARE_WALL_TIME = 6.0
 #: The dashboard's size caps and their check live in :mod:`app.limits.caps` (re-exported here).
 
 
+def replayable(res) -> bool:
+    """Whether the same request gives this answer again: not when a wall-time budget cut
+    the run, its round-off check or an oracle re-run (every such stop says "wall-time
+    budget" in the run's message), since a busier machine stops them elsewhere."""
+    return res.status != "budget" and "wall-time budget" not in str(res.message)
+
+
 def budget_note(res) -> str | None:
     """A one-line note when a run did not converge (e.g. stopped by the request's budget)."""
     if res.status == "converged":
@@ -294,8 +301,7 @@ def simulate_view(graph, rule_id, gamma, a, x0, t_end, tol, isolated=False, agen
     res = run_simulation(graph, rule_id, gamma, a, x0, t_end, tol, isolated=isolated)
     out = simulation_outputs(res, agents=agents)
     return bounded({**out, "playback": playback_payload(res), "note": budget_note(res),
-                    # the same request gives the same answer, unless a wall-time budget cut it
-                    "deterministic": res.status != "budget"})
+                    "deterministic": replayable(res)})
 
 
 def simulate_request(graph, rule_id, gamma, a, x0, t_end, tol, agents=None) -> dict:
