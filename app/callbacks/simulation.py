@@ -9,7 +9,8 @@ from consensus import RULES, ConsensusError
 from .. import ids
 from ..components.diagnostics import render_diagnostics
 from ..components.agents import agent_options, agents_placeholder
-from ..compute.simulation import make_x0, paper_example, parse_a, parse_gamma, simulate_request
+from ..compute.simulation import (answer_budgets, make_x0, paper_example, parse_a, parse_gamma,
+                                  simulate_request)
 from ..compute.distributed import (PARAMETERS, is_distributed, parameter_ranges, rule_parameters,
                                    distributed_request)
 from ..compute.distributed import SYMBOLS as _SYMBOLS
@@ -354,8 +355,8 @@ def register(app) -> None:
         # everything is recomputed from the scenario (graph, rule, gamma, a, x0, t_end, tol,
         # agents, the per-agent parameters: all small): no run data is posted back; a
         # class's repeated scenarios are answered from this process's recent answers
-        key = answer_key("simulate", store, x0, rule_id, gamma, a, t_end, tol, agents,
-                         list(dist_values))
+        key = answer_key("simulate", answer_budgets(), store, x0, rule_id, gamma, a, t_end, tol,
+                         agents, list(dist_values))
         out = answers.get(key)
         try:
             if out is None:

@@ -46,6 +46,17 @@ COMPARE_WALL_TIME = 6.0
 #: The dashboard's size caps and their check live in :mod:`app.limits.caps` (re-exported here).
 
 
+def answer_budgets() -> tuple:
+    """The budgets an answer depends on besides its inputs, as they stand now (part of an
+    answer's cache key: app.compute.answer_cache)."""
+    import sys
+
+    me = sys.modules[__name__]
+    return tuple(getattr(me, name, None) for name in
+                 ("MAX_EVENTS", "WALL_TIME", "CHECK_WALL_TIME", "FIGURE_POINTS", "MARKER_POINTS",
+                  "OUTPUT_BYTES"))
+
+
 def replayable(res) -> bool:
     """Whether the same request gives this answer again: not when a wall-time budget cut
     the run, its round-off check or an oracle re-run (every such stop says "wall-time
