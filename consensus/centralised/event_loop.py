@@ -78,6 +78,9 @@ class EventRuns:
     sum_interval: np.ndarray
     iterations: int
     zeno_at: np.ndarray | None = None  # accumulation point of a Zeno run
+    events: np.ndarray | None = None   # with ``record``: every instant of the run, 0 first
+    rec_e: np.ndarray | None = None    # with ``record``: the recorded agents' deviations
+    backend: str = "numpy"             # which loop ran: "numpy", "numba" or "python"
 
 
 class _Scaler:
@@ -139,7 +142,7 @@ class _Scaler:
 
 def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max_events,
                zeno_floor, zeno_patience, max_wall_time, keep_final=True, on_event=None,
-               jitter=None):
+               jitter=None, record=None, backend=None):
     """Advance ``R`` runs of one rule to their stops, exactly.
 
     Parameters
@@ -166,11 +169,95 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
         twin*: its distance to the plain run measures how much a relative
         error made at any instant can move the later instants
         (:func:`consensus.centralised.simulate.roundoff_amplification`).
+    record : (ndarray of int, int), optional
+        ``(agents, every)`` for a single float64 run: keep every instant
+        (``EventRuns.events``, ``t = 0`` first) and, at every ``every``-th instant
+        ``n`` (``n`` counted as ``n_events_total`` counts), the deviations
+        ``e = x - nu 1`` of ``agents`` (``EventRuns.rec_e``, one row each).
+    backend : {"auto", "numba", "python", "numpy"}, optional
+        Which loop runs a float64 run: the compiled kernel
+        (:mod:`consensus.centralised.compiled`; ``"python"`` is its plain-Python
+        twin), or the numpy loop below. ``None``: ``$ETC_EVENT_LOOP`` or
+        ``"auto"`` (the compiled kernel when numba is installed and the rule has a
+        compiled form, see :func:`choose_backend`). The multiprecision oracle
+        always runs the numpy loop.
 
     Returns
     -------
     EventRuns
     """
+    be, kind = choose_backend(backend, rules[0], states[0], X0)
+    if be != "numpy":
+        from .compiled import run_compiled
+
+        return run_compiled(be, kind, graph, rules, states, run_of_rule, X0, t_end=t_end,
+                            tol=tol, margin=margin, max_events=max_events,
+                            zeno_floor=zeno_floor, zeno_patience=zeno_patience,
+                            max_wall_time=max_wall_time, keep_final=keep_final,
+                            record=record, jitter=jitter, on_event=on_event)
+    if record is not None and on_event is None and states[0].arith.dtype is not object:
+        on_event, rec_log = _recorder(states[0], record)
+    else:
+        rec_log = None
+    out = _run_numpy(graph, rules, states, run_of_rule, X0, t_end=t_end, tol=tol,
+                     margin=margin, max_events=max_events, zeno_floor=zeno_floor,
+                     zeno_patience=zeno_patience, max_wall_time=max_wall_time,
+                     keep_final=keep_final, on_event=on_event, jitter=jitter)
+    if rec_log is not None:
+        ev, rows, agents = rec_log
+        out.events = np.asarray(ev)
+        out.rec_e = np.asarray(rows).reshape(-1, len(agents))
+    return out
+
+
+def choose_backend(backend, rule, state, X0):
+    """``(backend, kind)``: the loop that runs this request and the rule's kernel code.
+
+    ``"auto"`` takes the compiled kernel when numba is installed, the rule has a
+    compiled form (:func:`consensus.centralised.compiled.rule_kind`: every rule of the
+    registry) and the kernel is not being compiled in a background thread right now
+    (the dashboard's warm-up: a request then takes the numpy loop rather than wait).
+    An explicit ``"numba"`` or ``"python"`` for a rule without a compiled form raises.
+    """
+    from . import compiled
+
+    if backend is None:
+        backend = compiled.default_backend()
+    if backend not in compiled.BACKENDS:
+        raise ValueError(f"backend: one of {', '.join(compiled.BACKENDS)}, got {backend!r}")
+    if state.arith.dtype is object or backend == "numpy":
+        return "numpy", None
+    kind = compiled.rule_kind(rule)
+    if backend == "auto":
+        if kind is None or not compiled.numba_available():
+            return "numpy", None
+        if not compiled.is_ready() and compiled.warming():
+            return "numpy", None
+        return "numba", kind
+    if kind is None:
+        raise ValueError(f"backend: rule {rule.id} has no compiled form; use backend='numpy'")
+    return backend, kind
+
+
+def _recorder(state, record):
+    """An ``on_event`` for :func:`run_events`' ``record`` on the numpy loop."""
+    agents, every = np.asarray(record[0], dtype=int), int(record[1])
+    bo = state.block_of[agents]
+    ev, rows = [0.0], []
+
+    def on_event(t, y, p):
+        ev.append(float(t))
+        if len(ev) % every == 0:
+            ya = y[agents]
+            rows.append(np.ldexp(ya, p[bo]) if p.any() else ya.copy())
+
+    return on_event, (ev, rows, agents)
+
+
+def _run_numpy(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max_events,
+               zeno_floor, zeno_patience, max_wall_time, keep_final=True, on_event=None,
+               jitter=None):
+    """The numpy loop: all runs of a batch advanced together, one array operation each."""
     start = time.perf_counter()
     rule = rules[0]
     state = states[0]

@@ -1,0 +1,390 @@
+"""The compiled event loop: :func:`run_compiled`, the driver of :mod:`._loop_kernels`.
+
+:func:`consensus.centralised.event_loop.run_events` hands a float64 run (or batch) here
+when the rule has a compiled form (every family of the registry does). The kernel
+source is loaded twice (:func:`kernels`): compiled by numba (``"numba"``, cached on
+disk with ``cache=True``) and as plain Python (``"python"``, the reference twin the
+tests compare it with, event for event). Both do what the numpy loop does -- the
+paper's exact event loop in deviation coordinates with per-SCC power-of-two scaling
+-- one run at a time, so a batch gives each run exactly the result of its single run.
+
+The kernel works on the graph's Laplacian in CSR form (a dense ``L`` is converted
+once per graph and cached): on the paper's small graphs a CSR row is a handful of
+entries, on large sparse graphs it is the only form that fits. The loop runs in
+chunks of events (:func:`run_compiled` resumes the runs' state between them), so
+that a wall-clock deadline is checked between chunks and a chunk's logs stay small.
+
+The first compile takes some seconds; numba caches it on disk (``cache=True``).
+:func:`warm` compiles (or loads) the kernel; the dashboard calls it from a background
+thread at start (:func:`warm_in_background`), and the command line announces a cold
+cache on stderr ("compiling (once)", :data:`ANNOUNCE`).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import os
+import sys
+import threading
+import time
+import weakref
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import ParameterError
+
+__all__ = ["kernels", "numba_available", "rule_kind", "run_compiled", "warm", "warm_in_background",
+           "is_ready", "warming", "cache_is_warm", "BACKENDS", "default_backend"]
+
+#: The event loop's backends: the compiled kernel, its plain-Python twin, the numpy loop.
+BACKENDS = ("auto", "numba", "python", "numpy")
+
+_KERNELS: dict = {}
+_ARRAYS = weakref.WeakKeyDictionary()
+_LOCK = threading.Lock()
+_WARM_LOCK = threading.Lock()
+_STATE = {"ready": False, "warming": False}
+
+#: Called once, before the kernel is compiled for the first time in a cold cache
+#: (the command line sets it to print "compiling (once)" on stderr). None: silent.
+ANNOUNCE = None
+
+
+def numba_available() -> bool:
+    if os.environ.get("ETC_NO_NUMBA"):
+        return False
+    return importlib.util.find_spec("numba") is not None
+
+
+def default_backend() -> str:
+    """``ETC_EVENT_LOOP`` (one of :data:`BACKENDS`), ``"auto"`` when unset."""
+    b = os.environ.get("ETC_EVENT_LOOP", "auto").strip().lower() or "auto"
+    return b if b in BACKENDS else "auto"
+
+
+def kernels(backend: str = "numba"):
+    """The kernel module: ``"numba"`` (compiled) or ``"python"`` (the same source, plain)."""
+    if backend not in ("numba", "python"):
+        raise ParameterError(f"backend: 'numba' or 'python', got {backend!r}")
+    if backend == "numba" and not numba_available():
+        raise ParameterError("backend: numba is not installed (pip install numba)")
+    mod = _KERNELS.get(backend)
+    if mod is None:
+        with _LOCK:
+            mod = _KERNELS.get(backend)
+            if mod is None:
+                path = Path(__file__).with_name("_loop_kernels.py")
+                name = f"consensus.centralised._loop_kernels_{backend}"
+                spec = importlib.util.spec_from_file_location(name, path)
+                mod = importlib.util.module_from_spec(spec)
+                mod.USE_NUMBA = backend == "numba"
+                sys.modules[name] = mod  # numba's cache pickles the module name
+                spec.loader.exec_module(mod)
+                _KERNELS[backend] = mod
+    return mod
+
+
+def cache_is_warm() -> bool | None:
+    """Whether numba's on-disk cache already holds the event loop (None: cannot tell)."""
+    try:
+        disp = kernels("numba").run_runs
+        if disp.signatures:
+            return True
+        cache = disp._cache
+        return bool(cache._cache_file._load_index())
+    except Exception:  # noqa: BLE001 - numba internals: any failure means "cannot tell"
+        return None
+
+
+def is_ready() -> bool:
+    """The compiled kernel is compiled (or loaded) in this process."""
+    return _STATE["ready"]
+
+
+def warming() -> bool:
+    """A background warm-up (:func:`warm_in_background`) is compiling right now."""
+    return _STATE["warming"]
+
+
+def warm() -> float:
+    """Compile (or load from numba's cache) the kernel: one tiny run of every rule kind.
+
+    Returns the seconds it took. Safe to call from several threads.
+    """
+    t = time.perf_counter()
+    if _STATE["ready"] or not numba_available():
+        return 0.0
+    with _WARM_LOCK:
+        if not _STATE["ready"]:
+            if ANNOUNCE is not None and cache_is_warm() is False:
+                ANNOUNCE()
+            _tiny_run(kernels("numba"))
+            _STATE["ready"] = True
+    return time.perf_counter() - t
+
+
+def warm_in_background() -> threading.Thread | None:
+    """Start :func:`warm` in a daemon thread (the dashboard, at start); None without numba.
+
+    Until it is done, the loop's ``"auto"`` backend takes the numpy loop, so that no
+    request waits for the compiler.
+    """
+    if not numba_available() or _STATE["ready"] or _STATE["warming"]:
+        return None
+    _STATE["warming"] = True
+
+    def job():
+        try:
+            warm()
+        finally:
+            _STATE["warming"] = False
+
+    th = threading.Thread(target=job, name="etc-event-loop-warm-up", daemon=True)
+    th.start()
+    return th
+
+
+def _tiny_run(K):
+    """One call of every kernel entry point on a 2-agent graph (compiles one signature)."""
+    indptr = np.array([0, 2, 4], dtype=np.int64)
+    indices = np.array([0, 1, 0, 1], dtype=np.int64)
+    data = np.array([-1.0, 1.0, 1.0, -1.0])
+    same = np.ones(4, dtype=np.bool_)
+    block_of = np.zeros(2, dtype=np.int64)
+    xi = np.array([0.5, 0.5])
+    active = np.ones(1, dtype=np.bool_)
+    ga = _Arrays(indptr, indices, data, same, block_of, xi, active, np.zeros(0, np.int64),
+                 np.zeros(0, np.int64), np.array([0, 1], dtype=np.int64), xi.copy(), 1, 1.0, 4)
+    Y = np.array([[1.0, -1.0]])
+    for kind in range(9):
+        _call(K, kind, ga, Y.copy(), True, 2.0, 1e-4, 0.0, 5, 1e-12, 25, np.array([0.5]),
+              np.zeros((1, 1)), np.array([0.5]), np.zeros(1), None, None, None, None)
+
+
+class _Arrays:
+    """The graph's arrays the kernel reads (built once per graph, :func:`graph_arrays`)."""
+
+    __slots__ = ("indptr", "indices", "data", "same", "block_of", "xi", "active", "pk", "pj",
+                 "root_idx", "root_xi", "K", "h", "nnz", "__weakref__")
+
+    def __init__(self, indptr, indices, data, same, block_of, xi, active, pk, pj, root_idx,
+                 root_xi, K, h, nnz):
+        self.indptr, self.indices, self.data, self.same = indptr, indices, data, same
+        self.block_of, self.xi, self.active, self.pk, self.pj = block_of, xi, active, pk, pj
+        self.root_idx, self.root_xi, self.K, self.h, self.nnz = root_idx, root_xi, K, h, nnz
+
+
+def graph_arrays(state) -> _Arrays:
+    """CSR of ``L`` (int64 indices), the same-SCC mask of its entries, the SCC of each agent,
+    ``xi^k_i``, the active SCCs, the pairs (k, j) of SCC k listening to SCC j, the root
+    SCC's agents and ``xi`` (for the reset of its weighted mean) and the monitoring step
+    ``h = 1 / max_i(-L_ii)`` -- cached per graph diagnostics."""
+    d = state.diagnostics
+    try:
+        hit = _ARRAYS.get(d)
+    except TypeError:
+        hit = None
+    if hit is not None and hit[0] is state.laplacian:
+        return hit[1]
+    lap = state.laplacian
+    L = lap.tocsr() if sp.issparse(lap) else sp.csr_matrix(np.asarray(lap, dtype=float))
+    L.sort_indices()
+    indptr = np.ascontiguousarray(L.indptr, dtype=np.int64)
+    indices = np.ascontiguousarray(L.indices, dtype=np.int64)
+    data = np.ascontiguousarray(L.data, dtype=float)
+    block_of = np.ascontiguousarray(state.block_of, dtype=np.int64)
+    rows = np.repeat(np.arange(L.shape[0], dtype=np.int64), np.diff(indptr))
+    same = np.ascontiguousarray(block_of[rows] == block_of[indices])
+    off = ~same
+    if off.any():
+        pairs = np.unique(np.column_stack([block_of[rows[off]], block_of[indices[off]]]), axis=0)
+        pk = np.ascontiguousarray(pairs[:, 0], dtype=np.int64)
+        pj = np.ascontiguousarray(pairs[:, 1], dtype=np.int64)
+    else:
+        pk = pj = np.zeros(0, dtype=np.int64)
+    root = d.root_block if d.has_spanning_tree else None
+    if root is None or root.size < 2:
+        root_idx, root_xi = np.zeros(0, dtype=np.int64), np.zeros(0)
+    else:
+        root_idx = np.ascontiguousarray(root.agents, dtype=np.int64)
+        root_xi = np.ascontiguousarray(root.xi, dtype=float)
+    mid = d.max_in_degree
+    h = 1 / mid if mid > 0 else 1.0
+    ga = _Arrays(indptr, indices, data, same, block_of,
+                 np.ascontiguousarray(state.xi_local, dtype=float),
+                 np.ascontiguousarray(state.active_blocks, dtype=np.bool_), pk, pj, root_idx,
+                 root_xi, int(state.n_blocks), float(h), int(L.nnz))
+    try:
+        _ARRAYS[d] = (lap, ga)
+    except TypeError:
+        pass
+    return ga
+
+
+def rule_kind(rule) -> int | None:
+    """The kernel's code for a rule (None: no compiled form, the numpy loop runs it)."""
+    from .rules.band import BandRule
+    from .rules.dimarogonas import DimarogonasRule, DimarogonasSelfTriggered
+    from .rules.error_norm import ErrorNormRule
+    from .rules.lyapunov import LyapunovRule
+    from .rules.periodic import PeriodicRule
+    from .rules.simple import Corollary4, SimpleRule
+
+    cls = type(rule)
+    # only the registry's own formulas: a subclass may override intervals()
+    if cls.intervals not in (ErrorNormRule.intervals, LyapunovRule.intervals,
+                             SimpleRule.intervals, Corollary4.intervals, PeriodicRule.intervals,
+                             BandRule.intervals, DimarogonasRule.intervals,
+                             DimarogonasSelfTriggered.intervals):
+        return None
+    if isinstance(rule, ErrorNormRule):
+        return 1 if rule.monitoring else 0
+    if isinstance(rule, LyapunovRule):
+        return 3 if rule.monitoring else 2
+    if isinstance(rule, Corollary4):
+        return 5
+    if isinstance(rule, SimpleRule):
+        return 4
+    if isinstance(rule, (PeriodicRule, BandRule)):
+        return 6
+    if isinstance(rule, DimarogonasSelfTriggered):
+        return 8
+    if isinstance(rule, DimarogonasRule):
+        return 7
+    return None
+
+
+def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, zeno_patience,
+          gam, psi, const, nu, keep_out, record, jitter, deadline, on_event=None):
+    """Run every row of ``Y`` to its stop in chunks; returns ``(F, I, xfin, efin, log)``."""
+    R, m = Y.shape
+    Kb = ga.K
+    P = np.zeros((R, Kb), dtype=np.int64)
+    F = np.zeros((R, K.NF))
+    I = np.zeros((R, K.NI), dtype=np.int64)
+    if keep_out:
+        xfin, efin = np.empty((R, m)), np.empty((R, m))
+    else:
+        xfin = efin = np.zeros((1, 1))
+    W = np.zeros((9, max(m, 1)))
+    BW = np.zeros((6, Kb))
+    sig = np.zeros(Kb, dtype=np.int64)
+    M = np.zeros(Kb)
+    replay = on_event is not None
+    log_on = record is not None or replay
+    if replay:
+        rec_idx, every = np.arange(m, dtype=np.int64), 1
+    elif record is not None:
+        rec_idx, every = np.ascontiguousarray(record[0], dtype=np.int64), int(record[1])
+    else:
+        rec_idx, every = np.zeros(0, dtype=np.int64), 1
+    times, rows = [np.zeros(1)], []
+    jit_h = float(jitter[0]) if jitter is not None else 0.0
+    rng = jitter[1] if jitter is not None else None
+    zero2 = np.zeros((1, 1))
+    # chunks: short at first, then about 20 ms of work each
+    unit = ga.nnz + 4 * m + 8
+    budget = int(min(max_events, max(16, min(1 << 20, 4_000_000 // unit)))) \
+        if (deadline is not None or log_on or rng is not None) else int(max_events) * R + 1
+    if deadline is not None:
+        budget = min(budget, max(16, 200_000 // unit))
+    r = 0
+    cap_bytes = 32 << 20
+    while r < R:
+        if deadline is not None and time.perf_counter() > deadline:
+            K.stop_runs(r, R, K.S_BUDGET, Kb, ga.block_of, has_nu, tol, margin, t_end, Y, P, F,
+                        I, nu, xfin, efin, keep_out, M)
+            break
+        n_before = max(int(I[0, K.I_NTOT]), 1) if log_on else 1
+        if log_on:
+            b = budget
+            if len(rec_idx):
+                b = max(1, min(b, every * cap_bytes // (8 * len(rec_idx))))
+            log_t = np.empty(b)
+            rec_base = n_before // every + 1
+            rec_e = np.empty(((n_before + b) // every - n_before // every, len(rec_idx)))
+        else:
+            b = budget
+            log_t, rec_base, rec_e = np.zeros(1), 0, zero2
+        J = rng.uniform(-1.0, 1.0, size=(b, m)) if rng is not None else zero2
+        t0 = time.perf_counter()
+        r = K.run_runs(kind, r, R, b, ga.indptr, ga.indices, ga.data, ga.same, ga.block_of, ga.xi,
+                       ga.active, ga.pk, ga.pj, ga.root_idx, ga.root_xi, Kb, has_nu, ga.h, gam,
+                       psi, const, t_end, tol, margin, max_events, zeno_floor, zeno_patience,
+                       Y, P, F, I, nu, xfin, efin, keep_out, W, BW, sig, M, log_on, log_t,
+                       n_before, rec_idx, every, rec_e, rec_base, jit_h, J)
+        if log_on:
+            n_after = int(I[0, K.I_NTOT])
+            times.append(log_t[:n_after - n_before].copy())
+            k = n_after // every - n_before // every
+            if k > 0:
+                rows.append(rec_e[:k].copy())
+            if replay:
+                base = n_before // every + 1
+                for j, tt in enumerate(times[-1]):
+                    n = n_before + 1 + j
+                    on_event(float(tt), rec_e[n // every - base], np.zeros(Kb, dtype=np.int64))
+        dt = time.perf_counter() - t0
+        if dt < 0.005 and budget < (1 << 20) and budget < max_events:
+            budget = min(budget * 4, 1 << 20)
+        elif dt > 0.04 and budget > 16:
+            budget = max(16, budget // 2)
+    log = None
+    if record is not None:
+        ev = np.concatenate(times)
+        rec = np.concatenate(rows) if rows else np.zeros((0, len(rec_idx)))
+        log = (ev, rec)
+    return F, I, xfin, efin, log
+
+
+def run_compiled(backend, kind, graph, rules, states, run_of_rule, X0, *, t_end, tol, margin,
+                 max_events, zeno_floor, zeno_patience, max_wall_time, keep_final=True,
+                 record=None, jitter=None, on_event=None):
+    """:func:`consensus.centralised.event_loop.run_events` on the compiled kernel.
+
+    ``backend`` is ``"numba"`` or ``"python"``; ``kind`` is :func:`rule_kind` of the rule.
+    ``record = (agents, every)`` logs every instant and, every ``every``-th, the agents'
+    deviations (``EventRuns.events``, ``EventRuns.rec_e``); ``on_event`` is replayed
+    after each chunk with ``(t, e, 0)`` (the deviations themselves, exponents 0).
+    """
+    from .event_loop import EventRuns, STOPS
+    from .rules.base import RunParams
+
+    start = time.perf_counter()
+    deadline = None if max_wall_time is None else start + float(max_wall_time)
+    if backend == "numba" and not _STATE["ready"]:
+        warm()
+    K = kernels(backend)
+    state = states[0]
+    d = graph.diagnostics
+    R, m = X0.shape
+    has_nu = bool(d.has_spanning_tree)
+    ga = graph_arrays(state)
+    nu = X0 @ d.xi if has_nu else X0.mean(axis=1)
+    Y = np.ascontiguousarray(X0 - nu[:, None])
+    nu = np.ascontiguousarray(nu, dtype=float)
+    run = RunParams.of(rules, states, run_of_rule)
+    gam = np.ascontiguousarray(run.gamma, dtype=float)
+    psi = np.zeros((R, ga.K)) if run.params is None else \
+        np.ascontiguousarray(run.params, dtype=float)
+    const = np.ascontiguousarray(run.constant, dtype=float)
+    F, I, xfin, efin, log = _call(K, int(kind), ga, Y, has_nu, float(t_end), float(tol),
+                                  float(margin), int(max_events), float(zeno_floor),
+                                  int(zeno_patience), gam, psi, const, nu, bool(keep_final),
+                                  record, jitter, deadline, on_event)
+    st = I[:, K.I_STATUS]
+    status = np.array(STOPS)[np.maximum(st, 1) - 1]
+    zeno = st == K.S_ZENO
+    out = EventRuns(F[:, K.F_T1].copy(), status, F[:, K.F_TFIN].copy(),
+                    xfin if keep_final else None, efin if keep_final else None,
+                    I[:, K.I_NUP].copy(), I[:, K.I_NTOT].copy(), F[:, K.F_GMIN].copy(),
+                    F[:, K.F_GMAX].copy(), F[:, K.F_GSUM].copy(),
+                    int(I[:, K.I_PASSES].max()) if R else 0,
+                    np.where(zeno, F[:, K.F_ACC], math.nan))
+    if log is not None:
+        out.events, out.rec_e = log
+    out.backend = backend
+    return out
