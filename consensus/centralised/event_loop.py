@@ -206,7 +206,7 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
     if rec_log is not None:
         ev, rows, agents = rec_log
         out.events = np.asarray(ev)
-        out.rec_e = np.asarray(rows).reshape(-1, len(agents))
+        out.rec_e = np.asarray(rows, dtype=float).reshape(len(rows), len(agents))
     return out
 
 

@@ -294,7 +294,13 @@ def _simulate_events(graph, rule, x0, state, agents, record_every, extras, start
 
     with state.arith.context(), _single_thread_blas(graph.n_agents):
         runs = run_events(graph, [rule], [state], np.zeros(1, dtype=int), x0[None, :],
-                          on_event=on_event, **kw)
+                          on_event=on_event if exact else None,
+                          record=None if exact else (agents, every), **kw)
+    if not exact:  # the loop kept every instant and every every-th state of the agents
+        events = runs.events.tolist()
+        rec_t += events[every - 1::every][1 if every == 1 else 0:]
+        rec_e += list(runs.rec_e)
+        rec_x += [ref + e for e in runs.rec_e]
     status = str(runs.status[0])
     t_fin = float(runs.t_final[0])
     x_fin = runs.x_final[0]
@@ -346,17 +352,12 @@ def roundoff_amplification(graph, rule, x0, state, events, kw, seed=0):
     ``events`` (index ``k`` is instant ``k + 1``, counted as ``n_events``
     counts) up to the twin's last instant, and the twin's ``T1``.
     """
-    twin = [0.0]
-
-    def on_event(t, y, p):
-        twin.append(float(t))
-
     with state.arith.context(), _single_thread_blas(graph.n_agents):
         runs = run_events(graph, [rule], [state], np.zeros(1, dtype=int), x0[None, :],
-                          on_event=on_event, jitter=(_JITTER, np.random.default_rng(seed)),
-                          keep_final=False, **kw)
+                          record=(np.zeros(0, dtype=int), 1),
+                          jitter=(_JITTER, np.random.default_rng(seed)), keep_final=False, **kw)
     ev = np.asarray(events, dtype=float)
-    tw = np.asarray(twin)
+    tw = np.asarray(runs.events)
     n = min(len(ev), len(tw))
     with np.errstate(invalid="ignore", divide="ignore"):
         d = np.abs(tw[:n] - ev[:n]) / np.where(ev[:n] > 0, ev[:n], 1.0)
