@@ -159,7 +159,7 @@ def _block_products(indptr, indices, data, same, x, out_block, out_full, full):
 
 
 @_jit
-def _control(indptr, indices, data, same, block_of, Y, P, sig, scaled, E, Le, U):
+def _control(indptr, indices, data, same, block_of, Y, P, sig, scaled, E, Le, U, K1):
     """The held control, per SCC in a scale of its own.
 
     ``E^k = y^k 2^{p_k - sigma_k}``, ``Le = L_block E`` and ``U = L_block E + sum_j
@@ -167,6 +167,9 @@ def _control(indptr, indices, data, same, block_of, Y, P, sig, scaled, E, Le, U)
     exponents ``E = y`` and ``U = L y``.
     """
     m = Y.shape[0]
+    if K1:  # one SCC: u = L e, and L_block e is u itself (Le is U)
+        _matvec(indptr, indices, data, E, U)
+        return
     if scaled:
         for i in range(m):
             b = block_of[i]
@@ -200,10 +203,70 @@ def _matvec(indptr, indices, data, x, out):
 
 @_jit
 def _dot(a, b):
-    s = 0.0
-    for i in range(a.shape[0]):
-        s += a[i] * b[i]
-    return s
+    """``a . b`` in four interleaved partial sums (a fixed order: the same in both backends,
+    and four independent additions per step instead of one chain)."""
+    n = a.shape[0]
+    n4 = n - n % 4
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    for i in range(0, n4, 4):
+        s0 += a[i] * b[i]
+        s1 += a[i + 1] * b[i + 1]
+        s2 += a[i + 2] * b[i + 2]
+        s3 += a[i + 3] * b[i + 3]
+    for i in range(n4, n):
+        s0 += a[i] * b[i]
+    return (s0 + s1) + (s2 + s3)
+
+
+@_jit
+def _advance_dot(y, e, u, tau, w):
+    """``y = e + tau u`` and then ``y . w`` as :func:`_dot` sums it (one pass)."""
+    n = y.shape[0]
+    n4 = n - n % 4
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    for i in range(0, n4, 4):
+        a0 = e[i] + tau * u[i]
+        a1 = e[i + 1] + tau * u[i + 1]
+        a2 = e[i + 2] + tau * u[i + 2]
+        a3 = e[i + 3] + tau * u[i + 3]
+        y[i] = a0
+        y[i + 1] = a1
+        y[i + 2] = a2
+        y[i + 3] = a3
+        s0 += a0 * w[i]
+        s1 += a1 * w[i + 1]
+        s2 += a2 * w[i + 2]
+        s3 += a3 * w[i + 3]
+    for i in range(n4, n):
+        a0 = e[i] + tau * u[i]
+        y[i] = a0
+        s0 += a0 * w[i]
+    return (s0 + s1) + (s2 + s3)
+
+
+@_jit
+def _dot3(a, w, b):
+    """``sum_i a_i w_i b_i`` (``(a_i w_i) b_i``), four interleaved partial sums as :func:`_dot`."""
+    n = a.shape[0]
+    n4 = n - n % 4
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    for i in range(0, n4, 4):
+        s0 += a[i] * w[i] * b[i]
+        s1 += a[i + 1] * w[i + 1] * b[i + 1]
+        s2 += a[i + 2] * w[i + 2] * b[i + 2]
+        s3 += a[i + 3] * w[i + 3] * b[i + 3]
+    for i in range(n4, n):
+        s0 += a[i] * w[i] * b[i]
+    return (s0 + s1) + (s2 + s3)
 
 
 @_jit
@@ -281,6 +344,13 @@ def _interval(kind, K, block_of, xi, active, indptr, indices, data, same, E, Le,
         if den > 0:
             return gamma * (num / den)
         return gamma * INF
+    if kind == K_SIMPLE and K == 1:
+        # -e^T Xi L e / (L e)^T Xi L e  (Theorem 6; Theorem 8 with one SCC)
+        if not active[0]:
+            return INF
+        num = _dot3(Le, xi, E)
+        den = _dot3(Le, xi, Le)
+        return gamma * _nanmin(INF, -num / den if den > 0 else INF)
     if kind == K_SIMPLE:
         num = BW[0]
         den = BW[1]
@@ -320,13 +390,19 @@ def _interval(kind, K, block_of, xi, active, indptr, indices, data, same, E, Le,
         eGu = BW[2]
         uGe = BW[3]
         eQe = BW[4]
-        for k in range(K):
+        if K == 1:
+            uQu[0] = _dot3(U, xi, Lu)
+            eQe[0] = _dot3(E, xi, Le)
+            eGu[0] = _dot3(E, xi, Lu)
+            uGe[0] = _dot3(U, xi, Le)
+            uu[0] = _dot(U, U)
+        for k in range(K if K > 1 else 0):
             uu[k] = 0.0
             uQu[k] = 0.0
             eGu[k] = 0.0
             uGe[k] = 0.0
             eQe[k] = 0.0
-        for i in range(m):
+        for i in range(m if K > 1 else 0):
             b = block_of[i]
             xU = xi[i] * U[i]
             xE = xi[i] * E[i]
@@ -566,8 +642,9 @@ def run_runs(kind, r0, r1, budget, indptr, indices, data, same, block_of, xi, ac
     """
     m = Y.shape[1]
     E = W[0]
-    Le = W[2]
     U = W[1]
+    K1 = pk.shape[0] == 0 and K == 1  # no cross-SCC entries, one SCC
+    Le = U if K1 else W[2]
     done = 0
     nroot = root_idx.shape[0]
     for r in range(r0, r1):
@@ -599,7 +676,7 @@ def run_runs(kind, r0, r1, budget, indptr, indices, data, same, block_of, xi, ac
                 for k in range(K):
                     sig[k] = p[k]
                 Ev = y
-            _control(indptr, indices, data, same, block_of, y, p, sig, scaled, Ev, Le, U)
+            _control(indptr, indices, data, same, block_of, y, p, sig, scaled, Ev, Le, U, K1)
             tau = _interval(kind, K, block_of, xi, active, indptr, indices, data, same, Ev, Le,
                             U, W, BW, gamma, psi, const, h)
             if tau != tau:  # a quadratic form overflowed: not a time at all
@@ -639,14 +716,24 @@ def run_runs(kind, r0, r1, budget, indptr, indices, data, same, block_of, xi, ac
                 _finish(r, st, stop_at, W[6], sig, block_of, nu, F, I, xfin, efin, keep)
                 break
             # advance to the next instant
-            for i in range(m):
-                y[i] = Ev[i] + tau * U[i]
+            fused = nroot == m and jit_h == 0
+            d = 0.0
+            if fused:  # with the root's weighted mean (the same sums as _dot)
+                d = _advance_dot(y, Ev, U, tau, root_xi)
+            else:
+                for i in range(m):
+                    y[i] = Ev[i] + tau * U[i]
             for k in range(K):
                 p[k] = sig[k]
             if jit_h > 0:
                 for i in range(m):
                     y[i] = y[i] * (1.0 + jit_h * J[done, i])
-            if nroot:  # the root SCC's xi-weighted mean stays 0
+            if nroot == m:  # strongly connected: xi is root_xi in agent order
+                if not fused:
+                    d = _dot(y, root_xi)
+                for i in range(m):
+                    y[i] -= d
+            elif nroot:  # the root SCC's xi-weighted mean stays 0
                 d = 0.0
                 for q in range(nroot):
                     d += y[root_idx[q]] * root_xi[q]

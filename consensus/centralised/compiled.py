@@ -149,8 +149,8 @@ def warm_in_background() -> threading.Thread | None:
 
 def _tiny_run(K):
     """One call of every kernel entry point on a 2-agent graph (compiles one signature)."""
-    indptr = np.array([0, 2, 4], dtype=np.int64)
-    indices = np.array([0, 1, 0, 1], dtype=np.int64)
+    indptr = np.array([0, 2, 4], dtype=np.uint64)
+    indices = np.array([0, 1, 0, 1], dtype=np.uint32)
     data = np.array([-1.0, 1.0, 1.0, -1.0])
     same = np.ones(4, dtype=np.bool_)
     block_of = np.zeros(2, dtype=np.int64)
@@ -178,7 +178,7 @@ class _Arrays:
 
 
 def graph_arrays(state) -> _Arrays:
-    """CSR of ``L`` (int64 indices), the same-SCC mask of its entries, the SCC of each agent,
+    """CSR of ``L`` (uint64 row pointers, uint32 columns), the same-SCC mask of its entries, the SCC of each agent,
     ``xi^k_i``, the active SCCs, the pairs (k, j) of SCC k listening to SCC j, the root
     SCC's agents and ``xi`` (for the reset of its weighted mean) and the monitoring step
     ``h = 1 / max_i(-L_ii)`` -- cached per graph diagnostics."""
@@ -191,12 +191,11 @@ def graph_arrays(state) -> _Arrays:
         return hit[1]
     lap = state.laplacian
     L = lap.tocsr() if sp.issparse(lap) else sp.csr_matrix(np.asarray(lap, dtype=float))
-    L.sort_indices()
-    indptr = np.ascontiguousarray(L.indptr, dtype=np.int64)
-    indices = np.ascontiguousarray(L.indices, dtype=np.int64)
+    indptr = np.ascontiguousarray(L.indptr, dtype=np.uint64)  # unsigned: no wraparound test
+    indices = np.ascontiguousarray(L.indices, dtype=np.uint32)
     data = np.ascontiguousarray(L.data, dtype=float)
     block_of = np.ascontiguousarray(state.block_of, dtype=np.int64)
-    rows = np.repeat(np.arange(L.shape[0], dtype=np.int64), np.diff(indptr))
+    rows = np.repeat(np.arange(L.shape[0], dtype=np.int64), np.diff(L.indptr))
     same = np.ascontiguousarray(block_of[rows] == block_of[indices])
     off = ~same
     if off.any():
@@ -211,6 +210,10 @@ def graph_arrays(state) -> _Arrays:
     else:
         root_idx = np.ascontiguousarray(root.agents, dtype=np.int64)
         root_xi = np.ascontiguousarray(root.xi, dtype=float)
+        if root.size == L.shape[0]:  # strongly connected: the kernel reads xi in agent order
+            xi_all = np.zeros(root.size)
+            xi_all[root_idx] = root_xi
+            root_idx, root_xi = np.arange(root.size, dtype=np.int64), xi_all
     mid = d.max_in_degree
     h = 1 / mid if mid > 0 else 1.0
     ga = _Arrays(indptr, indices, data, same, block_of,
@@ -285,12 +288,10 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
     jit_h = float(jitter[0]) if jitter is not None else 0.0
     rng = jitter[1] if jitter is not None else None
     zero2 = np.zeros((1, 1))
-    # chunks: short at first, then about 20 ms of work each
-    unit = ga.nnz + 4 * m + 8
-    budget = int(min(max_events, max(16, min(1 << 20, 4_000_000 // unit)))) \
-        if (deadline is not None or log_on or rng is not None) else int(max_events) * R + 1
-    if deadline is not None:
-        budget = min(budget, max(16, 200_000 // unit))
+    # chunks: 64 events at first, then growing 4x while a chunk takes under 5 ms (about
+    # 5-40 ms of work each); without logs, noise or deadline: the whole request at once
+    chunked = deadline is not None or log_on or rng is not None
+    budget = int(min(max_events, 64)) if chunked else int(max_events) * R + 1
     r = 0
     cap_bytes = 32 << 20
     while r < R:
