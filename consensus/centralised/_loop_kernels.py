@@ -102,7 +102,7 @@ def ldexp(x, n):
     if n > 0 and x == x and x != 0.0 and not math.isinf(x):
         if math.frexp(x)[1] + n > 1024:
             return math.copysign(INF, x)
-    return math.ldexp(x, n)
+    return math.ldexp(x, int(n))
 
 
 @_jit
@@ -807,3 +807,22 @@ def stop_runs(r0, r1, status, K, block_of, has_nu, tol, margin, t_end, Y, P, F, 
         if I[r, I_INIT] == 0:
             init_run(r, K, block_of, has_nu, tol, margin, t_end, Y, P, F, I, M)
         _finish(r, status, F[r, F_T], Y[r], P[r], block_of, nu_all[r], F, I, xfin, efin, keep)
+
+
+@_jit
+def deviations(X0, xi, has_nu, Y, nu):
+    """``nu_r = xi . x_r(0)`` (the mean without a spanning tree) and ``Y[r] = x_r(0) - nu_r``,
+    in a fixed order of summation: a run's start does not depend on its batch."""
+    R, m = X0.shape
+    for r in range(R):
+        x = X0[r]
+        if has_nu:
+            v = _dot(x, xi)
+        else:
+            s = 0.0
+            for i in range(m):
+                s += x[i]
+            v = s / m if m else 0.0
+        nu[r] = v
+        for i in range(m):
+            Y[r, i] = x[i] - v

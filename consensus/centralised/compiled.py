@@ -159,6 +159,8 @@ def _tiny_run(K):
     ga = _Arrays(indptr, indices, data, same, block_of, xi, active, np.zeros(0, np.int64),
                  np.zeros(0, np.int64), np.array([0, 1], dtype=np.int64), xi.copy(), 1, 1.0, 4)
     Y = np.array([[1.0, -1.0]])
+    K.deviations(Y.copy(), xi, True, Y, np.zeros(1))
+    K.deviations(Y.copy(), xi, False, Y, np.zeros(1))
     for kind in range(9):
         _call(K, kind, ga, Y.copy(), True, 2.0, 1e-4, 0.0, 5, 1e-12, 25, np.array([0.5]),
               np.zeros((1, 1)), np.array([0.5]), np.zeros(1), None, None, None, None)
@@ -364,9 +366,10 @@ def run_compiled(backend, kind, graph, rules, states, run_of_rule, X0, *, t_end,
     R, m = X0.shape
     has_nu = bool(d.has_spanning_tree)
     ga = graph_arrays(state)
-    nu = X0 @ d.xi if has_nu else X0.mean(axis=1)
-    Y = np.ascontiguousarray(X0 - nu[:, None])
-    nu = np.ascontiguousarray(nu, dtype=float)
+    X0 = np.ascontiguousarray(X0, dtype=float)
+    Y = np.empty_like(X0)
+    nu = np.empty(R)
+    K.deviations(X0, np.ascontiguousarray(d.xi, dtype=float), has_nu, Y, nu)
     run = RunParams.of(rules, states, run_of_rule)
     gam = np.ascontiguousarray(run.gamma, dtype=float)
     psi = np.zeros((R, ga.K)) if run.params is None else \
