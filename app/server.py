@@ -14,6 +14,7 @@ Chromium by tests/browser/test_security.py).
 from __future__ import annotations
 
 import json
+import os
 
 import dash
 
@@ -218,8 +219,31 @@ def create_app(**kwargs) -> dash.Dash:
     register_all(app)
     _harden(app)
     warm_on_first_request(app.server)
+    warm_event_loop_on_first_request(app.server)
     import_before_serving()
     return app
+
+
+def warm_event_loop_on_first_request(server) -> None:
+    """Compile (or load from numba's cache) the compiled event loop in a background thread,
+    once per web process, at its first request (issue 23).
+
+    Until it is ready the engine's ``"auto"`` loop is the numpy one, so no request waits
+    for the compiler (:func:`consensus.centralised.compiled.warm_in_background`). Per
+    process and not in :func:`create_app`, for the reason :func:`warm_on_first_request`
+    gives: under ``gunicorn --preload`` a thread started in the master does not survive
+    the fork into the workers.
+    """
+    warmed: set[int] = set()
+
+    @server.before_request
+    def _warm_event_loop_once():
+        pid = os.getpid()
+        if pid not in warmed:
+            warmed.add(pid)
+            from consensus.centralised.compiled import warm_in_background
+
+            warm_in_background()
 
 
 #: Modules plotly's JSON encoder looks up in ``sys.modules`` without importing them

@@ -377,6 +377,17 @@ def _cmd_reproduce(args):
     return 0
 
 
+def _announce_compiling():
+    """Say on stderr when the compiled event loop is about to be compiled (a cold cache)."""
+    from ..centralised import compiled
+
+    def say():
+        print("etc-consensus: compiling (once) the event loop; numba caches it for later runs",
+              file=sys.stderr, flush=True)
+
+    compiled.ANNOUNCE = say
+
+
 def main(argv=None, commands: Sequence[Command] = ()) -> int:
     """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code.
 
@@ -388,6 +399,8 @@ def main(argv=None, commands: Sequence[Command] = ()) -> int:
     handlers = {"info": _cmd_info, "simulate": _cmd_simulate, "reproduce": _cmd_reproduce,
                 "figure": _cmd_figure, **{c.name: c.run for c in commands}}
     handler = handlers[args.command]
+    if args.command in ("simulate", "reproduce", "figure"):
+        _announce_compiling()
     try:
         return handler(args)
     except (ConsensusError, OverflowError, FloatingPointError) as exc:
