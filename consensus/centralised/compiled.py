@@ -42,6 +42,9 @@ __all__ = ["kernels", "numba_available", "rule_kind", "run_compiled", "warm", "w
 #: The event loop's backends: the compiled kernel, its plain-Python twin, the numpy loop.
 BACKENDS = ("auto", "numba", "python", "numpy")
 
+#: The kernel's status codes 1..7 name (consensus.centralised.event_loop.STOPS, in order).
+_STOPS = np.array(("converged", "t_end", "settled", "zeno", "max_events", "budget", "overflow"))
+
 _KERNELS: dict = {}
 _ARRAYS = weakref.WeakKeyDictionary()
 _LOCK = threading.Lock()
@@ -53,10 +56,16 @@ _STATE = {"ready": False, "warming": False}
 ANNOUNCE = None
 
 
+_FOUND: dict = {}
+
+
 def numba_available() -> bool:
+    """numba is installed (and ``ETC_NO_NUMBA`` unset)."""
     if os.environ.get("ETC_NO_NUMBA"):
         return False
-    return importlib.util.find_spec("numba") is not None
+    if "numba" not in _FOUND:
+        _FOUND["numba"] = importlib.util.find_spec("numba") is not None
+    return _FOUND["numba"]
 
 
 def default_backend() -> str:
@@ -229,8 +238,18 @@ def graph_arrays(state) -> _Arrays:
     return ga
 
 
+_KIND: dict = {}
+
+
 def rule_kind(rule) -> int | None:
     """The kernel's code for a rule (None: no compiled form, the numpy loop runs it)."""
+    key = (type(rule), getattr(rule, "monitoring", None))
+    if key not in _KIND:
+        _KIND[key] = _rule_kind(rule)
+    return _KIND[key]
+
+
+def _rule_kind(rule):
     from .rules.band import BandRule
     from .rules.dimarogonas import DimarogonasRule, DimarogonasSelfTriggered
     from .rules.error_norm import ErrorNormRule
@@ -353,7 +372,7 @@ def run_compiled(backend, kind, graph, rules, states, run_of_rule, X0, *, t_end,
     deviations (``EventRuns.events``, ``EventRuns.rec_e``); ``on_event`` is replayed
     after each chunk with ``(t, e, 0)`` (the deviations themselves, exponents 0).
     """
-    from .event_loop import EventRuns, STOPS
+    from .event_loop import EventRuns
     from .rules.base import RunParams
 
     start = time.perf_counter()
@@ -380,7 +399,7 @@ def run_compiled(backend, kind, graph, rules, states, run_of_rule, X0, *, t_end,
                                   int(zeno_patience), gam, psi, const, nu, bool(keep_final),
                                   record, jitter, deadline, on_event)
     st = I[:, K.I_STATUS]
-    status = np.array(STOPS)[np.maximum(st, 1) - 1]
+    status = _STOPS[np.maximum(st, 1) - 1]
     zeno = st == K.S_ZENO
     out = EventRuns(F[:, K.F_T1].copy(), status, F[:, K.F_TFIN].copy(),
                     xfin if keep_final else None, efin if keep_final else None,

@@ -300,7 +300,7 @@ def _simulate_events(graph, rule, x0, state, agents, record_every, extras, start
         events = runs.events.tolist()
         rec_t += events[every - 1::every][1 if every == 1 else 0:]
         rec_e += list(runs.rec_e)
-        rec_x += [ref + e for e in runs.rec_e]
+        rec_x += list(ref + runs.rec_e)
     status = str(runs.status[0])
     t_fin = float(runs.t_final[0])
     x_fin = runs.x_final[0]

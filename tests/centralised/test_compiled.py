@@ -83,6 +83,12 @@ def _cases():
     return out
 
 
+def test_the_kernel_status_codes_name_the_loop_stops():
+    from consensus.centralised.event_loop import STOPS
+
+    assert tuple(compiled._STOPS) == STOPS
+
+
 def test_every_event_rule_of_the_registry_has_a_compiled_form():
     for rid in EVENT_RULES:
         assert compiled.rule_kind(make_rule(rid)) is not None, rid
