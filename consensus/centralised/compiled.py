@@ -314,7 +314,7 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
     chunked = deadline is not None or log_on or rng is not None
     budget = int(min(max_events, 64)) if chunked else int(max_events) * R + 1
     r = 0
-    cap_bytes = 32 << 20
+    cap_bytes = 8 << 20  # a chunk's state log and noise at most 8 MB each
     while r < R:
         if deadline is not None and time.perf_counter() > deadline:
             K.stop_runs(r, R, K.S_BUDGET, Kb, ga.block_of, has_nu, tol, margin, t_end, Y, P, F,
@@ -331,7 +331,11 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
         else:
             b = budget
             log_t, rec_base, rec_e = np.zeros(1), 0, zero2
-        J = rng.uniform(-1.0, 1.0, size=(b, m)) if rng is not None else zero2
+        if rng is not None:
+            b = max(1, min(b, cap_bytes // (8 * max(m, 1))))
+            J = rng.uniform(-1.0, 1.0, size=(b, m))
+        else:
+            J = zero2
         t0 = time.perf_counter()
         r = K.run_runs(kind, r, R, b, ga.indptr, ga.indices, ga.data, ga.same, ga.block_of, ga.xi,
                        ga.active, ga.pk, ga.pj, ga.root_idx, ga.root_xi, Kb, has_nu, ga.h, gam,
