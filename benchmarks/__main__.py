@@ -30,7 +30,7 @@ from consensus import make_rule, simulate  # noqa: E402
 from consensus.network.presets import (EXAMPLE1_X0, EXAMPLE2_X0, example1, example2,  # noqa: E402
                                random_strongly_connected)
 
-from . import engine_floor, montecarlo, nullvector, peers, sparse, startup  # noqa: E402
+from . import engine_floor, event_loop, montecarlo, nullvector, peers, sparse, startup  # noqa: E402
 from .machine import machine_info  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -89,7 +89,8 @@ def bench_peers(quick, reps):
     for label, g, rid, x0 in peer_cases(quick):
         rule = make_rule(rid, gamma=0.9)
         g.diagnostics.summary() if g.n_agents <= 400 else None
-        simulate(g, rule, x0)  # warm caches (diagnostics, rule constants)
+        simulate(g, rule, x0)  # warm caches (diagnostics, rule constants, compiled loop)
+        floor = event_loop.floor_seconds(g, x0)  # one numpy L @ x and two dots
         t_ours, res = _median(lambda: simulate(g, rule, x0), reps)
         exact = res.event_times
         n_ev = len(exact) - 1
@@ -102,8 +103,9 @@ def bench_peers(quick, reps):
         for name, t, ev, T1 in entries:
             k = min(21, len(ev), len(exact))
             err = float(np.max(np.abs(ev[:k] - exact[:k]))) if k > 1 else float("nan")
-            rows.append([f"{label}, {rid}", name, len(ev) - 1, t * 1e3, t / max(len(ev) - 1, 1) * 1e6,
-                         t / t_ours, err, abs(T1 - res.T1)])
+            per = t / max(len(ev) - 1, 1)
+            rows.append([f"{label}, {rid}", name, len(ev) - 1, t * 1e3, per * 1e6,
+                         floor * 1e6, per / floor, t / t_ours, err, abs(T1 - res.T1)])
         print(f"  peers: {label} {rid}: {n_ev} events, ours {t_ours * 1e3:.2f} ms", flush=True)
     return rows
 
@@ -263,11 +265,14 @@ def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, r
              "event-triggered theorem as a terminal event and T1 as a second one, restarted at each "
              "trigger; forward Euler with the trigger checked at every step (vectorised a block of "
              "steps at a time). *event-time error* = max |t_k(peer) - t_k(ours)| over the first 20 "
-             "events; *ratio* = peer time / our time.\n")
-    L.append(_table(["case", "engine", "events", "time [ms]", "per event [us]", "ratio",
-                     "event-time error (first 20)", "abs T1 error"], peer_rows))
+             "events; *ratio* = peer time / our time; *floor* = one dense `L @ x` and two dot "
+             "products in numpy, measured beside each case (`benchmarks/event_loop.py`), "
+             "*floor ratio* = time per event / floor.\n")
+    L.append(_table(["case", "engine", "events", "time [ms]", "per event [us]", "floor [us]",
+                     "floor ratio", "ratio", "event-time error (first 20)", "abs T1 error"],
+                    peer_rows))
     L.append("")
-    L.append("Notes. The peers integrate x itself; on Example 2 the root SCC agrees to ~1e-11 of the state's scale after about event 69, where x - nu is round-off in x coordinates, so solve_ivp's last events and T1 carry that cancellation (its T1 error above); our engine works in deviation coordinates and matches the 50-digit oracle there (docs/REPRODUCTION.md, \"How exact is exact\"). The small-graph times include the shared batch kernel's fixed overhead per event (about 0.1 ms), which the first version's scalar loop did not have.\n")
+    L.append("Notes. The peers integrate x itself; on Example 2 the root SCC agrees to ~1e-11 of the state's scale after about event 69, where x - nu is round-off in x coordinates, so solve_ivp's last events and T1 carry that cancellation (its T1 error above); our engine works in deviation coordinates and matches the 50-digit oracle there (docs/REPRODUCTION.md, \"How exact is exact\"). Our event loop is compiled (`consensus/centralised/_loop_kernels.py`, numba; the same source runs as plain Python with identical events, `tests/centralised/test_compiled.py`); `python -m benchmarks.event_loop` puts it beside the numpy loop it replaced.\n")
     L.append("## 2. Vectorised Monte Carlo (`consensus.centralised.batch`)\n")
     if quick:
         L.append(f"Quick mode: Tables 1 and 3 with 5 runs each: {mc['tables_quick']:.3f} s; "
