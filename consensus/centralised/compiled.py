@@ -309,10 +309,12 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
     jit_h = float(jitter[0]) if jitter is not None else 0.0
     rng = jitter[1] if jitter is not None else None
     zero2 = np.zeros((1, 1))
-    # chunks: 64 events at first, then growing 4x while a chunk takes under 5 ms (about
-    # 5-40 ms of work each); without logs, noise or deadline: the whole request at once
+    # chunks: at most 64 events (fewer on large graphs) at first, then growing 4x while a
+    # chunk takes under 5 ms (about 5-40 ms of work each), so that a deadline is overshot
+    # by one chunk at most; without logs, noise or deadline: the whole request at once
     chunked = deadline is not None or log_on or rng is not None
-    budget = int(min(max_events, 64)) if chunked else int(max_events) * R + 1
+    first = max(1, min(64, 200_000 // (ga.nnz + 4 * m + 8)))
+    budget = int(min(max_events, first)) if chunked else int(max_events) * R + 1
     r = 0
     cap_bytes = 8 << 20  # a chunk's state log and noise at most 8 MB each
     while r < R:
@@ -356,8 +358,8 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
         dt = time.perf_counter() - t0
         if dt < 0.005 and budget < (1 << 20) and budget < max_events:
             budget = min(budget * 4, 1 << 20)
-        elif dt > 0.04 and budget > 16:
-            budget = max(16, budget // 2)
+        elif dt > 0.04 and budget > 1:
+            budget = max(1, budget // 2)
     log = None
     if record is not None:
         ev = np.concatenate(times)
@@ -392,7 +394,8 @@ def run_compiled(backend, kind, graph, rules, states, run_of_rule, X0, *, t_end,
     X0 = np.ascontiguousarray(X0, dtype=float)
     Y = np.empty_like(X0)
     nu = np.empty(R)
-    K.deviations(X0, np.ascontiguousarray(d.xi, dtype=float), has_nu, Y, nu)
+    xi = np.ascontiguousarray(d.xi, dtype=float) if has_nu else np.zeros(m)
+    K.deviations(X0, xi, has_nu, Y, nu)
     run = RunParams.of(rules, states, run_of_rule)
     gam = np.ascontiguousarray(run.gamma, dtype=float)
     psi = np.zeros((R, ga.K)) if run.params is None else \

@@ -285,3 +285,13 @@ def test_the_warm_up_compiles_once_and_reports_ready():
     compiled.warm()
     assert compiled.is_ready() and compiled.cache_is_warm() is True
     assert compiled.warm() == 0.0
+
+
+def test_without_a_spanning_tree_the_loop_runs_around_the_mean():
+    # no nu: e = x - mean(x(0)) 1 (any constant would do, L 1 = 0); thm9 runs on any graph
+    g = Graph.from_adjacency([[0, 1, 0, 0], [1, 0, 0, 0], [0, 0, 0, 1], [0, 0, 1, 0]])
+    a, _ = _both(g, make_rule("thm9"), [1.0, 2.0, 3.0, 5.0], record=(np.arange(4), 1), t_end=5.0)
+    assert a.status[0] == "t_end" and np.isnan(a.T1[0])
+    b = _run(g, make_rule("thm9"), [1.0, 2.0, 3.0, 5.0], "numpy", record=(np.arange(4), 1),
+             t_end=5.0)
+    np.testing.assert_allclose(a.x_final, b.x_final, rtol=1e-12)
