@@ -441,6 +441,17 @@ def _cmd_sweep(args):
     return run(args)
 
 
+def _announce_compiling():
+    """Say on stderr when the compiled event loop is about to be compiled (a cold cache)."""
+    from ..centralised import compiled
+
+    def say():
+        print("etc-consensus: compiling (once) the event loop; numba caches it for later runs",
+              file=sys.stderr, flush=True)
+
+    compiled.ANNOUNCE = say
+
+
 def main(argv=None, commands: Sequence[Command] = ()) -> int:
     """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code.
 
@@ -452,6 +463,8 @@ def main(argv=None, commands: Sequence[Command] = ()) -> int:
     handlers = {"info": _cmd_info, "simulate": _cmd_simulate, "reproduce": _cmd_reproduce,
                 "figure": _cmd_figure, "sweep": _cmd_sweep, **{c.name: c.run for c in commands}}
     handler = handlers[args.command]
+    if args.command in ("simulate", "reproduce", "figure", "sweep"):
+        _announce_compiling()
     try:
         return handler(args)
     except (ConsensusError, OverflowError, FloatingPointError) as exc:
