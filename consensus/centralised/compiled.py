@@ -284,6 +284,9 @@ def _rule_kind(rule):
 def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, zeno_patience,
           gam, psi, const, nu, keep_out, record, jitter, deadline, on_event=None):
     """Run every row of ``Y`` to its stop in chunks; returns ``(F, I, xfin, efin, log)``."""
+    # one argument type per parameter: numba compiles a signature per type (None and a
+    # bool were two, and the second one's compile fell inside a budgeted run)
+    keep_out = bool(keep_out)
     R, m = Y.shape
     Kb = ga.K
     P = np.zeros((R, Kb), dtype=np.int64)

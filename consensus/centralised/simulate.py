@@ -251,6 +251,8 @@ def simulate(
     state = rule.prepare(graph, x0, digits=digits)
     extras = {"a": _a_values(rule, state), "arithmetic": state.arith.name,
               "digits": digits}
+    if max_wall_time is not None and digits is None and rule.mode != "continuous":
+        _compiled_ready()         # the loop's one-time compile is not this run's work
     start = time.perf_counter()
     if rule.mode == "continuous":
         return _simulate_continuous(graph, rule, x0, state, t_end, tol, margin, agents,
@@ -266,6 +268,17 @@ def simulate(
     if check_wall_time is not None:
         check_wall_time = _positive("check_wall_time", check_wall_time)
     return _checked(res, graph, rule, x0, state, kw, record_agents, record_every, check_wall_time)
+
+
+def _compiled_ready() -> None:
+    """The compiled event loop compiled (or loaded from numba's cache) before a budgeted
+    run's clock starts: a cold cache takes 17-35 s here, which a budget of seconds would
+    spend on the compiler. Not while the dashboard warms it in the background (its runs
+    take the numpy loop meanwhile, :func:`consensus.centralised.compiled.warm_in_background`)."""
+    from . import compiled
+
+    if compiled.numba_available() and not compiled.is_ready() and not compiled.warming():
+        compiled.warm()
 
 
 def _simulate_events(graph, rule, x0, state, agents, record_every, extras, start, kw):
