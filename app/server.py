@@ -17,9 +17,9 @@ import json
 
 import dash
 
-from consensus.readwrite.io import MAX_FILE_BYTES
 
 from .bundled import bundled
+from .limits.caps import MAX_UPLOAD_BYTES  # the upload's cap (5 MB), the dashboard's own
 
 __all__ = ["create_app", "run", "check_listen_address", "ASSETS", "HEALTH_PATH", "MAX_UPLOAD_BYTES", "MAX_REQUEST_BYTES",
            "content_security_policy", "security_headers", "too_large_text"]
@@ -31,8 +31,6 @@ ASSETS = bundled("assets")
 #: The route the container's HEALTHCHECK polls.
 HEALTH_PATH = "/health"
 
-#: Largest graph file accepted by the upload (the package's own file cap, 5 MB).
-MAX_UPLOAD_BYTES = MAX_FILE_BYTES
 #: Flask's ``MAX_CONTENT_LENGTH``: a 5 MB file travels base64-encoded (4/3) inside
 #: a JSON callback body, plus a little room for the rest of the request.
 MAX_REQUEST_BYTES = (MAX_UPLOAD_BYTES * 4) // 3 + 256 * 1024

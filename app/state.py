@@ -12,9 +12,9 @@ import numpy as np
 
 from consensus import Graph
 from consensus.network.presets import EXAMPLE1_X0, EXAMPLE2_X0
-from consensus.readwrite.io import dumps_graph, load_graph
+from consensus.readwrite.io import dumps_graph
 
-from .limits.caps import check_size
+from .limits.caps import load_untrusted
 
 __all__ = ["graph_to_store", "graph_from_store", "ensure_positions", "paper_x0",
            "SCALE", "to_screen", "from_screen"]
@@ -74,7 +74,7 @@ def graph_from_store(data: dict) -> Graph:
     if len(data["json"]) > MAX_STORE_CHARS:
         raise LimitExceededError(f"graph store: {len(data['json'])} characters is beyond the "
                                  f"dashboard's cap of {MAX_STORE_CHARS}")
-    g = check_size(load_graph(data["json"], filename="graph store", format="json"))
+    g = load_untrusted(data["json"], filename="graph store", format="json")
     return g.with_(name=str(data.get("name") or ""))
 
 

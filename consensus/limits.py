@@ -12,10 +12,10 @@ and eigenvalues of the diagnostics) stays finite and normal in float64:
 * an **integer in JSON** has at most :data:`JSON_MAX_DIGITS` digits, and
   every JSON float is finite (``NaN``/``Infinity`` and ``1e400`` are refused).
 
-Why these bounds: with at most ``m = 200,000`` agents (``2e5**1.5 < 1e8``),
-``|L x|`` is at most ``m * WEIGHT_MAX * VALUE_MAX * 2 < 1e126`` and a
-quadratic form ``x^T L^T L x`` at most ``m * (1e126)**2 < 1e258``, below the
-float64 maximum (1.8e308); at the small end ``(1e-60)**4 = 1e-240`` is still
+Why these bounds: with at most ``m = 2^31`` agents
+(:data:`consensus.network.graph.MAX_AGENTS`), ``|L x|`` is at most
+``m * WEIGHT_MAX * VALUE_MAX * 2 < 5e129`` and a quadratic form ``x^T L^T L x``
+at most ``m * (5e129)**2 < 6e268``, below the float64 maximum (1.8e308); at the small end ``(1e-60)**4 = 1e-240`` is still
 a normal number (subnormals such as ``5e-324`` lose all precision).
 
 >>> check_weights([0.0, 1.0, 2.5], "w")

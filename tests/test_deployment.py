@@ -289,10 +289,11 @@ def test_csp_hashes_the_inline_scripts_the_page_really_has(client):
 
 def test_request_size_cap(client):
     from app import ids
+    from app.limits.caps import MAX_UPLOAD_BYTES as CAP
     from app.server import MAX_REQUEST_BYTES, MAX_UPLOAD_BYTES
-    from consensus.readwrite.io import MAX_FILE_BYTES
 
-    assert MAX_UPLOAD_BYTES == MAX_FILE_BYTES == 5 * 2**20
+    # the dashboard's own cap (issue 20: the package's readers have none)
+    assert MAX_UPLOAD_BYTES == CAP == 5 * 2**20
     assert client.application.config["MAX_CONTENT_LENGTH"] == MAX_REQUEST_BYTES
     head = (b'{"output":"..graph-store.data@x...' + ids.UPLOAD_MSG.encode()
             + b'.children..","inputs":[{"id":"upload","property":"contents","value":"')

@@ -9,10 +9,10 @@ from types import MappingProxyType
 from dash import Input, Output, State, dcc, no_update
 
 from consensus import ConsensusError, ParameterError
-from consensus.readwrite.io import dumps_graph, load_graph
+from consensus.readwrite.io import dumps_graph
 
 from .. import ids
-from ..compute.simulation import check_size
+from ..limits.caps import load_untrusted
 from ..messages import error, ok
 from ..state import graph_from_store, graph_to_store
 from ..limits.validation import callback
@@ -50,7 +50,7 @@ def decode_upload(contents: str, filename: str | None):
         raw = base64.b64decode(b64, validate=False)
     except (ValueError, binascii.Error):
         raise GraphFormatError(f"{filename or 'upload'}: could not decode the upload") from None
-    g = check_size(load_graph(raw, filename=filename))   # the dashboard's node/edge cap
+    g = load_untrusted(raw, filename=filename)   # the dashboard's byte, node and edge caps
     stem = (filename or "uploaded").rsplit("/", 1)[-1].rsplit(".", 1)[0]
     return g.with_(name=g.name or stem)
 

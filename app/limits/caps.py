@@ -1,18 +1,33 @@
-"""The dashboard's own size caps (far below the package's) and their check.
+"""The dashboard's own size caps and their check: the caps of a hostile source.
 
-What the editor, the upload, the matrix and the browser's graph store accept,
-so drawing and diagnostics stay interactive. The package's own limits are in
-:mod:`consensus.network.graph` (``MAX_AGENTS``) and :mod:`consensus.readwrite.io`.
+What the editor, the upload, the matrix, share links and the browser's graph store
+accept, so drawing and diagnostics stay interactive and a request cannot take the
+server's memory. The package itself has no such caps (issue 20: ``Graph``, the
+readers and the CLI take any graph that fits the machine); the dashboard applies
+these, :data:`MAX_UPLOAD_BYTES` and :data:`MAX_NODES` before a graph is built
+(``load_graph(..., max_bytes=, max_agents=)``), :func:`check_size` after.
 """
 
 from __future__ import annotations
 
 from consensus.errors import LimitExceededError
 
-__all__ = ["MAX_NODES", "MAX_EDGES", "check_size"]
+__all__ = ["MAX_NODES", "MAX_EDGES", "MAX_UPLOAD_BYTES", "check_size", "load_untrusted"]
 
 MAX_NODES = 200
 MAX_EDGES = 2_000
+#: Largest graph file the dashboard's upload takes (bytes; a gzip file: its content).
+MAX_UPLOAD_BYTES = 5 * 1024 * 1024
+
+
+def load_untrusted(data, filename=None, format=None):
+    """:func:`consensus.readwrite.io.load_graph` under the dashboard's caps: the bytes
+    (:data:`MAX_UPLOAD_BYTES`) and the agents (:data:`MAX_NODES`, before the graph is
+    built), then :func:`check_size`."""
+    from consensus.readwrite.io import load_graph
+
+    return check_size(load_graph(data, filename=filename, format=format,
+                                 max_bytes=MAX_UPLOAD_BYTES, max_agents=MAX_NODES))
 
 
 def check_size(graph):

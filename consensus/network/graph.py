@@ -28,8 +28,12 @@ __all__ = ["Graph", "MAX_AGENTS", "SPARSE_THRESHOLD"]
 
 #: Graphs with more agents than this keep ``L`` as a sparse CSR matrix.
 SPARSE_THRESHOLD = 400
-#: The largest graph the package builds (10^6 agents is refused).
-MAX_AGENTS = 200_000
+#: The largest number of agents the package's index arithmetic holds (``i * m + j`` in
+#: int64, 32-bit sparse indices per row). There is no smaller cap: ``Graph``, the readers
+#: and the CLI take any graph that fits the machine's memory (the CLI estimates a large
+#: allocation first, :mod:`consensus.network.memory`); the dashboard keeps its own caps
+#: (``app.limits.caps``), far below.
+MAX_AGENTS = 2**31 - 1
 #: Relative tolerance for "rows sum to zero" and "matrix is symmetric".
 _RTOL = 1e-9
 
@@ -54,7 +58,7 @@ def _as_float_matrix(matrix, what: str):
         raise GraphError(f"{what}: the graph has 0 agents")
     if rows > MAX_AGENTS:
         raise LimitExceededError(
-            f"{what}: {rows} agents is beyond the cap of {MAX_AGENTS}"
+            f"{what}: {rows} agents is beyond the index range of {MAX_AGENTS}"
         )
     bad = ~np.isfinite(data)
     if np.any(bad):
@@ -250,7 +254,7 @@ class Graph:
                [ 2., -2.]])
         """
         if n_agents is not None and n_agents > MAX_AGENTS:
-            raise LimitExceededError(f"edges: {n_agents} agents is beyond the cap of {MAX_AGENTS}")
+            raise LimitExceededError(f"edges: {n_agents} agents is beyond the index range of {MAX_AGENTS}")
         if labels is None:
             fast = _edges_array(edges)
             if fast is not None:
@@ -304,7 +308,7 @@ class Graph:
         if n_agents <= 0:
             raise GraphError("edges: the graph has 0 agents")
         if n_agents > MAX_AGENTS:
-            raise LimitExceededError(f"edges: {n_agents} agents is beyond the cap of {MAX_AGENTS}")
+            raise LimitExceededError(f"edges: {n_agents} agents is beyond the index range of {MAX_AGENTS}")
         adj = sp.csr_matrix((vals, (rows, cols)), shape=(n_agents, n_agents))
         if n_agents <= SPARSE_THRESHOLD:
             adj = adj.toarray()
@@ -325,7 +329,7 @@ class Graph:
         if n_agents <= 0:
             raise GraphError("edges: the graph has 0 agents")
         if n_agents > MAX_AGENTS:
-            raise LimitExceededError(f"edges: {n_agents} agents is beyond the cap of {MAX_AGENTS}")
+            raise LimitExceededError(f"edges: {n_agents} agents is beyond the index range of {MAX_AGENTS}")
         checks = (
             (~np.isfinite(w), "weight {w} is not finite"),
             (w < 0, "weight {w:g} is negative"),

@@ -212,6 +212,11 @@ def sym_eigvals(mat, which: str = "all", k: int = 1) -> np.ndarray:
     ``scipy.sparse.linalg.eigsh``.
     """
     if which == "all" or not sp.issparse(mat) or mat.shape[0] <= DENSE_LIMIT:
+        if sp.issparse(mat) and mat.shape[0] > DENSE_LIMIT:
+            from .memory import dense_bytes, require
+
+            n = mat.shape[0]
+            require(dense_bytes(n), f"all {n} eigenvalues (a dense {n} x {n} problem)")
         dense = mat.toarray() if sp.issparse(mat) else np.asarray(mat)
         vals = sla.eigvalsh(dense)
         if which == "LA":

@@ -67,14 +67,18 @@ def example2() -> Graph:
     return Graph(EXAMPLE2_L, positions=pos, name="example2")
 
 
-def _check_size(n, minimum=2):
+def _check_size(n, name, minimum=2):
+    """``n`` as an int, refused when it is not a size or when building the generator
+    ``name:n`` needs more memory than is available (:mod:`consensus.network.memory`)."""
     from .graph import MAX_AGENTS
+    from .memory import generator_bytes, require
     from ..errors import LimitExceededError
 
     if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < minimum:
         raise ParameterError(f"n: size must be an integer >= {minimum}, got {n!r}")
     if n > MAX_AGENTS:
-        raise LimitExceededError(f"n: {n} agents is beyond the cap of {MAX_AGENTS}")
+        raise LimitExceededError(f"n: {n} agents is beyond the index range of {MAX_AGENTS}")
+    require(generator_bytes(name, int(n)), f"{name}:{int(n)}")
     return int(n)
 
 
@@ -85,7 +89,7 @@ def _circle(n):
 
 def directed_ring(n: int = 6, weight: float = 1.0) -> Graph:
     """Agent i listens to agent i-1 (cyclically): strongly connected, asymmetric."""
-    n = _check_size(n)
+    n = _check_size(n, "ring")
     edges = [((i - 1) % n, i, weight) for i in range(n)]
     pos = _circle(n) if n <= 400 else {}
     return Graph.from_edges(edges, n_agents=n, positions=pos, name=f"ring{n}")
@@ -96,7 +100,7 @@ def star(n: int = 6, weight: float = 1.0, directed: bool = True) -> Graph:
 
     The directed star is reducible (K = n SCCs) with the hub as its root.
     """
-    n = _check_size(n)
+    n = _check_size(n, "star")
     edges = [(0, i, weight) for i in range(1, n)]
     if not directed:
         edges += [(i, 0, weight) for i in range(1, n)]
@@ -120,7 +124,7 @@ def random_spanning_tree_digraph(n: int = 8, extra_edges: int | None = None, see
     a single agent. Set ``extra_edges`` large to get larger SCCs is not
     possible here; use :func:`random_strongly_connected` for cycles.
     """
-    n = _check_size(n)
+    n = _check_size(n, "tree")
     rng = _rng(seed)
     extra = n if extra_edges is None else int(extra_edges)
     lo, hi = weight_range
@@ -143,7 +147,7 @@ def random_strongly_connected(n: int = 8, mean_in_degree: float = 2.0, seed: int
                               weight_range=(0.5, 2.0)) -> Graph:
     """Random strongly connected digraph: a directed ring through a random
     permutation plus random extra links up to ``mean_in_degree``."""
-    n = _check_size(n)
+    n = _check_size(n, "scc")
     rng = _rng(seed)
     lo, hi = weight_range
     perm = rng.permutation(n)
@@ -167,7 +171,7 @@ def random_strongly_connected(n: int = 8, mean_in_degree: float = 2.0, seed: int
 
 def random_symmetric(n: int = 8, p: float = 0.4, seed: int = 0, weight_range=(0.5, 2.0)) -> Graph:
     """Random connected undirected weighted graph (a random tree plus G(n, p) links)."""
-    n = _check_size(n)
+    n = _check_size(n, "sym")
     if not 0 <= p <= 1:
         raise ParameterError(f"p: edge probability must be in [0, 1], got {p}")
     rng = _rng(seed)
@@ -187,7 +191,7 @@ def random_symmetric(n: int = 8, p: float = 0.4, seed: int = 0, weight_range=(0.
 
 def path_graph(n: int = 5, weight: float = 1.0) -> Graph:
     """Undirected path 1 - 2 - ... - n (symmetric)."""
-    n = _check_size(n)
+    n = _check_size(n, "path")
     edges = [(i, i + 1, weight) for i in range(n - 1)] + [(i + 1, i, weight) for i in range(n - 1)]
     pos = {str(i + 1): (float(i), 0.0) for i in range(n)} if n <= 400 else {}
     return Graph.from_edges(edges, n_agents=n, positions=pos, name=f"path{n}")
@@ -195,7 +199,7 @@ def path_graph(n: int = 5, weight: float = 1.0) -> Graph:
 
 def complete_graph(n: int = 5, weight: float = 1.0) -> Graph:
     """Complete undirected graph on n agents (symmetric)."""
-    n = _check_size(n)
+    n = _check_size(n, "complete")
     adj = np.full((n, n), float(weight))
     np.fill_diagonal(adj, 0.0)
     return Graph.from_adjacency(adj, positions=_circle(n) if n <= 400 else {}, name=f"K{n}")

@@ -14,7 +14,19 @@ Formats (``format=`` or detected from the file name and content):
 ``gml``    GML
 ``json``   networkx node-link JSON, or ``{"adjacency": [[...]]}`` /
            ``{"laplacian": [[...]]}``
+``mtx``    Matrix Market (``scipy.io.mmread``): the adjacency matrix, or the
+           Laplacian with ``kind="laplacian"``
+``npz``    a ``scipy.sparse.save_npz`` matrix, read with ``allow_pickle=False``
 ========== ============================================================
+
+Any of them may be gzip-compressed (``graph.csv.gz``). CSV tables are read
+vectorised (:mod:`~consensus.readwrite.tables`, pandas' C engine): 10^6 agents
+and 6·10^6 links in a few seconds; a malformed row still gets the exact
+reader's one line naming it.
+
+The package reads any graph that fits the machine: no size cap by default.
+``max_bytes`` and ``max_agents`` are the caps of a hostile source, the
+dashboard's uploads (``app.limits.caps``), checked before the graph is built.
 
 Nothing read is executed or unpickled. Every failure is a
 :class:`~consensus.errors.GraphFormatError` (or another
@@ -32,28 +44,41 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import GraphError, GraphFormatError, LimitExceededError
-from ..network.graph import MAX_AGENTS, Graph
+from ..network.graph import Graph
 
-__all__ = ["read_graph", "load_graph", "dumps_graph", "write_graph", "FORMATS",
-           "MAX_FILE_BYTES", "MAX_JSON_DEPTH", "detect_format"]
+__all__ = ["read_graph", "load_graph", "dumps_graph", "write_graph", "FORMATS", "READ_FORMATS",
+           "MAX_JSON_DEPTH", "detect_format"]
 
+#: The formats written and read (:func:`dumps_graph`, :func:`load_graph`).
 FORMATS = ("csv", "edgelist", "graphml", "gml", "json")
-#: Largest graph file read (bytes).
-MAX_FILE_BYTES = 5 * 1024 * 1024
+#: The formats read: :data:`FORMATS` and the sparse-matrix files.
+READ_FORMATS = FORMATS + ("mtx", "npz")
 #: Deepest JSON nesting accepted.
 MAX_JSON_DEPTH = 20
-_EXT = {".csv": "csv", ".txt": "csv", ".graphml": "graphml", ".xml": "graphml",
-        ".gml": "gml", ".json": "json"}
+_EXT = {".csv": "csv", ".txt": "csv", ".tsv": "csv", ".graphml": "graphml", ".xml": "graphml",
+        ".gml": "gml", ".json": "json", ".mtx": "mtx", ".npz": "npz"}
 
 
 def read_graph(path, format: str | None = None, kind: str | None = None,
-               max_bytes: int = MAX_FILE_BYTES) -> Graph:
+               max_bytes: int | None = None, max_agents: int | None = None) -> Graph:
     """Read a graph file (see the module doc for the formats).
+
+    Parameters
+    ----------
+    path : str or Path
+    format : str, optional
+        One of :data:`READ_FORMATS` (default: from the extension and the content).
+    kind : {"adjacency", "laplacian"}, optional
+        How to read a matrix (default: detect; ``mtx`` and ``npz``: adjacency).
+    max_bytes, max_agents : int, optional
+        Caps for an untrusted source (none by default).
 
     Raises
     ------
     GraphFormatError
-        Missing, unreadable, too large, malformed or unsafe file.
+        Missing, unreadable, malformed or unsafe file.
+    LimitExceededError
+        Beyond ``max_bytes`` or ``max_agents``.
     """
     p = Path(path)
     if not p.exists():
@@ -61,14 +86,16 @@ def read_graph(path, format: str | None = None, kind: str | None = None,
     if not p.is_file():
         raise GraphFormatError(f"{path}: not a regular file")
     size = p.stat().st_size
-    if size > max_bytes:
+    if max_bytes is not None and size > max_bytes:
         raise LimitExceededError(f"{path}: file is {size} bytes, beyond the cap of {max_bytes}")
     try:
         data = p.read_bytes()
     except OSError as exc:
         raise GraphFormatError(f"{path}: cannot read ({exc.strerror})") from None
-    g = load_graph(data, filename=p.name, format=format, kind=kind, max_bytes=max_bytes)
-    return g if g.name else g.with_(name=p.stem)
+    g = load_graph(data, filename=p.name, format=format, kind=kind, max_bytes=max_bytes,
+                   max_agents=max_agents)
+    stem = p.name[:-3] if p.name.lower().endswith(".gz") else p.name
+    return g if g.name else g.with_(name=Path(stem).stem)
 
 
 def detect_format(filename: str | None, text: str) -> str:
@@ -80,7 +107,7 @@ def detect_format(filename: str | None, text: str) -> str:
             if fmt == "csv" and _looks_like_edgelist(text):
                 return "edgelist"
             return fmt
-    head = text.lstrip()[:200].lower()
+    head = text[:65536].lstrip()[:200].lower()
     if head.startswith("<"):
         return "graphml"
     if head.startswith("{") or head.startswith("["):
@@ -93,15 +120,20 @@ def detect_format(filename: str | None, text: str) -> str:
 def _looks_like_edgelist(text: str) -> bool:
     """A ``source``/``target`` header (a headerless one is told from a matrix in
     :func:`load_graph`, when the matrix reading fails)."""
-    first = text.lstrip().splitlines()[0].lower() if text.strip() else ""
+    head = text[:65536].lstrip()
+    first = head.partition("\n")[0].lower() if head.strip() else ""
     if "source" in first and "target" in first:
         return True
     return False
 
 
 def load_graph(data: bytes | str, filename: str | None = None, format: str | None = None,
-               kind: str | None = None, max_bytes: int = MAX_FILE_BYTES) -> Graph:
+               kind: str | None = None, max_bytes: int | None = None,
+               max_agents: int | None = None) -> Graph:
     """Parse a graph from bytes or text (an upload, say).
+
+    ``max_bytes`` (of the data, and of a gzip file's content) and ``max_agents`` (checked
+    before the graph is built) are the caps of an untrusted source; none by default.
 
     >>> load_graph(b"0,1\\n1,0\\n").laplacian
     array([[-1.,  1.],
@@ -110,8 +142,18 @@ def load_graph(data: bytes | str, filename: str | None = None, format: str | Non
     where = filename or "input"
     if isinstance(data, str):
         data = data.encode("utf-8")
-    if len(data) > max_bytes:
+    if max_bytes is not None and len(data) > max_bytes:
         raise LimitExceededError(f"{where}: {len(data)} bytes is beyond the cap of {max_bytes}")
+    name = (filename or "").lower()
+    if name.endswith(".gz") or (format is None and data[:2] == b"\x1f\x8b"):
+        from .tables import gunzip
+
+        data = gunzip(data, where, max_bytes)
+        filename = filename[:-3] if name.endswith(".gz") else filename
+        name = (filename or "").lower()
+    fmt = (format or _EXT.get(Path(name).suffix, "")).lower()
+    if fmt in ("mtx", "npz") or (not format and data[:4] == b"PK\x03\x04"):
+        return _read_sparse_file(data, where, "npz" if fmt != "mtx" else "mtx", kind, max_agents)
     if not data.strip():
         raise GraphFormatError(f"{where}: file is empty")
     if b"\x00" in data:
@@ -122,10 +164,16 @@ def load_graph(data: bytes | str, filename: str | None = None, format: str | Non
         raise GraphFormatError(f"{where}: not UTF-8 text (byte {exc.start})") from None
     fmt = (format or detect_format(filename, text)).lower()
     if fmt not in FORMATS:
-        raise GraphFormatError(f"{where}: unknown format {fmt!r}; choose one of {', '.join(FORMATS)}")
+        raise GraphFormatError(f"{where}: unknown format {fmt!r}; choose one of "
+                               f"{', '.join(READ_FORMATS)}")
     if kind is not None and kind not in ("adjacency", "laplacian"):
         raise GraphFormatError(f"kind: must be 'adjacency' or 'laplacian', got {kind!r}")
     try:
+        if fmt in ("csv", "edgelist"):
+            fast = _read_table_fast(data, text, where, fmt, kind, format is not None, max_agents)
+            if fast is not None:
+                return fast
+        _cap_guard[0] = max_agents
         if fmt == "csv":
             try:
                 return _read_matrix_csv(text, where, kind)
@@ -134,10 +182,13 @@ def load_graph(data: bytes | str, filename: str | None = None, format: str | Non
                 # Laplacian, whose rows read as "source target weight" (say, a headerless
                 # edge list with a negative weight, once reported as a self-loop), is
                 # the edge list it is; anything else keeps the matrix's message
-                # (rows of 3 that are not square stay a matrix's error: "0,1,1 / 1,0,1")
+                # (rows of 3, fewer than 3 of them, stay a matrix's error: "0,1,1 / 1,0,1")
+                # (issue 20) a table of 2 or 3 columns and more rows than columns is no
+                # matrix at all: it is read as the edge list it is, whose reader names a
+                # bad row ("line 7: ..."), rather than called a matrix that is not square
                 rows = _cells(text)
-                if format is None and (_edge_rows(rows, 2) if isinstance(exc, _NotSquare)
-                                       else _edge_rows(rows)):
+                if format is None and (_edge_rows(rows) if not isinstance(exc, _NotSquare)
+                                       else (len(rows[0]) in (2, 3) and len(rows) > len(rows[0]))):
                     return _read_edgelist(text, where)
                 raise
         if fmt == "edgelist":
@@ -156,6 +207,85 @@ def load_graph(data: bytes | str, filename: str | None = None, format: str | Non
         raise GraphFormatError(f"{where}: nesting is too deep") from None
     except (TypeError, AttributeError, KeyError) as exc:  # a structure of the wrong shape
         raise GraphFormatError(f"{where}: malformed graph ({type(exc).__name__}: {exc})") from None
+    finally:
+        _cap_guard[0] = None
+
+
+#: The agent cap of the read in progress (``max_agents``), seen by the exact readers.
+_cap_guard = [None]
+
+
+def _check_agents(n, where, max_agents=None):
+    """Refuse ``n`` agents beyond an untrusted source's cap, before the graph is built."""
+    cap = max_agents if max_agents is not None else _cap_guard[0]
+    if cap is not None and n > cap:
+        raise LimitExceededError(f"{where}: {n} agents is beyond the cap of {cap}")
+
+
+def _read_sparse_file(data, where, fmt, kind, max_agents):
+    """A Matrix Market or ``.npz`` matrix as a graph (adjacency unless ``kind`` says)."""
+    from .tables import read_mtx, read_npz
+
+    mat = read_mtx(data, where) if fmt == "mtx" else read_npz(data, where)
+    if mat.ndim != 2 or mat.shape[0] != mat.shape[1]:
+        raise GraphFormatError(f"{where}: matrix must be square, got {mat.shape[0]} rows x "
+                               f"{mat.shape[1]} columns")
+    _check_agents(mat.shape[0], where, max_agents)
+    try:
+        if kind == "laplacian":
+            return Graph.from_laplacian(mat)
+        return Graph.from_adjacency(mat)
+    except GraphError as exc:
+        raise type(exc)(f"{where}: {exc}") from None
+
+
+def _read_table_fast(data, text, where, fmt, kind, explicit, max_agents):
+    """A CSV matrix or edge list read vectorised (:mod:`~consensus.readwrite.tables`), or
+    ``None`` when the exact reader must judge it; a defect the fast path locates is
+    judged by the exact reader on the lines up to it, so its message is the exact one."""
+    from .tables import Fallback, edge_arrays, first_data_line, read_table, rows_through
+
+    line = first_data_line(text)
+    if not line:
+        return None
+    try:
+        df, header, sep = read_table(data, line)
+    except Fallback:
+        return None
+    rows, width = df.shape
+    edges = fmt == "edgelist" or header
+    numeric = all(k in "iuf" for k in df.dtypes.map(lambda d: d.kind))
+    if not edges:
+        if rows == width and numeric:
+            _check_agents(rows, where, max_agents)
+            mat = df.to_numpy(dtype=float)
+            if not np.isfinite(mat).all():
+                return None              # a short row (NaN) or a non-finite cell: named exactly
+            try:
+                return _from_matrix(mat, where, kind)
+            except _NotAMatrix:
+                if not explicit and rows == 3:
+                    return None          # 3 x 3: the exact reader tells matrix from edges
+                raise
+        if rows == width or not numeric or width not in (2, 3) or (width == 3 and rows <= 3):
+            return None                  # the exact reader's error (or its edge rows)
+        ids = df.iloc[:, :2]
+        if any(k not in "iu" for k in ids.dtypes.map(lambda d: d.kind)):
+            return None
+        w = df.iloc[:, 2].to_numpy(dtype=float) if width == 3 else None
+        if np.any(ids.iloc[:, 0].to_numpy() == ids.iloc[:, 1].to_numpy()) or \
+                (w is not None and np.any(~np.isfinite(w) | (w == 0))):
+            return None                  # not plain edge rows: the matrix's error
+    try:
+        src, dst, w, labels = edge_arrays(df, header)
+    except Fallback as fb:
+        if fb.row is None:
+            return None
+        _read_edgelist(rows_through(text, fb.row, header), where)   # raises its message
+        return None                      # the prefix read well: judge the whole file
+    _check_agents(len(labels), where, max_agents)
+    arr = np.column_stack([src.astype(float), dst.astype(float), w])
+    return Graph._from_edge_array(arr, len(labels), labels=labels)
 
 
 # ---------------------------------------------------------------- CSV
@@ -206,8 +336,7 @@ def _read_matrix_csv(text, where, kind):
     if not rows:
         raise GraphFormatError(f"{where}: no rows")
     n = len(rows)
-    if n > MAX_AGENTS:
-        raise LimitExceededError(f"{where}: {n} agents is beyond the cap of {MAX_AGENTS}")
+    _check_agents(n, where)
     width = len(rows[0])
     for i, r in enumerate(rows):
         if len(r) != width:
@@ -303,8 +432,7 @@ def _read_edgelist(text, where):
         edges.append((s, t, w))
     if not labels:
         raise GraphFormatError(f"{where}: the edge list has no edges (0 agents)")
-    if len(labels) > MAX_AGENTS:
-        raise LimitExceededError(f"{where}: {len(labels)} agents is beyond the cap of {MAX_AGENTS}")
+    _check_agents(len(labels), where)
     if all(_is_int(v) for v in labels):
         order = sorted(labels, key=lambda v: int(v))
         labels = order
@@ -359,8 +487,7 @@ def _from_nx(g, where):
         pairs = [(u, v) for u, v, _ in g.edges(keys=True)]
         dup = next((p for p in pairs if pairs.count(p) > 1), None)
         raise GraphFormatError(f"{where}: duplicate edge {dup[0]!r} -> {dup[1]!r}")
-    if g.number_of_nodes() > MAX_AGENTS:
-        raise LimitExceededError(f"{where}: {g.number_of_nodes()} agents is beyond the cap of {MAX_AGENTS}")
+    _check_agents(g.number_of_nodes(), where)
     for u, v, d in g.edges(data=True):
         w = d.get("weight", 1.0)
         try:

@@ -30,17 +30,32 @@ def _g(v, spec=".6g"):
     return format(v, spec)
 
 
+#: Longest list the info text writes out in full; a longer one shows its ends and its
+#: length (``--json`` lists every item): complete:5000 printed 5,000 labels and 5,000 xi.
+CLIP = 24
+
+
+def _clip(items, sep, n: int = CLIP) -> str:
+    """``items`` joined by ``sep``; a list longer than ``n`` as its first and last few and
+    how many there are."""
+    items = list(items)
+    if len(items) <= n:
+        return sep.join(items)
+    return (sep.join(items[:n - 4]) + f"{sep}...{sep}" + sep.join(items[-2:])
+            + f" ({len(items)} in all)")
+
+
 def format_info(graph, s: dict) -> str:
     lines = [f"graph       {graph.name or '(unnamed)'}: {s['n_agents']} agents, {s['n_edges']} links",
              f"class       {s['graph_class']}"]
     labels = graph.labels
-    sccs = " < ".join("{" + ",".join(labels[i] for i in c) + "}" for c in s["sccs"])
+    sccs = _clip(("{" + _clip((labels[i] for i in c), ",") + "}" for c in s["sccs"]), " < ")
     lines.append(f"SCCs (PF)   {sccs}   (root last)")
     a_range = s.get("a_range") or [None, None]
     if s["no_consensus_reason"]:
         lines.append(f"WARNING     {s['no_consensus_reason']}")
     else:
-        lines.append("xi          " + ", ".join(f"{v:.4f}" for v in s["xi"] or ()))
+        lines.append("xi          " + _clip((f"{v:.4f}" for v in s["xi"] or ()), ", "))
         if "xi_residual" in s:
             lines.append(f"  residual  ||L^T xi|| = {s['xi_residual']:.2g}   ({s['xi_method']})")
         lines.append(f"lambda2     {_g(s.get('lambda2'))}    lambda_m {_g(s.get('lambda_m'))}")

@@ -85,5 +85,7 @@ def test_unknown_label_in_edge_list():
 
 
 def test_agent_cap():
-    with pytest.raises(LimitExceededError, match="beyond the cap"):
+    """The only agent cap of the package is its index range (issue 20: the 200,000 of
+    before belonged to the dashboard; Graph takes 300,000, tests/app/test_caps.py)."""
+    with pytest.raises(LimitExceededError, match="beyond the index range"):
         Graph.from_edges([(0, 1, 1.0)], n_agents=MAX_AGENTS + 1)

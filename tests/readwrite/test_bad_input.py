@@ -12,7 +12,7 @@ import pytest
 from consensus import ConsensusError, Graph, make_rule, simulate
 from consensus.cli.commands import main, parse_graph_spec
 from consensus.readwrite.io import read_graph
-from consensus.network.presets import example1, example2
+from consensus.network.presets import complete_graph, example1, example2
 from test_io import BILLION_LAUGHS, EXTERNAL_ENTITY
 
 DEEP_JSON = b"[" * 100 + b"]" * 100
@@ -90,8 +90,12 @@ def test_bad_file_api(case, tmp_path):
 PARAM_CASES = [
     ("missing-file", ["info", "--graph", "/no/such/graph.csv"],
      lambda: read_graph("/no/such/graph.csv"), "no such file"),
-    ("million-agents", ["info", "--graph", "ring:1000000"],
-     lambda: Graph.from_edges([(0, 1, 1.0)], n_agents=10**6), "beyond the cap"),
+    # issue 20: no agent cap below the index range; what does not fit the memory is refused
+    # before the allocation (complete:200000 needs about 2.3 TiB), naming the estimate
+    ("beyond-memory", ["info", "--graph", "complete:200000"],
+     lambda: complete_graph(200000), "of memory, beyond the"),
+    ("beyond-index-range", ["info", "--graph", f"ring:{2**31}"],
+     lambda: Graph.from_edges([(0, 1, 1.0)], n_agents=2**31), "beyond the index range"),
     ("gamma-above-1", ["simulate", "--graph", "example1", "--rule", "thm5", "--gamma", "1.2"],
      lambda: make_rule("thm5", gamma=1.2), "gamma"),
     ("gamma-zero", ["simulate", "--graph", "example1", "--rule", "thm6", "--gamma", "0"],

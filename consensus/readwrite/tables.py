@@ -1,0 +1,265 @@
+"""Large graph files, read vectorised: CSV edge lists and matrices, Matrix Market, ``.npz``.
+
+:func:`consensus.readwrite.io.load_graph` reads a CSV table here first, in pandas'
+C engine (one pass, no Python loop per row: 10^6 agents and 6·10^6 links in a few
+seconds, ``benchmarks/read_large.py``). Whatever this fast path cannot vouch for --
+a cell that is not a number, a short or long row, a negative weight, a self-loop, a
+duplicate link, a comment after data, an empty label -- it hands back to the exact
+row-by-row reader of :mod:`~consensus.readwrite.io`, on the file's lines up to the
+offending row only, so the message is the one that reader gives ("line 7: ...") and
+costs what that prefix costs. The two readers build the same graph: the fast one
+only when every row is plainly well formed.
+
+Matrix Market files go through ``scipy.io.mmread`` and ``.npz`` files through
+``scipy.sparse.load_npz`` with ``allow_pickle=False`` (nothing read is unpickled).
+Both hold the adjacency matrix in the paper's convention (``a_ij``: link ``j -> i``)
+unless ``kind="laplacian"``.
+"""
+
+from __future__ import annotations
+
+import io as _io
+import re
+
+import numpy as np
+
+from ..errors import GraphFormatError
+
+__all__ = ["read_table", "edge_arrays", "first_data_line", "rows_through", "read_mtx",
+           "read_npz", "gunzip"]
+
+_COMMENT_LINE = re.compile(rb"(?m)^[ \t]*#")
+_INT_TEXT = re.compile(r"[+-]?\d+")
+
+
+class Fallback(Exception):
+    """The fast path cannot vouch for the table; ``row`` (0-based data row after the
+    header, or None) is where the exact reader should look."""
+
+    def __init__(self, row=None):
+        super().__init__(row)
+        self.row = row
+
+
+def first_data_line(text: str) -> str:
+    """The first line that is neither blank nor a ``#`` comment (``""`` if none)."""
+    pos = 0
+    n = len(text)
+    while pos < n:
+        end = text.find("\n", pos)
+        end = n if end < 0 else end
+        line = text[pos:end]
+        stripped = line.strip()
+        if stripped and not stripped.startswith("#"):
+            return line
+        pos = end + 1
+    return ""
+
+
+def rows_through(text: str, row: int, header: bool) -> str:
+    """``text`` up to and including the line of data row ``row`` (0-based, after the
+    header when there is one), rows counted as pandas counts them (blank and ``#``
+    lines skipped); all of ``text`` when it has fewer rows."""
+    want = row + (1 if header else 0)
+    pos, seen, n = 0, -1, len(text)
+    while pos < n:
+        end = text.find("\n", pos)
+        end = n if end < 0 else end
+        stripped = text[pos:end].strip()
+        if stripped and not stripped.startswith("#"):
+            seen += 1
+            if seen == want:
+                return text[:end + 1]
+        pos = end + 1
+    return text
+
+
+def _separator(line: str) -> str | None:
+    if "," in line:
+        return ","
+    if "\t" in line:
+        return "\t"
+    return None
+
+
+def read_table(data: bytes, first_line: str):
+    """The CSV table ``data`` as a pandas DataFrame (a header row when the first data
+    line names ``source`` and ``target``), read by pandas' C engine.
+
+    Returns
+    -------
+    (DataFrame, bool, str or None)
+        The table, whether it had a header, the separator (None: runs of spaces).
+
+    Raises
+    ------
+    Fallback
+        When pandas cannot read it as a plain table (ragged rows, ``#`` after data, ...).
+    """
+    import pandas as pd
+
+    sep = _separator(first_line)
+    low = first_line.lower()
+    header = "source" in low and "target" in low
+    hashes = data.count(b"#")
+    if hashes and hashes != len(_COMMENT_LINE.findall(data)):
+        raise Fallback()          # a '#' inside a row: pandas would cut the row there
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
+    try:
+        df = pd.read_csv(_io.BytesIO(data), sep=sep if sep else r"\s+", header=0 if header else None,
+                         comment="#" if hashes else None, skipinitialspace=True, engine="c",
+                         skip_blank_lines=True, keep_default_na=False, na_values=[""],
+                         low_memory=False)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, ValueError, UnicodeDecodeError,
+            IndexError):
+        raise Fallback() from None
+    return df, header, sep
+
+
+def _first(mask) -> int | None:
+    hit = np.flatnonzero(mask)
+    return int(hit[0]) if len(hit) else None
+
+
+def _ids(col):
+    """A column of agent ids as ``("int", int64 array)`` or ``("text", str array)``."""
+    kind = col.dtype.kind
+    if kind in "iu":
+        return "int", col.to_numpy(dtype=np.int64)
+    if kind == "O":
+        vals = col.astype(str).str.strip()
+        bad = _first((vals == "").to_numpy())
+        if bad is not None:
+            raise Fallback(bad)
+        return "text", vals.to_numpy(dtype=object)
+    # floats: an empty cell (NaN) or a non-integer id ("1.5", "1.0"): the exact reader decides
+    raise Fallback(_first(~np.isfinite(col.to_numpy(dtype=float))) or 0)
+
+
+def edge_arrays(df, header: bool, columns=None):
+    """``(source, target, weight, labels)`` of an edge-list table: 0-based agent indices,
+    float weights and the labels (sorted by value when every label is a whole number,
+    else in order of first appearance, as the exact reader orders them).
+
+    Parameters
+    ----------
+    df : DataFrame
+        From :func:`read_table`.
+    header : bool
+        Whether ``df``'s columns are a ``source,target[,weight]`` header.
+    columns : (int, int, int or None), optional
+        Positions of source, target, weight (default: from the header, else 0, 1, 2).
+
+    Raises
+    ------
+    Fallback
+        Naming the first row the exact reader must judge.
+    """
+    import pandas as pd
+
+    if columns is None:
+        if header:
+            names = [str(c).strip().lower() for c in df.columns]
+            if len(set(names)) != len(names) or "source" not in names or "target" not in names:
+                raise Fallback()
+            si, ti = names.index("source"), names.index("target")
+            wi = names.index("weight") if "weight" in names else None
+        else:
+            si, ti, wi = 0, 1, (2 if df.shape[1] >= 3 else None)
+    else:
+        si, ti, wi = columns
+    if len(df) == 0:
+        raise Fallback()
+    ks, s = _ids(df.iloc[:, si])
+    kt, t = _ids(df.iloc[:, ti])
+    if wi is None:
+        w = np.ones(len(df))
+    else:
+        col = df.iloc[:, wi]
+        if col.dtype.kind not in "iuf":
+            raise Fallback(_first(pd.to_numeric(col, errors="coerce").isna().to_numpy()) or 0)
+        w = col.to_numpy(dtype=float)
+        bad = _first(~np.isfinite(w) | (w < 0))
+        if bad is not None:
+            raise Fallback(bad)
+    if ks == kt == "int":
+        both = np.concatenate([s, t])
+        uniq, inverse = np.unique(both, return_inverse=True)
+        labels = uniq.astype(str).tolist()
+    else:
+        pairs = np.empty(2 * len(s), dtype=object)
+        pairs[0::2] = s.astype(str) if ks == "int" else s
+        pairs[1::2] = t.astype(str) if kt == "int" else t
+        codes, uniq = pd.factorize(pairs)
+        labels = [str(v) for v in uniq]
+        if all(_INT_TEXT.fullmatch(v) for v in labels):
+            order = np.argsort(np.array([int(v) for v in labels]), kind="stable")
+            rank = np.empty(len(order), dtype=np.int64)
+            rank[order] = np.arange(len(order))
+            codes, labels = rank[codes], [labels[i] for i in order]
+        inverse = np.empty(2 * len(s), dtype=np.int64)
+        inverse[: len(s)] = codes[0::2]
+        inverse[len(s):] = codes[1::2]
+    src, dst = inverse[: len(s)].astype(np.int64), inverse[len(s):].astype(np.int64)
+    loop = _first(src == dst)
+    n = len(labels)
+    dup = pd.Series(dst * n + src).duplicated(keep="first").to_numpy()
+    bad = [k for k in (loop, _first(dup)) if k is not None]
+    if bad:
+        raise Fallback(min(bad))
+    return src, dst, w, labels
+
+
+# ---------------------------------------------------------------- binary and sparse formats
+def gunzip(data: bytes, where: str, max_bytes: int | None = None) -> bytes:
+    """``data`` decompressed, refusing more than ``max_bytes`` of output (a gzip bomb)."""
+    import gzip
+    import zlib
+
+    try:
+        if max_bytes is None:
+            return gzip.decompress(data)
+        d = zlib.decompressobj(16 + zlib.MAX_WBITS)
+        out = d.decompress(data, max_bytes + 1)
+        if len(out) > max_bytes or d.unconsumed_tail:
+            from ..errors import LimitExceededError
+
+            raise LimitExceededError(f"{where}: decompresses to more than the cap of "
+                                     f"{max_bytes} bytes")
+        return out + d.flush()
+    except (zlib.error, gzip.BadGzipFile, EOFError) as exc:
+        raise GraphFormatError(f"{where}: not a valid gzip file ({exc})") from None
+
+
+def read_mtx(data: bytes, where: str):
+    """The matrix of a Matrix Market file (``scipy.io.mmread``), as CSR or dense."""
+    import scipy.io
+    import scipy.sparse as sp
+
+    try:
+        mat = scipy.io.mmread(_io.BytesIO(data))
+    except Exception as exc:          # scipy raises ValueError, IndexError, ... by the defect
+        raise GraphFormatError(f"{where}: not a valid Matrix Market file "
+                               f"({type(exc).__name__}: {str(exc)[:120]})") from None
+    if sp.issparse(mat):
+        return sp.csr_matrix(mat, dtype=float)
+    mat = np.asarray(mat)
+    if mat.dtype.kind not in "iuf":
+        raise GraphFormatError(f"{where}: a Matrix Market matrix of real numbers is needed, "
+                               f"got {mat.dtype}")
+    return mat.astype(float)
+
+
+def read_npz(data: bytes, where: str):
+    """The sparse matrix of a ``scipy.sparse.save_npz`` file, read with ``allow_pickle=False``."""
+    import scipy.sparse as sp
+
+    try:
+        mat = sp.load_npz(_io.BytesIO(data))
+    except Exception as exc:          # a zip of the wrong arrays, an object array, a bad zip
+        raise GraphFormatError(f"{where}: not a scipy.sparse .npz matrix "
+                               f"({type(exc).__name__}: {str(exc)[:120]})") from None
+    if mat.dtype.kind not in "iuf":
+        raise GraphFormatError(f"{where}: a matrix of real numbers is needed, got {mat.dtype}")
+    return sp.csr_matrix(mat, dtype=float)
