@@ -326,6 +326,13 @@ class Graph:
         src, dst = src.astype(np.int64), dst.astype(np.int64)
         if n_agents is None:
             n_agents = int(max(src.max(), dst.max())) + 1 if len(arr) else 0
+        return cls._from_index_arrays(src, dst, w, n_agents, **kwargs)
+
+    @classmethod
+    def _from_index_arrays(cls, src, dst, w, n_agents, **kwargs) -> "Graph":
+        """The graph of links ``src[k] -> dst[k]`` of weight ``w[k]`` (int64 0-based agent
+        indices, float weights): one pass of checks, then one CSR build (which sums
+        duplicates: a duplicate shows as fewer entries, and only then is it looked for)."""
         if n_agents <= 0:
             raise GraphError("edges: the graph has 0 agents")
         if n_agents > MAX_AGENTS:
@@ -342,14 +349,14 @@ class Graph:
                 k = int(hit[0])
                 raise GraphError(f"edge {k}: " + msg.format(w=w[k], s=int(src[k]), n=n_agents,
                                                           big=int(max(src[k], dst[k]))))
-        key = dst * n_agents + src
-        order = np.argsort(key, kind="stable")
-        dup = np.flatnonzero(np.diff(key[order]) == 0)
-        if len(dup):
+        adj = sp.csr_matrix((w, (dst, src)), shape=(n_agents, n_agents))
+        if adj.nnz != len(w):
+            key = dst * n_agents + src
+            order = np.argsort(key, kind="stable")
+            dup = np.flatnonzero(np.diff(key[order]) == 0)
             k = int(order[dup[0] + 1])
             raise GraphError(f"edge {k}: duplicate edge {int(src[k])} -> {int(dst[k])}")
-        keep = w != 0
-        adj = sp.csr_matrix((w[keep], (dst[keep], src[keep])), shape=(n_agents, n_agents))
+        adj.eliminate_zeros()          # a link of weight 0 is no link
         if n_agents <= SPARSE_THRESHOLD:
             adj = adj.toarray()
         return cls.from_adjacency(adj, **kwargs)

@@ -94,8 +94,12 @@ def read_graph(path, format: str | None = None, kind: str | None = None,
         raise GraphFormatError(f"{path}: cannot read ({exc.strerror})") from None
     g = load_graph(data, filename=p.name, format=format, kind=kind, max_bytes=max_bytes,
                    max_agents=max_agents)
-    stem = p.name[:-3] if p.name.lower().endswith(".gz") else p.name
-    return g if g.name else g.with_(name=Path(stem).stem)
+    if not g.name:
+        stem = p.name[:-3] if p.name.lower().endswith(".gz") else p.name
+        # the graph was built here and is seen by no one yet: naming it needs no second
+        # validation (``with_`` re-checks every link: 1.2 s at 6e6 links)
+        object.__setattr__(g, "name", Path(stem).stem)
+    return g
 
 
 def detect_format(filename: str | None, text: str) -> str:
@@ -243,13 +247,14 @@ def _read_table_fast(data, text, where, fmt, kind, explicit, max_agents):
     """A CSV matrix or edge list read vectorised (:mod:`~consensus.readwrite.tables`), or
     ``None`` when the exact reader must judge it; a defect the fast path locates is
     judged by the exact reader on the lines up to it, so its message is the exact one."""
-    from .tables import Fallback, edge_arrays, first_data_line, read_table, rows_through
+    from .tables import (Fallback, edge_arrays, first_data_line, first_duplicate, read_table,
+                         row_alone)
 
     line = first_data_line(text)
     if not line:
         return None
     try:
-        df, header, sep = read_table(data, line)
+        df, header, sep, strip = read_table(data, line)
     except Fallback:
         return None
     rows, width = df.shape
@@ -277,15 +282,25 @@ def _read_table_fast(data, text, where, fmt, kind, explicit, max_agents):
                 (w is not None and np.any(~np.isfinite(w) | (w == 0))):
             return None                  # not plain edge rows: the matrix's error
     try:
-        src, dst, w, labels = edge_arrays(df, header)
+        src, dst, w, labels = edge_arrays(df, header, strip=strip)
     except Fallback as fb:
+        if fb.loop is not None:          # Graph.from_edges' message, by label
+            raise GraphError(f"edge {fb.row}: self-loop at node {fb.loop!r}") from None
         if fb.row is None:
             return None
-        _read_edgelist(rows_through(text, fb.row, header), where)   # raises its message
-        return None                      # the prefix read well: judge the whole file
+        alone = row_alone(text, fb.row, header)
+        if alone is not None:
+            _read_edgelist(alone, where)  # the row alone: the exact reader's message
+        return None                      # the row alone reads well: judge the whole file
     _check_agents(len(labels), where, max_agents)
-    arr = np.column_stack([src.astype(float), dst.astype(float), w])
-    return Graph._from_edge_array(arr, len(labels), labels=labels)
+    try:
+        return Graph._from_index_arrays(src, dst, w, len(labels), labels=labels)
+    except GraphError:
+        k = first_duplicate(src, dst, len(labels))
+        if k is not None:                # Graph.from_edges' message, by label
+            raise GraphError(f"edge {k}: duplicate edge {labels[src[k]]!r} -> "
+                             f"{labels[dst[k]]!r}") from None
+        raise
 
 
 # ---------------------------------------------------------------- CSV
@@ -531,6 +546,7 @@ def _read_json(text, where, kind):
             width = {len(r) for r in mat}
             if len(width) > 1:
                 raise GraphFormatError(f"{where}: {key!r} rows have different lengths (ragged matrix)")
+            _check_agents(len(mat), where)
             try:
                 arr = np.array(mat, dtype=float)
             except (TypeError, ValueError):

@@ -25,20 +25,22 @@ import numpy as np
 
 from ..errors import GraphFormatError
 
-__all__ = ["read_table", "edge_arrays", "first_data_line", "rows_through", "read_mtx",
-           "read_npz", "gunzip"]
+__all__ = ["read_table", "edge_arrays", "first_duplicate", "first_data_line", "row_alone",
+           "read_mtx", "read_npz", "gunzip"]
 
 _COMMENT_LINE = re.compile(rb"(?m)^[ \t]*#")
 _INT_TEXT = re.compile(r"[+-]?\d+")
+_LONG_ROW = re.compile(r"Expected \d+ fields in line \d+, saw (\d+)")
 
 
 class Fallback(Exception):
     """The fast path cannot vouch for the table; ``row`` (0-based data row after the
     header, or None) is where the exact reader should look."""
 
-    def __init__(self, row=None):
+    def __init__(self, row=None, loop=None):
         super().__init__(row)
         self.row = row
+        self.loop = loop          # the label of a self-loop's agent at ``row``
 
 
 def first_data_line(text: str) -> str:
@@ -56,22 +58,47 @@ def first_data_line(text: str) -> str:
     return ""
 
 
-def rows_through(text: str, row: int, header: bool) -> str:
-    """``text`` up to and including the line of data row ``row`` (0-based, after the
-    header when there is one), rows counted as pandas counts them (blank and ``#``
-    lines skipped); all of ``text`` when it has fewer rows."""
+def _data_line(text: str, row: int, header: bool):
+    """``(line number, line)`` of data row ``row`` (0-based, after the header when there is
+    one), rows counted as pandas counts them (blank and ``#`` lines skipped); None if the
+    text has fewer rows."""
     want = row + (1 if header else 0)
-    pos, seen, n = 0, -1, len(text)
+    if "\n\n" not in text and "#" not in text and "\n \n" not in text \
+            and "\n\r\n" not in text and not text[:1].isspace():
+        # every line is a row (the large files as written): count the newlines only
+        start = 0
+        for _ in range(want):
+            start = text.find("\n", start) + 1
+            if start == 0:
+                return None
+        end = text.find("\n", start)
+        line = text[start:end if end >= 0 else len(text)]
+        return (want + 1, line) if line.strip() else None
+    pos, seen, number, n = 0, -1, 0, len(text)
     while pos < n:
         end = text.find("\n", pos)
         end = n if end < 0 else end
+        number += 1
         stripped = text[pos:end].strip()
         if stripped and not stripped.startswith("#"):
             seen += 1
             if seen == want:
-                return text[:end + 1]
+                return number, text[pos:end]
         pos = end + 1
-    return text
+    return None
+
+
+def row_alone(text: str, row: int, header: bool) -> str | None:
+    """A text of the header, blank lines and data row ``row`` alone on its own line
+    number: the exact reader names that row as it would in the whole file, at the cost
+    of the blank lines (None if there is no such row)."""
+    found = _data_line(text, row, header)
+    if found is None:
+        return None
+    number, line = found
+    head = first_data_line(text) if header else ""
+    skip = number - 1 - (1 if header else 0)
+    return (head + "\n" if header else "") + "\n" * skip + line + "\n"
 
 
 def _separator(line: str) -> str | None:
@@ -88,8 +115,9 @@ def read_table(data: bytes, first_line: str):
 
     Returns
     -------
-    (DataFrame, bool, str or None)
-        The table, whether it had a header, the separator (None: runs of spaces).
+    (DataFrame, bool, str or None, bool)
+        The table, whether it had a header, the separator (None: runs of spaces), and
+        whether a cell may end in spaces (then the labels are stripped).
 
     Raises
     ------
@@ -106,15 +134,33 @@ def read_table(data: bytes, first_line: str):
         raise Fallback()          # a '#' inside a row: pandas would cut the row there
     if data.startswith(b"\xef\xbb\xbf"):
         data = data[3:]
-    try:
-        df = pd.read_csv(_io.BytesIO(data), sep=sep if sep else r"\s+", header=0 if header else None,
-                         comment="#" if hashes else None, skipinitialspace=True, engine="c",
-                         skip_blank_lines=True, keep_default_na=False, na_values=[""],
-                         low_memory=False)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, ValueError, UnicodeDecodeError,
-            IndexError):
-        raise Fallback() from None
-    return df, header, sep
+    names, body = None, data
+    for _ in range(4):
+        try:
+            df = pd.read_csv(_io.BytesIO(body), sep=sep if sep else r"\s+",
+                             header=0 if header and names is None else None, names=names,
+                             comment="#" if hashes else None, skipinitialspace=True, engine="c",
+                             skip_blank_lines=True, keep_default_na=False, na_values=[""],
+                             low_memory=False)
+            # a cell may end in spaces only where a space precedes a separator or a newline
+            strip = bool(sep) and any(t in data for t in (b" " + sep.encode(), b" \n", b" \r",
+                                                          b"\t" + sep.encode()))
+            return df, header, sep, strip
+        except pd.errors.ParserError as exc:
+            # a row longer than the first: the exact reader ignores the extra fields, so
+            # read again with room for them (pandas fills the shorter rows with NaN)
+            wide = _LONG_ROW.search(str(exc))
+            if not wide:
+                break
+            cells = (first_line.split(sep) if sep else first_line.split()) if header else []
+            names = [c.strip() for c in cells] + [f"_extra{k}" for k in
+                                                  range(int(wide.group(1)) - len(cells))]
+            if header:                   # pandas sizes rows by the header: read past it
+                at = data.find(first_line.encode("utf-8"))
+                body = data[data.find(b"\n", at) + 1:] if at >= 0 else data
+        except (pd.errors.EmptyDataError, ValueError, UnicodeDecodeError, IndexError):
+            break
+    raise Fallback()
 
 
 def _first(mask) -> int | None:
@@ -122,14 +168,18 @@ def _first(mask) -> int | None:
     return int(hit[0]) if len(hit) else None
 
 
-def _ids(col):
-    """A column of agent ids as ``("int", int64 array)`` or ``("text", str array)``."""
+def _ids(col, strip: bool):
+    """A column of agent ids as ``("int", int64 array)`` or ``("text", str array)``;
+    ``strip``: some cell may end in spaces (the exact reader strips every cell)."""
     kind = col.dtype.kind
     if kind in "iu":
         return "int", col.to_numpy(dtype=np.int64)
     if kind == "O":
-        vals = col.astype(str).str.strip()
-        bad = _first((vals == "").to_numpy())
+        empty = _first(col.isna().to_numpy())
+        if empty is not None:
+            raise Fallback(empty)
+        vals = col.str.strip() if strip else col
+        bad = _first((vals == "").to_numpy()) if strip else None
         if bad is not None:
             raise Fallback(bad)
         return "text", vals.to_numpy(dtype=object)
@@ -137,7 +187,7 @@ def _ids(col):
     raise Fallback(_first(~np.isfinite(col.to_numpy(dtype=float))) or 0)
 
 
-def edge_arrays(df, header: bool, columns=None):
+def edge_arrays(df, header: bool, columns=None, strip: bool = True):
     """``(source, target, weight, labels)`` of an edge-list table: 0-based agent indices,
     float weights and the labels (sorted by value when every label is a whole number,
     else in order of first appearance, as the exact reader orders them).
@@ -171,8 +221,8 @@ def edge_arrays(df, header: bool, columns=None):
         si, ti, wi = columns
     if len(df) == 0:
         raise Fallback()
-    ks, s = _ids(df.iloc[:, si])
-    kt, t = _ids(df.iloc[:, ti])
+    ks, s = _ids(df.iloc[:, si], strip)
+    kt, t = _ids(df.iloc[:, ti], strip)
     if wi is None:
         w = np.ones(len(df))
     else:
@@ -185,12 +235,20 @@ def edge_arrays(df, header: bool, columns=None):
             raise Fallback(bad)
     if ks == kt == "int":
         both = np.concatenate([s, t])
-        uniq, inverse = np.unique(both, return_inverse=True)
+        lo, hi = int(both.min()), int(both.max())
+        if hi - lo < 4 * len(both) + 1024:
+            # ids in a compact range (0..m-1, 1..m): rank by a presence table, no sort
+            present = np.zeros(hi - lo + 1, dtype=bool)
+            present[both - lo] = True
+            rank = np.cumsum(present, dtype=np.int64) - 1
+            uniq, inverse = np.flatnonzero(present) + lo, rank[both - lo]
+        else:
+            uniq, inverse = np.unique(both, return_inverse=True)
         labels = uniq.astype(str).tolist()
     else:
         pairs = np.empty(2 * len(s), dtype=object)
-        pairs[0::2] = s.astype(str) if ks == "int" else s
-        pairs[1::2] = t.astype(str) if kt == "int" else t
+        pairs[0::2] = s.astype(str).astype(object) if ks == "int" else s
+        pairs[1::2] = t.astype(str).astype(object) if kt == "int" else t
         codes, uniq = pd.factorize(pairs)
         labels = [str(v) for v in uniq]
         if all(_INT_TEXT.fullmatch(v) for v in labels):
@@ -203,12 +261,16 @@ def edge_arrays(df, header: bool, columns=None):
         inverse[len(s):] = codes[1::2]
     src, dst = inverse[: len(s)].astype(np.int64), inverse[len(s):].astype(np.int64)
     loop = _first(src == dst)
-    n = len(labels)
-    dup = pd.Series(dst * n + src).duplicated(keep="first").to_numpy()
-    bad = [k for k in (loop, _first(dup)) if k is not None]
-    if bad:
-        raise Fallback(min(bad))
+    if loop is not None:
+        raise Fallback(loop, loop=labels[src[loop]])
     return src, dst, w, labels
+
+
+def first_duplicate(src, dst, n: int) -> int | None:
+    """The first row (in file order) whose link ``src -> dst`` an earlier row gave."""
+    import pandas as pd
+
+    return _first(pd.Series(dst * n + src).duplicated(keep="first").to_numpy())
 
 
 # ---------------------------------------------------------------- binary and sparse formats
