@@ -25,7 +25,7 @@ RUN bash .ci/install runtime && rm -rf /var/lib/apt/lists/*
 
 # A non-root user owns nothing in /app (read-only), only its home. At run time the export
 # browser's profile and the sweep's job cache go to /tmp; home gets Chromium's crash
-# reports and fontconfig's cache (and numba's cache in the test stage, which has numba).
+# reports, fontconfig's cache and numba's cache (the per-agent kernels, compiled once).
 RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin etc
 
 # ---- the wheel, built from the source (the product: tests/test_wheel.py builds the same)

@@ -369,6 +369,9 @@ def _cmd_reproduce(args):
             raise ParameterError(f"--per-agent: only with --table 4 or 5, got --table {args.table}")
         if args.format == "latex":
             raise ParameterError("--format: the per-agent table is text, csv or json")
+        from .distributed import announce_compiling
+
+        announce_compiling()
         df = compare_table(int(args.table), runs=args.runs, seed=args.seed, tol=tol)
         print(format_compare(df, int(args.table), args.runs, args.seed, tol, args.format))
         return 0

@@ -8,11 +8,12 @@ one; parsing and formatting live here so the main CLI stays small.
 from __future__ import annotations
 
 import json
+import sys
 
 from ..errors import ParameterError
 from ..distributed.rules import DIST_RULES, is_distributed
 
-__all__ = ["add_arguments", "add_rule_arguments", "run_simulate", "is_distributed",
+__all__ = ["add_arguments", "add_rule_arguments", "run_simulate", "is_distributed", "announce_compiling",
            "format_result", "flag_values", "check_flags", "add_sweep_arguments",
            "run_sweep_figure"]
 
@@ -82,6 +83,17 @@ def check_flags(args, rule_id) -> dict:
     return out
 
 
+def announce_compiling() -> None:
+    """Say on stderr, before a per-agent run, that numba compiles the engine's kernels first
+    (the first run after an installation: tens of seconds; later runs load them from
+    numba's cache)."""
+    from ..distributed.engine import kernels_cached
+
+    if not kernels_cached():
+        print("etc-consensus: compiling (once) the per-agent engine's kernels with numba; "
+              "later runs load them from its cache", file=sys.stderr, flush=True)
+
+
 def run_simulate(args, scenario) -> int:
     """``simulate`` for a per-agent rule: exact asynchronous engine, JSON or text.
 
@@ -94,6 +106,7 @@ def run_simulate(args, scenario) -> int:
         raise ParameterError("--digits: the multiprecision oracle covers the centralised rules only")
     g = read_graph(args.graph, kind=args.kind) if (getattr(args, "kind", None) and args.graph) \
         else scenario.build_graph(allow_files=True)
+    announce_compiling()
     res = simulate_distributed(g, scenario.build_rule(), scenario.initial_state(g),
                                t_end=scenario.t_end, tol=scenario.tol, max_events=args.max_events,
                                ties=scenario.ties)
@@ -155,6 +168,7 @@ def run_figure(args, scenario) -> int:
             if key not in index:
                 raise ParameterError(f"--agents: no agent labelled {key!r}")
             agents.append(index[key])
+    announce_compiling()
     res = simulate_distributed(g, scenario.build_rule(), scenario.initial_state(g),
                                t_end=scenario.t_end, tol=scenario.tol, max_events=max_events,
                                ties=scenario.ties)
@@ -198,6 +212,7 @@ def run_sweep_figure(args, scenario) -> int:
         raise ParameterError(f"--max-events: must be >= 1, got {max_events}")
     values = None if args.values is None else parse_vector(args.values, "--values").tolist()
     g = scenario.build_graph(allow_files=True)
+    announce_compiling()
     df = parameter_sweep(g, scenario.rule, args.sweep_param, values, runs=args.runs,
                          seed=scenario.seed or 0, t_end=scenario.t_end, tol=scenario.tol,
                          max_events=max_events, **(scenario.params or {}))

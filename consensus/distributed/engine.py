@@ -42,7 +42,7 @@ from ..errors import ParameterError
 from .rules import DistributedRule, adjacency_csr, make_distributed_rule
 
 __all__ = ["simulate_distributed", "DistributedResult", "DISTRIBUTED_FIGURE_KINDS", "kernels",
-           "numba_available", "TIES", "check_ties",
+           "numba_available", "kernels_cached", "TIES", "check_ties",
            "prepare_arrays", "divergence_bound", "DIVERGENCE_FACTOR", "DIVERGENCE_CEILING"]
 
 _KERNELS: dict = {}
@@ -113,6 +113,20 @@ def numba_available() -> bool:
     if os.environ.get("ETC_NO_NUMBA"):
         return False
     return importlib.util.find_spec("numba") is not None
+
+
+def kernels_cached() -> bool:
+    """Whether numba's cache holds the compiled kernels (``cache=True``): ``False`` means the
+    next run compiles them first (tens of seconds, once per installation and Python);
+    ``True`` also where numba is absent (nothing to compile)."""
+    if not numba_available():
+        return True
+    fn = getattr(kernels("numba"), "run_chunk", None)
+    cache = getattr(fn, "_cache", None)
+    try:
+        return os.path.exists(cache._cache_file._index_path)
+    except (AttributeError, TypeError):   # another numba's internals: say nothing
+        return True
 
 
 def kernels(backend: str = "auto"):
