@@ -10,11 +10,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pandas as pd
 import scipy.sparse as sp
-from scipy.linalg import expm
-from scipy.sparse.linalg import expm_multiply
+
+if TYPE_CHECKING:   # pandas and scipy.linalg load only where a table or expm is asked for
+    import pandas as pd
 
 from ..errors import ParameterError
 
@@ -203,6 +205,8 @@ class SimulationResult:
     def to_dataframe(self) -> pd.DataFrame:
         """One row per recorded sample: ``t``, ``kind`` (event/final/sample), ``x_<label>``."""
         labels = [self.graph.labels[i] for i in self.recorded_agents]
+        import pandas as pd
+
         df = pd.DataFrame(self.states, columns=[f"x_{lab}" for lab in labels])
         if self.is_continuous:
             kind = ["sample"] * len(self.times)
@@ -347,6 +351,9 @@ def continuous_states(lap, x0, t) -> np.ndarray:
     ``expm(L (t_j - t_{j-1}))``; the propagator of each distinct step is
     computed once, so uniform grids cost one matrix exponential.
     """
+    from scipy.linalg import expm
+    from scipy.sparse.linalg import expm_multiply
+
     t = np.asarray(t, dtype=float)
     out = np.empty((len(t),) + np.shape(x0))
     if not sp.issparse(lap) and len(t) > 2 and t[0] == 0.0:

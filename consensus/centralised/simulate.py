@@ -25,9 +25,6 @@ from dataclasses import replace
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.linalg import expm
-from scipy.optimize import brentq
-from scipy.sparse.linalg import expm_multiply
 
 from .arith import MAX_DIGITS, check_digits
 from ..errors import ParameterError
@@ -607,6 +604,9 @@ def _continuous_search(lap, X0, nu, tol, t_end, samples=4001, deadline=None):
     (``time.perf_counter()`` value) stops the search, leaving NaN too (the
     callers then report the wall-time budget).
     """
+    from scipy.linalg import expm       # continuous control only: not at start-up
+    from scipy.optimize import brentq
+
     X0 = np.atleast_2d(np.asarray(X0, dtype=float))
     nu = np.broadcast_to(np.asarray(nu, dtype=float), (len(X0),))
     out = np.full(len(X0), np.nan)
@@ -662,6 +662,9 @@ def _continuous_search(lap, X0, nu, tol, t_end, samples=4001, deadline=None):
 
 def _expm_apply(lap, t, x0):
     """``expm(L t) x0``: dense ``scipy.linalg.expm`` for a dense ``L``, else expm_multiply."""
+    from scipy.linalg import expm
+    from scipy.sparse.linalg import expm_multiply
+
     if sp.issparse(lap):
         return expm_multiply(lap * t, x0)
     return expm(lap * t) @ x0
