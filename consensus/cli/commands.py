@@ -278,9 +278,11 @@ def _cmd_simulate(args):
             digits = int(args.digits)
         except ValueError:
             raise ParameterError(f"--digits: {args.digits!r} is not an integer") from None
+    summary = getattr(args, "summary", False)
+    record = _record_agents(g, args.max_events, summary)
     res = simulate(g, rule, sc.initial_state(g), t_end=sc.t_end, tol=sc.tol,
                    max_events=args.max_events, digits=digits,
-                   check_roundoff=not args.no_roundoff_check)
+                   check_roundoff=not args.no_roundoff_check, record_agents=record)
     if args.save_scenario:
         _write_text(args.save_scenario, sc.to_json(), "--save-scenario")
     if args.csv:
@@ -289,12 +291,34 @@ def _cmd_simulate(args):
         except OSError as exc:
             raise ParameterError(f"--csv: cannot write {args.csv} ({exc.strerror})") from None
     if args.json:
-        print(json.dumps(res.to_dict()))
+        out = res.to_dict()
+        if summary:                 # the per-agent lists, left out (--summary)
+            for key in ("x0", "x_final", "event_times"):
+                out.pop(key, None)
+        print(json.dumps(out))
         return 0
     from ..readwrite.report import format_result
 
     print(format_result(res))
     return 0
+
+
+def _record_agents(graph, max_events, summary):
+    """Which agents' states a centralised run records: all of them (the exact trajectory,
+    ``--csv``), after estimating that record -- one state per event, up to ``max_events``,
+    kept twice (x and its deviation) -- against the memory available; none with
+    ``--summary`` (the final state and the instants only: O(m) memory at any length)."""
+    import numpy as np
+
+    from ..network.memory import record_bytes, require
+
+    if summary:
+        return np.zeros(0, dtype=np.int64)
+    m = graph.n_agents
+    require(record_bytes(int(max_events) + 2, m),
+            f"simulate: recording the states of up to {int(max_events):,} events of {m:,} "
+            "agents (--summary records none; or lower --max-events)")
+    return None
 
 
 def _write_text(path, text, flag):

@@ -24,7 +24,9 @@ def add_arguments(q) -> None:
     """The per-agent rules' flags on ``simulate`` (refused with a centralised rule)."""
     g = add_rule_arguments(q)
     g.add_argument("--summary", action="store_true",
-                   help="with --json: leave out the lists (broadcasts, event_times, ...)")
+                   help="with --json: leave out the lists (broadcasts, event_times, x0, "
+                        "x_final, ...); a centralised rule then records no trajectory "
+                        "(O(m) memory however many events)")
 
 
 def add_rule_arguments(q):

@@ -52,6 +52,7 @@ def bounded_summary(d, gamma: float = 0.9, a: float | None = None,
         "permutation": d.permutation.tolist(), "no_consensus_reason": d.no_consensus_reason,
         "gamma": float(gamma), "T0": d.T0(gamma), "max_in_degree": d.max_in_degree,
         "xi": d.xi.tolist() if st else None,
+        "xi_method": d.xi_method if st else None, "xi_residual": d.xi_residual if st else None,
         **{k: None for k in SPECTRAL_FIELDS},
         "skipped": (f"{', '.join(SPECTRAL_FIELDS)} skipped: they need dense eigenvalue "
                     f"problems (O(m^3)), and {m} agents is beyond the time budget's "
