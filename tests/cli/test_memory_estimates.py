@@ -30,9 +30,11 @@ def _cli(*argv):
 
 
 def _peak_mib(code):
-    """Peak RSS (MiB) of a fresh interpreter running ``code``, above its own start."""
-    probe = ("import resource\nr0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
-             + code + "\nprint((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - r0) / 1024)")
+    """Peak RSS (MiB) of a fresh interpreter running ``code``, above what it holds once the
+    package's modules are imported (the estimates are of the work, not of the imports)."""
+    probe = ("import resource\nimport consensus.cli.commands, consensus.network.presets, "
+             "consensus.network.diagnostics, consensus.network.linalg\n"
+             "r0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n" + code + "\nprint((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - r0) / 1024)")
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                          cwd=ROOT, timeout=600, env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert out.returncode == 0, out.stderr
