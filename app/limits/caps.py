@@ -26,8 +26,13 @@ def load_untrusted(data, filename=None, format=None):
     built), then :func:`check_size`."""
     from consensus.readwrite.io import load_graph
 
-    return check_size(load_graph(data, filename=filename, format=format,
-                                 max_bytes=MAX_UPLOAD_BYTES, max_agents=MAX_NODES))
+    try:
+        graph = load_graph(data, filename=filename, format=format, max_bytes=MAX_UPLOAD_BYTES,
+                           max_agents=MAX_NODES)
+    except LimitExceededError as exc:
+        raise LimitExceededError(str(exc).replace("the cap of", "the dashboard's cap of")
+                                 + " (the etc-consensus CLI takes larger graphs)") from None
+    return check_size(graph)
 
 
 def check_size(graph):

@@ -174,7 +174,13 @@ def load_graph(data: bytes | str, filename: str | None = None, format: str | Non
         raise GraphFormatError(f"kind: must be 'adjacency' or 'laplacian', got {kind!r}")
     try:
         if fmt in ("csv", "edgelist"):
-            fast = _read_table_fast(data, text, where, fmt, kind, format is not None, max_agents)
+            try:
+                fast = _read_table_fast(data, text, where, fmt, kind, format is not None,
+                                        max_agents)
+            except GraphError:
+                raise
+            except (IndexError, ValueError, TypeError, KeyError, AttributeError, OverflowError):
+                fast = None              # a table the fast path misjudged: the exact reader's
             if fast is not None:
                 return fast
         _cap_guard[0] = max_agents

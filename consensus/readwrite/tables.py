@@ -219,7 +219,7 @@ def edge_arrays(df, header: bool, columns=None, strip: bool = True):
             si, ti, wi = 0, 1, (2 if df.shape[1] >= 3 else None)
     else:
         si, ti, wi = columns
-    if len(df) == 0:
+    if len(df) == 0 or df.shape[1] <= max(si, ti, -1 if wi is None else wi):
         raise Fallback()
     ks, s = _ids(df.iloc[:, si], strip)
     kt, t = _ids(df.iloc[:, ti], strip)

@@ -35,7 +35,7 @@ def _upload(data, name):
 
 def test_the_dashboard_refuses_201_agents_while_graph_takes_300000():
     assert MAX_NODES == 200
-    with pytest.raises(LimitExceededError, match="201 agents is beyond the cap of 200"):
+    with pytest.raises(LimitExceededError, match="201 agents is beyond the dashboard's cap of 200"):
         decode_upload(_upload(_ring_csv(201), "g.csv"), "g.csv")
     assert decode_upload(_upload(_ring_csv(200), "g.csv"), "g.csv").n_agents == 200
     with pytest.raises(ParameterError, match="at most 200 agents"):
@@ -54,11 +54,11 @@ def test_the_dashboard_refuses_201_agents_while_graph_takes_300000():
 
 def test_the_upload_keeps_its_5_mb_and_a_gzip_bomb_is_cut_at_the_cap(tmp_path):
     big = b"source,target\n" + b"0,1\n" * (MAX_UPLOAD_BYTES // 4 + 1)
-    with pytest.raises(LimitExceededError, match="beyond the cap"):
+    with pytest.raises(LimitExceededError, match="is beyond the dashboard's cap of 5242880"):
         decode_upload(_upload(big, "g.csv"), "g.csv")
     bomb = gzip.compress(big)
     assert len(bomb) < 100_000                       # small on the wire
-    with pytest.raises(LimitExceededError, match="decompresses to more than the cap"):
+    with pytest.raises(LimitExceededError, match="decompresses to more than the dashboard's cap"):
         decode_upload(_upload(bomb, "g.csv.gz"), "g.csv.gz")
     # the package's own reader takes the same file (well over 5 MB once decompressed)
     path = tmp_path / "big.csv.gz"
@@ -71,5 +71,5 @@ def test_the_graph_store_keeps_the_dashboards_agent_cap():
     store = graph_to_store(directed_ring(150))
     assert graph_from_store(store).n_agents == 150
     big = {"json": '{"adjacency": ' + str(np.eye(201, k=1).tolist()) + "}"}
-    with pytest.raises(LimitExceededError, match="beyond the cap of 200"):
+    with pytest.raises(LimitExceededError, match="beyond the dashboard's cap of 200"):
         graph_from_store(big)
