@@ -7,7 +7,9 @@
 * :mod:`~consensus.network.diagnostics` -- SCCs in Perron-Frobenius order, xi and xi^k
   (Lemmas 1-2), lambda_2, beta_m, rho, the admissible ``a`` range, T0 and tau0;
 * :mod:`~consensus.network.linalg` -- the dense/sparse linear algebra behind them;
-* :mod:`~consensus.network.infobudget` -- the diagnostics within a time budget.
+* :mod:`~consensus.network.infobudget` -- the diagnostics within a time budget;
+* :mod:`~consensus.network.memory` -- memory estimates before large allocations, and the
+  memory available.
 
 Imports only :mod:`consensus.errors` and :mod:`consensus.limits`; knows no rule and no run.
 """
