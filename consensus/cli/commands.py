@@ -270,6 +270,9 @@ def _cmd_simulate(args):
         return run_simulate(args, sc)
     from ..centralised.simulate import simulate
 
+    if getattr(args, "summary", False) and args.csv:   # before a large graph is read
+        raise ParameterError("--csv: writes the recorded states, which --summary leaves out "
+                             "(a centralised rule); give one of them")
     g = _read_kind(args) if (args.kind and args.graph) else sc.build_graph(allow_files=True)
     rule = sc.build_rule()
     digits = None

@@ -93,3 +93,10 @@ def test_recorded_states_are_estimated_and_summary_records_none():
 
 def test_format_bytes():
     assert format_bytes(298 * 2**30) == "298.0 GiB" and format_bytes(512) == "512 B"
+
+
+def test_summary_and_csv_of_a_centralised_run_are_refused_together(tmp_path):
+    out = _cli("simulate", "--graph", "example1", "--rule", "thm5", "--summary", "--csv",
+               str(tmp_path / "run.csv"))
+    assert out.returncode == 2 and "--csv" in out.stderr and "--summary" in out.stderr
+    assert not (tmp_path / "run.csv").exists()
