@@ -28,8 +28,9 @@ __all__ = ["available_bytes", "require", "format_bytes", "generator_bytes", "den
            "record_bytes"]
 
 #: Bytes per link while a sparse graph is built (edge arrays, sort keys, COO -> CSR,
-#: the Laplacian and its checks): complete:2000 and complete:3000 peaked at 248 and 536 MiB
-#: above the imported package (their estimates: 275 and 618 MiB); info on complete:5000 at 1.5 GB.
+#: the Laplacian and its checks): complete:2000 and complete:3000 with their xi peaked at 229
+#: and 516 MiB of allocations (tracemalloc; 248 and 536 MiB of RSS above the imported
+#: package) against estimates of 275 and 618 MiB; info on complete:5000 at 1.5 GB.
 BYTES_PER_LINK = 64
 #: Bytes per agent outside the links (labels, degree vectors, x0).
 BYTES_PER_AGENT = 200

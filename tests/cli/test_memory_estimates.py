@@ -29,12 +29,18 @@ def _cli(*argv):
                           env={**os.environ, "PYTHONPATH": str(ROOT)})
 
 
-def _peak_mib(code):
-    """Peak RSS (MiB) of a fresh interpreter running ``code``, above what it holds once the
-    package's modules are imported (the estimates are of the work, not of the imports)."""
-    probe = ("import resource\nimport consensus.cli.commands, consensus.network.presets, "
-             "consensus.network.diagnostics, consensus.network.linalg\n"
-             "r0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n" + code + "\nprint((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - r0) / 1024)")
+def _peak_mib(code, traced=False):
+    """Peak memory (MiB) of a fresh interpreter running ``code``, above what it holds once
+    the package's modules are imported (the estimates are of the work, not the imports):
+    its RSS high-water mark, or with ``traced`` the peak of the allocations tracemalloc
+    sees (numpy's arrays included; deterministic where the RSS depends on the machine)."""
+    probe = ("import resource, tracemalloc\nimport consensus.cli.commands, "
+             "consensus.network.presets, consensus.network.diagnostics, "
+             "consensus.network.linalg\n"
+             "r0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+             + ("tracemalloc.start()\n" if traced else "") + code + "\n"
+             + ("print(tracemalloc.get_traced_memory()[1] / 2**20)" if traced else
+                "print((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - r0) / 1024)"))
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                          cwd=ROOT, timeout=600, env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert out.returncode == 0, out.stderr
@@ -62,7 +68,7 @@ def test_the_refusal_comes_before_the_allocation():
 def test_the_estimate_bounds_the_build_it_guards(n):
     """complete:N and its diagnostics (what info --graph complete:N computes first)."""
     peak = _peak_mib(f"from consensus.network.presets import complete_graph\n"
-                     f"g = complete_graph({n}); g.diagnostics.xi")
+                     f"g = complete_graph({n}); g.diagnostics.xi", traced=True)
     est = generator_bytes("complete", n) / 2**20
     assert est / 3 < peak <= est, (peak, est)
 
