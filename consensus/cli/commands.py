@@ -289,19 +289,23 @@ def _cmd_simulate(args):
 
     from ..centralised.simulate import simulate
 
+    if getattr(args, "summary", False) and args.csv:   # before a large graph is read
+        raise ParameterError("--csv: writes the recorded states, which --summary leaves out "
+                             "(a centralised rule); give one of them")
     digits = None
     if args.digits is not None:
         try:
             digits = int(args.digits)
         except ValueError:
             raise ParameterError(f"--digits: {args.digits!r} is not an integer") from None
+    summary = getattr(args, "summary", False)
     what = f"simulate --rule {sc.rule}" + (f" --digits {digits}" if digits else "")
     with budget.hard_stop(wall, what), progress.clock(what, wall, progress.wanted(args)):
         g = _read_kind(args) if (args.kind and args.graph) else sc.build_graph(allow_files=True)
         rule = sc.build_rule()
-        # the states at every instant only for --csv (the rest needs none of them: on
-        # 10^5 agents they would be gigabytes)
-        keep = None if args.csv else np.zeros(0, dtype=int)
+        # the states at every instant only for --csv, estimated first (the rest needs none
+        # of them: on 10^5 agents they would be gigabytes)
+        keep = _record_agents(g, args.max_events, summary) if args.csv else np.zeros(0, dtype=int)
         res = simulate(g, rule, sc.initial_state(g), t_end=sc.t_end, tol=sc.tol,
                        max_events=args.max_events, digits=digits, max_wall_time=wall,
                        check_roundoff=not args.no_roundoff_check, record_agents=keep)
@@ -313,12 +317,34 @@ def _cmd_simulate(args):
         except OSError as exc:
             raise ParameterError(f"--csv: cannot write {args.csv} ({exc.strerror})") from None
     if args.json:
-        print(json.dumps(res.to_dict()))
+        out = res.to_dict()
+        if summary:                 # the per-agent lists, left out (--summary)
+            for key in ("x0", "x_final", "event_times"):
+                out.pop(key, None)
+        print(json.dumps(out))
         return 0
     from ..readwrite.report import format_result
 
     print(format_result(res))
     return 0
+
+
+def _record_agents(graph, max_events, summary):
+    """Which agents' states a centralised run records: all of them (the exact trajectory,
+    ``--csv``), after estimating that record -- one state per event, up to ``max_events``,
+    kept twice (x and its deviation) -- against the memory available; none with
+    ``--summary`` (the final state and the instants only: O(m) memory at any length)."""
+    import numpy as np
+
+    from ..network.memory import record_bytes, require
+
+    if summary:
+        return np.zeros(0, dtype=np.int64)
+    m = graph.n_agents
+    require(record_bytes(int(max_events) + 2, m),
+            f"simulate: recording the states of up to {int(max_events):,} events of {m:,} "
+            "agents (--summary records none; or lower --max-events)")
+    return None
 
 
 def _write_text(path, text, flag):
@@ -401,6 +427,9 @@ def _cmd_reproduce(args):
             raise ParameterError(f"--per-agent: only with --table 4 or 5, got --table {args.table}")
         if args.format == "latex":
             raise ParameterError("--format: the per-agent table is text, csv or json")
+        from .distributed import announce_compiling
+
+        announce_compiling()
         with budget.hard_stop(budget.max_wall(args), f"reproduce --table {args.table}"):
             df = compare_table(int(args.table), runs=args.runs, seed=args.seed, tol=tol)
         print(format_compare(df, int(args.table), args.runs, args.seed, tol, args.format))

@@ -28,8 +28,12 @@ __all__ = ["Graph", "MAX_AGENTS", "SPARSE_THRESHOLD"]
 
 #: Graphs with more agents than this keep ``L`` as a sparse CSR matrix.
 SPARSE_THRESHOLD = 400
-#: The largest graph the package builds (10^6 agents is refused).
-MAX_AGENTS = 200_000
+#: The largest number of agents the package's index arithmetic holds (``i * m + j`` in
+#: int64, 32-bit sparse indices per row). There is no smaller cap: ``Graph``, the readers
+#: and the CLI take any graph that fits the machine's memory (the CLI estimates a large
+#: allocation first, :mod:`consensus.network.memory`); the dashboard keeps its own caps
+#: (``app.limits.caps``), far below.
+MAX_AGENTS = 2**31 - 1
 #: Relative tolerance for "rows sum to zero" and "matrix is symmetric".
 _RTOL = 1e-9
 
@@ -54,7 +58,7 @@ def _as_float_matrix(matrix, what: str):
         raise GraphError(f"{what}: the graph has 0 agents")
     if rows > MAX_AGENTS:
         raise LimitExceededError(
-            f"{what}: {rows} agents is beyond the cap of {MAX_AGENTS}"
+            f"{what}: {rows} agents is beyond the index range of {MAX_AGENTS}"
         )
     bad = ~np.isfinite(data)
     if np.any(bad):
@@ -250,7 +254,7 @@ class Graph:
                [ 2., -2.]])
         """
         if n_agents is not None and n_agents > MAX_AGENTS:
-            raise LimitExceededError(f"edges: {n_agents} agents is beyond the cap of {MAX_AGENTS}")
+            raise LimitExceededError(f"edges: {n_agents} agents is beyond the index range of {MAX_AGENTS}")
         if labels is None:
             fast = _edges_array(edges)
             if fast is not None:
@@ -304,7 +308,7 @@ class Graph:
         if n_agents <= 0:
             raise GraphError("edges: the graph has 0 agents")
         if n_agents > MAX_AGENTS:
-            raise LimitExceededError(f"edges: {n_agents} agents is beyond the cap of {MAX_AGENTS}")
+            raise LimitExceededError(f"edges: {n_agents} agents is beyond the index range of {MAX_AGENTS}")
         adj = sp.csr_matrix((vals, (rows, cols)), shape=(n_agents, n_agents))
         if n_agents <= SPARSE_THRESHOLD:
             adj = adj.toarray()
@@ -322,10 +326,17 @@ class Graph:
         src, dst = src.astype(np.int64), dst.astype(np.int64)
         if n_agents is None:
             n_agents = int(max(src.max(), dst.max())) + 1 if len(arr) else 0
+        return cls._from_index_arrays(src, dst, w, n_agents, **kwargs)
+
+    @classmethod
+    def _from_index_arrays(cls, src, dst, w, n_agents, **kwargs) -> "Graph":
+        """The graph of links ``src[k] -> dst[k]`` of weight ``w[k]`` (int64 0-based agent
+        indices, float weights): one pass of checks, then one CSR build (which sums
+        duplicates: a duplicate shows as fewer entries, and only then is it looked for)."""
         if n_agents <= 0:
             raise GraphError("edges: the graph has 0 agents")
         if n_agents > MAX_AGENTS:
-            raise LimitExceededError(f"edges: {n_agents} agents is beyond the cap of {MAX_AGENTS}")
+            raise LimitExceededError(f"edges: {n_agents} agents is beyond the index range of {MAX_AGENTS}")
         checks = (
             (~np.isfinite(w), "weight {w} is not finite"),
             (w < 0, "weight {w:g} is negative"),
@@ -338,14 +349,14 @@ class Graph:
                 k = int(hit[0])
                 raise GraphError(f"edge {k}: " + msg.format(w=w[k], s=int(src[k]), n=n_agents,
                                                           big=int(max(src[k], dst[k]))))
-        key = dst * n_agents + src
-        order = np.argsort(key, kind="stable")
-        dup = np.flatnonzero(np.diff(key[order]) == 0)
-        if len(dup):
+        adj = sp.csr_matrix((w, (dst, src)), shape=(n_agents, n_agents))
+        if adj.nnz != len(w):
+            key = dst * n_agents + src
+            order = np.argsort(key, kind="stable")
+            dup = np.flatnonzero(np.diff(key[order]) == 0)
             k = int(order[dup[0] + 1])
             raise GraphError(f"edge {k}: duplicate edge {int(src[k])} -> {int(dst[k])}")
-        keep = w != 0
-        adj = sp.csr_matrix((w[keep], (dst[keep], src[keep])), shape=(n_agents, n_agents))
+        adj.eliminate_zeros()          # a link of weight 0 is no link
         if n_agents <= SPARSE_THRESHOLD:
             adj = adj.toarray()
         return cls.from_adjacency(adj, **kwargs)
