@@ -29,7 +29,7 @@ from contextlib import contextmanager
 from ..errors import ParameterError
 
 __all__ = ["DEFAULT_MAX_WALL", "GRACE", "LAST_GRACE", "EXIT_BUDGET", "BudgetStop", "add_arguments",
-           "max_wall", "check_output", "hard_stop"]
+           "max_wall", "check_output", "hard_stop", "warm_event_loop"]
 
 #: ``--max-wall`` when not given (seconds): ten minutes.
 DEFAULT_MAX_WALL = 600.0
@@ -114,6 +114,16 @@ def check_output(path, flag: str) -> None:
         raise ParameterError(f"{flag}: cannot write {p} (folder {folder} is not writable)")
 
 
+def warm_event_loop() -> None:
+    """Compile (or load from numba's cache) the compiled event loop now, before a budget's
+    clock starts: its one-time compile (17-35 s on a cold cache) is not the budgeted work,
+    and a hard stop inside it would leave nothing in the cache. For the commands that run
+    the event-based rules in float64 (not ``--digits``, not continuous control only)."""
+    from ..centralised import compiled
+
+    compiled.warm()
+
+
 @contextmanager
 def hard_stop(seconds: float | None, what: str):
     """Raise :class:`BudgetStop` in this (main) thread ``seconds`` + grace from now.
@@ -129,9 +139,6 @@ def hard_stop(seconds: float | None, what: str):
             or threading.current_thread() is not threading.main_thread():
         yield
         return
-    from ..centralised import compiled
-
-    compiled.warm()       # the event loop's one-time compile is not the budgeted work
     start = time.perf_counter()
     limit = seconds + max(GRACE, 0.1 * seconds)
 

@@ -300,6 +300,11 @@ def _cmd_simulate(args):
             raise ParameterError(f"--digits: {args.digits!r} is not an integer") from None
     summary = getattr(args, "summary", False)
     what = f"simulate --rule {sc.rule}" + (f" --digits {digits}" if digits else "")
+    from ..centralised.rules import ALIASES, RULES
+
+    paper_rule = RULES.get(ALIASES.get(sc.rule, sc.rule))
+    if digits is None and paper_rule is not None and paper_rule.mode != "continuous":
+        budget.warm_event_loop()
     with budget.hard_stop(wall, what), progress.clock(what, wall, progress.wanted(args)):
         g = _read_kind(args) if (args.kind and args.graph) else sc.build_graph(allow_files=True)
         rule = sc.build_rule()
@@ -434,6 +439,7 @@ def _cmd_reproduce(args):
             df = compare_table(int(args.table), runs=args.runs, seed=args.seed, tol=tol)
         print(format_compare(df, int(args.table), args.runs, args.seed, tol, args.format))
         return 0
+    budget.warm_event_loop()
     with budget.hard_stop(budget.max_wall(args), f"reproduce --table {args.table}"):
         df = reproduce_table(int(args.table), runs=args.runs, seed=args.seed, tol=tol)
     print(format_table(df, spec, args.format, runs=args.runs, seed=args.seed, tol=tol))

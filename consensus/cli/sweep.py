@@ -226,6 +226,10 @@ def run(args) -> int:
 
         client = connect(args.scheduler)
     try:
+        from ..distributed.rules import is_distributed
+
+        if not is_distributed(str(args.rule).strip().lower()):
+            budget.warm_event_loop()
         with budget.hard_stop(wall, "the sweep"):
             graph = parse_graph_spec(args.graph)
             spec = _spec(args, graph)

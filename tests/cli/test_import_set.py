@@ -35,18 +35,19 @@ CASES = [
     (["info", "--graph", "example1"], ()),
     (["info", "--graph", "example2", "--json"], ()),
     (["info", "--graph", "ring:600"], ()),
-    (["simulate", "--graph", "example1", "--rule", "thm5", "--json"], ()),
-    (["simulate", "--graph", "example2", "--rule", "thm9", "--json"], ()),
-    (["simulate", "--graph", "example1", "--rule", "cor3"], ()),
-    # what a run needs, it loads: the per-agent engine's kernels, continuous control's
-    # root search, the oracle's multiprecision, a table's DataFrame, a file's GraphML
+    # what a run needs, it loads: the compiled event loop (numba) for the paper's
+    # event-based rules in float64 (issue 23), the per-agent engine's kernels, continuous
+    # control's root search, the oracle's multiprecision, a table's DataFrame
+    (["simulate", "--graph", "example1", "--rule", "thm5", "--json"], ("numba",)),
+    (["simulate", "--graph", "example2", "--rule", "thm9", "--json"], ("numba",)),
+    (["simulate", "--graph", "example1", "--rule", "cor3"], ("numba",)),
     (["simulate", "--graph", "ring:12", "--rule", "seyboth", "--seed", "1", "--json",
       "--summary"], ("numba",)),
     (["simulate", "--graph", "example1", "--rule", "continuous", "--json"], ("scipy.optimize",)),
     (["simulate", "--graph", "example1", "--rule", "thm5", "--digits", "30", "--json"],
      ("mpmath",)),
-    (["reproduce", "--table", "1", "--runs", "2"], ("pandas",)),
-    (["reproduce", "--table", "4", "--runs", "2"], ("pandas", "scipy.optimize")),
+    (["reproduce", "--table", "1", "--runs", "2"], ("pandas", "numba")),
+    (["reproduce", "--table", "4", "--runs", "2"], ("pandas", "scipy.optimize", "numba")),
 ]
 
 
