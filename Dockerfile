@@ -47,6 +47,12 @@ RUN bash .ci/install package /wheels && rm -rf /wheels
 # gunicorn's settings, each one overridable from the environment (see the file)
 COPY gunicorn.conf.py /app/gunicorn.conf.py
 USER etc
+# numba's cache filled at build time, in the user's home (the installed package is
+# read-only): the compiled event loop and the per-agent kernels, so that the first start
+# spends no 17-35 s compiling (a host whose CPU differs from the build machine's compiles
+# once more, in the background; the numpy loop answers meanwhile)
+RUN etc-consensus simulate --graph example1 --rule thm5 --summary >/dev/null \
+ && etc-consensus simulate --graph ring:12 --rule seyboth --summary >/dev/null
 
 EXPOSE 8050
 HEALTHCHECK --interval=30s --timeout=5s --start-period=30s --retries=3 \

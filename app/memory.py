@@ -10,7 +10,11 @@ forks its workers):
   returned to the system when it is freed (glibc otherwise raises the threshold after
   each large free, up to 32 MB, and the next large arrays land in the heap, where a
   fragment left on top keeps the whole heap);
-* ``M_TRIM_THRESHOLD`` 4 MiB: the top of the heap is given back beyond that much.
+* ``M_TRIM_THRESHOLD`` 4 MiB: the top of the heap is given back beyond that much;
+* ``M_ARENA_MAX`` 2: a worker's request threads (gunicorn's ``--threads 4``) share two
+  heaps instead of one each (glibc's default allows 8 per core), so memory one thread
+  freed is found by the next instead of staying in its own arena (the usual
+  ``MALLOC_ARENA_MAX=2`` of threaded Python servers).
 
 And after a request, at most once every :data:`TRIM_EVERY` seconds and only when the
 process holds :data:`TRIM_ABOVE` times its boot size or more, ``malloc_trim(0)``
@@ -28,12 +32,13 @@ import threading
 import time
 
 __all__ = ["configure_allocator", "trim_after_requests", "rss_bytes", "TRIM_EVERY", "TRIM_ABOVE",
-           "MMAP_THRESHOLD", "TRIM_THRESHOLD"]
+           "MMAP_THRESHOLD", "TRIM_THRESHOLD", "ARENA_MAX"]
 
 #: glibc's mallopt parameters (malloc.h).
-_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD, _M_ARENA_MAX = -1, -3, -8
 MMAP_THRESHOLD = 1024 * 1024
 TRIM_THRESHOLD = 4 * 1024 * 1024
+ARENA_MAX = 2
 #: Seconds between two trims of one process.
 TRIM_EVERY = 5.0
 #: A trim is tried when the process's RSS is this many times its size at boot.
@@ -52,13 +57,14 @@ def _libc():
 
 
 def configure_allocator() -> bool:
-    """Fix glibc's mmap and trim thresholds for this process (and the ones it forks);
-    False where the allocator is not glibc's."""
+    """Fix glibc's mmap and trim thresholds and its number of arenas for this process (and
+    the ones it forks); False where the allocator is not glibc's."""
     libc = _libc()
     if libc is None:
         return False
     return bool(libc.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)) and \
-        bool(libc.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD))
+        bool(libc.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD)) and \
+        bool(libc.mallopt(_M_ARENA_MAX, ARENA_MAX))
 
 
 def rss_bytes() -> int:

@@ -22,7 +22,6 @@ from ..components.rule_options import (applicability, best_rule, checklist_optio
 from ..components.controls import A_TITLE, GAMMA_TITLE
 from ..state import graph_from_store
 from ..limits.validation import callback
-from ..limits.response_budget import json_bytes
 from ..compute.answer_cache import AnswerCache, answer_key
 
 __all__ = ["register", "formula_markdown", "route_error", "theorem_name", "x0_mode_options",
@@ -369,7 +368,7 @@ def register(app) -> None:
                 else:
                     out = simulate_request(graph, rule_id, gamma, a, x0, t_end, tol, agents=agents)
                 if out.get("deterministic"):
-                    answers.put(key, out, json_bytes(out))
+                    answers.put(key, out)
         except ConsensusError as exc:
             slot = route_error(exc)
             msgs = {"sim": no_update, "a": "", "run": "", "dist": ""}

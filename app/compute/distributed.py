@@ -38,8 +38,8 @@ from consensus.drawing.raster import disagreement_figure, raster_figure
 from consensus.distributed.admissible import admissible_ranges, check_parameters
 from consensus.distributed.rules import DIST_RULES, is_distributed
 
-from ..limits.response_budget import (FIGURE_POINTS, MARKER_POINTS, OUTPUT_BYTES, PLAYBACK_FRAMES, RASTER_TICKS,
-                     cap_figure, json_bytes)
+from ..limits.response_budget import (COMPARE_TRACE_POINTS, FIGURE_POINTS, MARKER_POINTS, OUTPUT_BYTES,
+                                      PLAYBACK_FRAMES, RASTER_TICKS, TRACE_POINTS, cap_figure, json_bytes)
 from ..limits.caps import check_size
 
 __all__ = ["PARAMETERS", "SYMBOLS", "is_distributed", "rule_parameters", "parameter_ranges",
@@ -309,8 +309,13 @@ def distributed_outputs(res, points: int = FIGURE_POINTS, markers: int = MARKER_
     raster = _compact(raster_figure(res, trajectories=False, fixed_height=False),
                       f"Event raster<br><sup>one row per agent, a tick per broadcast"
                       f"{' (○: shares its instant)' if res.n_shared else ''} · {head}</sup>")
+    # every agent is a curve: with 200 agents, 800 points each (a Simulate curve's floor)
+    # made 2 MB, beyond the output's cap, and the plot was not drawn at all; so the floor
+    # is the agents' share of the figure's budget (80 each at 200 agents, min/max per
+    # time bucket), never below a Compare panel's
+    share = max(COMPARE_TRACE_POINTS, min(TRACE_POINTS, points // max(1, len(res.x_final))))
     return {
-        "traj": cap_figure(traj, points, markers),
+        "traj": cap_figure(traj, points, markers, floor=share),
         "lyap": cap_figure(disagreement_figure(res, vertices), points, markers),
         "int": _cap_raster(raster, points, ticks, res.n_broadcasts),
         "stats": statistics_records(res),

@@ -45,14 +45,33 @@ def test_a_run_cut_by_its_wall_time_budget_is_not_kept(call, dash_app, monkeypat
 def test_the_cache_keeps_its_byte_bound_least_recent_out_first():
     cache = AnswerCache(max_bytes=1000, max_entry_bytes=600)
     keys = [answer_key("k", i) for i in range(5)]
+    answer = {"s": "x" * 292}                     # 300 bytes of JSON: {"s":"xx...x"}
     for k in keys[:3]:
-        cache.put(k, k, size=300)
+        cache.put(k, answer)
+    assert cache.nbytes == 900
     cache.get(keys[0])                            # now the most recent
-    cache.put(keys[3], keys[3], size=300)         # keys[1] goes out
-    assert cache.get(keys[1]) is None and cache.get(keys[0]) == keys[0]
-    cache.put(keys[4], keys[4], size=700)         # beyond one entry's bound: not kept
+    cache.put(keys[3], answer)                    # keys[1] goes out
+    assert cache.get(keys[1]) is None and cache.get(keys[0]) == answer
+    assert cache.nbytes == 900
+    cache.put(keys[4], {"s": "x" * 692})          # beyond one entry's bound: not kept
     assert cache.get(keys[4]) is None
     assert sum(cache.get(k) is not None for k in keys) == 3
+
+
+def test_the_cache_holds_json_bytes_and_gives_back_what_dash_would_send():
+    """Kept as JSON, not objects (their memory is about twice their JSON): the bound in
+    bytes is what the cache holds, and a hit sends the same bytes as the first answer."""
+    import numpy as np
+    from plotly.io.json import to_json_plotly
+
+    cache = AnswerCache(max_bytes=10_000)
+    answer = {"fig": {"data": [{"x": np.linspace(0, 1, 5), "y": [0.1, float("nan"), 2.0]}]},
+              "note": "", "deterministic": True}
+    cache.put("k", answer)
+    assert all(isinstance(v, bytes) for v in cache._items.values())
+    assert cache.nbytes == len(to_json_plotly(answer).encode())
+    assert to_json_plotly(cache.get("k")) == to_json_plotly(answer)
+    assert cache.get("k") is not cache.get("k")   # decoded afresh: a caller cannot alter it
 
 
 def test_keys_tell_apart_what_json_would_merge():

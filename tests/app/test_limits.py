@@ -67,7 +67,9 @@ def test_editor_add_node_at_cap_reports_beside_control(call):
 
 
 def _long_run():
-    # 200 agents, a tight tolerance: thousands of triggering instants (about 0.6 s unbudgeted)
+    # 200 agents, a tight tolerance: 6,776 triggering instants (0.03 s in the compiled
+    # event loop of issue 23, 0.6 s in the numpy loop before it): the budgets below are
+    # well under the run's time in either
     g = presets.random_strongly_connected(MAX_NODES, seed=0)
     return dict(graph=g, rule_id="thm5", gamma=0.9, a="auto",
                 x0=[float(v) for v in random_x0(MAX_NODES, 0)], t_end=1e4, tol=1e-9)
@@ -75,9 +77,10 @@ def _long_run():
 
 def test_simulation_stops_at_the_budget_with_a_clear_status():
     start = time.perf_counter()
-    res = run_simulation(**_long_run(), max_wall_time=0.05)
-    assert time.perf_counter() - start < 0.05 + 1.0
+    res = run_simulation(**_long_run(), max_wall_time=1e-4)
+    assert time.perf_counter() - start < 1e-4 + 1.0
     assert res.status in ("budget", "max_events")
+    assert len(res.event_times) < 6776                  # stopped before it converged
     note = budget_note(res)
     assert "stopped early" in note and res.status in note
 
@@ -93,8 +96,8 @@ def test_compare_shares_one_budget():
     kw = _long_run()
     rules = ["thm5", "cor3", "thm6", "continuous"]
     start = time.perf_counter()
-    results, skipped = compare_runs(kw["graph"], rules, 0.9, kw["x0"], kw["t_end"], kw["tol"],
-                                    budget=0.2)
+    # tol 1e-300: no early stop, 20,000 instants (0.25 s) against each rule's 0.05 s share
+    results, skipped = compare_runs(kw["graph"], rules, 0.9, kw["x0"], 1e6, 1e-300, budget=0.2)
     assert time.perf_counter() - start < 0.2 + 1.5
     assert len(results) + len(skipped) == len(rules)
     assert any(r.status == "budget" for r in results)
@@ -104,7 +107,7 @@ def test_compare_shares_one_budget():
 
 def test_compare_callback_shows_budget_status(call, monkeypatch):
     kw = _long_run()
-    monkeypatch.setattr(compute, "WALL_TIME", 0.05)
+    monkeypatch.setattr(compute, "WALL_TIME", 1e-4)
     # in this process: a 200-agent graph would run in a fork-server child (issue 11),
     # which does not see the monkeypatched budget
     from app.callbacks import compare as compare_cb
@@ -118,7 +121,7 @@ def test_compare_callback_shows_budget_status(call, monkeypatch):
 
 
 def test_sweep_tick_is_bounded_and_reports_stopped_runs(monkeypatch):
-    monkeypatch.setattr(sweep_job, "RUN_SECONDS", 1e-4)
+    monkeypatch.setattr(sweep_job, "RUN_SECONDS", 1e-9)     # under any run's time
     g = example1()
     job = sweep_job.new_job(graph_to_store(g), "thm5", 0.5, 0.9, 3, 10, 0)
     job = {**job, "graph": graph_to_store(g)}

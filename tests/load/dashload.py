@@ -120,17 +120,29 @@ def _kib(path: str, field: str) -> int:
 
 
 def server_memory(master: int) -> dict:
-    """RSS (MiB) of the master, of each worker, and their total; PSS total too.
+    """RSS (MiB) of the master, of each worker, and their total; PSS total too; and each
+    worker's RSS split into its anonymous pages (``RssAnon``: heap, arrays, caches) and
+    its file pages (``RssFile``: shared libraries and modules paged in), and its private
+    memory (USS: ``Private_Clean`` + ``Private_Dirty``).
 
     RSS counts the pages a worker shares with the master (``--preload``,
     copy-on-write) once per process; PSS splits them, so its total is the
-    real footprint.
+    real footprint. A freshly forked worker's RSS leaves out the file pages it has not
+    touched yet (the master's libraries are not in its page tables until it faults them
+    in): its growth from boot includes shared code paged in, which ``RssFile`` shows.
     """
     workers = worker_pids(master)
     per = [_kib(f"/proc/{p}/status", "VmRSS:") / 1024 for p in workers]
+    anon = [_kib(f"/proc/{p}/status", "RssAnon:") / 1024 for p in workers]
+    files = [_kib(f"/proc/{p}/status", "RssFile:") / 1024 for p in workers]
+    uss = [(_kib(f"/proc/{p}/smaps_rollup", "Private_Clean:")
+            + _kib(f"/proc/{p}/smaps_rollup", "Private_Dirty:")) / 1024 for p in workers]
     m = _kib(f"/proc/{master}/status", "VmRSS:") / 1024
     pss = sum(_kib(f"/proc/{p}/smaps_rollup", "Pss:") for p in [master, *workers]) / 1024
     return {"master_mib": round(m, 1), "workers_mib": [round(x, 1) for x in per],
+            "workers_anon_mib": [round(x, 1) for x in anon],
+            "workers_file_mib": [round(x, 1) for x in files],
+            "workers_private_mib": [round(x, 1) for x in uss],
             "total_mib": round(m + sum(per), 1), "pss_total_mib": round(pss, 1),
             "n_workers": len(workers)}
 
