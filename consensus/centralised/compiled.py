@@ -173,6 +173,17 @@ def _tiny_run(K):
     for kind in range(9):
         _call(K, kind, ga, Y.copy(), True, 2.0, 1e-4, 0.0, 5, 1e-12, 25, np.array([0.5]),
               np.zeros((1, 1)), np.array([0.5]), np.zeros(1), None, None, None, None)
+    # and the stop at a deadline (a budgeted run's last call: compiled here, not when a
+    # budget has just run out)
+    _call(K, 0, ga, Y.copy(), True, 2.0, 1e-4, 0.0, 5, 1e-12, 25, np.array([0.5]),
+          np.zeros((1, 1)), np.array([0.5]), np.zeros(1), None, None, None, -1.0)
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    """A read-only view of ``a`` (its own flags: ``a`` itself stays as it was)."""
+    v = a.view()
+    v.setflags(write=False)
+    return v
 
 
 class _Arrays:
@@ -183,6 +194,13 @@ class _Arrays:
 
     def __init__(self, indptr, indices, data, same, block_of, xi, active, pk, pj, root_idx,
                  root_xi, K, h, nnz):
+        # read-only views, whatever the caller's arrays were: numba types a read-only
+        # array apart from a writable one, and a graph's Laplacian data is read-only while
+        # the warm-up's were not, so the first large run compiled a second signature,
+        # inside its budget (a CLI run with --max-wall 1 was hard-stopped while compiling)
+        indptr, indices, data, same, block_of, xi, active, pk, pj, root_idx, root_xi = (
+            _read_only(a) for a in (indptr, indices, data, same, block_of, xi, active, pk, pj,
+                                    root_idx, root_xi))
         self.indptr, self.indices, self.data, self.same = indptr, indices, data, same
         self.block_of, self.xi, self.active, self.pk, self.pj = block_of, xi, active, pk, pj
         self.root_idx, self.root_xi, self.K, self.h, self.nnz = root_idx, root_xi, K, h, nnz

@@ -150,7 +150,10 @@ def test_presentation_mode_sizes_measured_from_the_dom(dash_duo):
     assert s["inside"] and s["fill"] >= 0.6, s                        # fitted to its canvas
     _toolbars(br)
     br.find_element(f"#{ids.PRESENT_BTN}").click()                    # back: as it was
-    back = wait_until(lambda: (lambda v: v if v["title"] == normal["title"] else None)(
+    # the graph's labels follow the plots' (cytoscape restyles a frame later: under load
+    # the first reading after the title's still had 18.5 px labels)
+    back = wait_until(lambda: (lambda v: v if v["title"] == normal["title"]
+                               and (v["node"] or 99) < 18 else None)(
         br.driver.execute_script(_SIZES)), timeout=20, what="normal sizes")
     for k in ("title", "ticks", "legend", "stats"):
         assert back[k] == normal[k], (k, back, normal)

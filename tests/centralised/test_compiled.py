@@ -230,8 +230,10 @@ def test_chunks_resume_exactly():
 def test_a_deadline_stops_the_runs_between_chunks():
     g = random_strongly_connected(3000, mean_in_degree=4.0, seed=2)
     X0 = np.random.default_rng(0).uniform(-5, 5, (4, 3000))
+    # each run takes 0.3 s to converge (about 3,900 events) on this machine: 0.02 s stops
+    # the first inside its run and the others at their start
     out = _run(g, make_rule("thm6"), X0, "numba", tol=1e-300, t_end=1e12, max_events=10 ** 9,
-               max_wall_time=0.2)
+               max_wall_time=0.02)
     assert set(out.status) == {"budget"}
     assert np.all(np.isfinite(out.x_final)) and np.all(out.n_events_total >= 1)
 
@@ -295,3 +297,55 @@ def test_without_a_spanning_tree_the_loop_runs_around_the_mean():
     b = _run(g, make_rule("thm9"), [1.0, 2.0, 3.0, 5.0], "numpy", record=(np.arange(4), 1),
              t_end=5.0)
     np.testing.assert_allclose(a.x_final, b.x_final, rtol=1e-12)
+
+
+WARM_COVERS = r'''
+import numpy as np
+from consensus import simulate, make_rule
+from consensus.centralised import compiled
+from consensus.readwrite.spec import parse_graph_spec
+
+compiled.warm()
+K = compiled.kernels("numba")
+def counts():
+    return {n: len(getattr(K, n).signatures) for n in dir(K)
+            if hasattr(getattr(K, n), "signatures")}
+after_warm = counts()
+# ring:20000 is built from CSR arrays directly: its Laplacian data is read-only
+for spec, rules in (("ring:20000", ("thm9",)), ("ring:300", ("thm5", "thm9", "thm6", "cor6", "cor1")),
+                    ("example1", ("thm5", "cor3")), ("example2", ("thm7", "thm8", "cor5"))):
+    g = parse_graph_spec(spec)
+    x0 = np.random.default_rng(0).uniform(-5, 5, g.n_agents)
+    for rid in rules:
+        try:
+            rule = make_rule(rid, gamma=0.9)
+        except TypeError:
+            rule = make_rule(rid)
+        for wall in (5.0, 1e-9):          # a deadline far off, and one already passed
+            try:
+                simulate(g, rule, x0, t_end=1e12, max_events=40, max_wall_time=wall,
+                         check_roundoff=False)
+            except Exception as exc:      # a rule the graph does not admit
+                if "needs" not in str(exc) and "not" not in str(exc):
+                    raise
+grown = {n: (after_warm[n], c) for n, c in counts().items() if c > after_warm[n]}
+print(grown)
+'''
+
+
+def test_the_warm_up_compiles_every_signature_a_run_takes():
+    """:func:`compiled.warm` (the CLI's before its budget's clock, the dashboard's at start)
+    compiles what later runs call, so no compile falls inside a budget: before, a graph's
+    read-only Laplacian data was a second numba signature of ``run_runs`` (the warm-up's
+    arrays were writable) and the stop at a deadline was compiled when a budget ran out;
+    ``etc-consensus simulate --max-wall 1`` on a 20,000-agent ring was hard-stopped while
+    compiling. In a fresh process: signatures this process loaded, not the disk cache's."""
+    import subprocess
+    import sys
+
+    if not compiled.numba_available():
+        pytest.skip("numba is not installed")
+    out = subprocess.run([sys.executable, "-c", WARM_COVERS], capture_output=True, text=True,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().splitlines()[-1] == "{}"

@@ -83,12 +83,15 @@ def test_complete_5000_runs_and_its_text_stays_short():
     assert "(5000 in all)" in out.stdout
 
 
-def test_recorded_states_are_estimated_and_summary_records_none():
-    out = _cli("simulate", "--graph", "ring:200000", "--rule", "thm9", "--t-end", "1e12")
+def test_recorded_states_are_estimated_and_summary_records_none(tmp_path):
+    # simulate records the states only for --csv (issue 20): that run is estimated first
+    out = _cli("simulate", "--graph", "ring:200000", "--rule", "thm9", "--t-end", "1e12",
+               "--csv", str(tmp_path / "run.csv"))
     assert out.returncode == 2
     line = out.stderr.strip()
     assert "recording the states of up to 100,000 events of 200,000 agents" in line
     assert "--summary" in line and "needs about" in line and "\n" not in line
+    assert not (tmp_path / "run.csv").exists()
     ok = _cli("simulate", "--graph", "ring:2000", "--rule", "thm9", "--max-events", "40",
               "--summary", "--json", "--no-roundoff-check")
     assert ok.returncode == 0, ok.stderr
