@@ -215,8 +215,12 @@ def choose_backend(backend, rule, state, X0):
 
     ``"auto"`` takes the compiled kernel when numba is installed, the rule has a
     compiled form (:func:`consensus.centralised.compiled.rule_kind`: every rule of the
-    registry) and the kernel is not being compiled in a background thread right now
-    (the dashboard's warm-up: a request then takes the numpy loop rather than wait).
+    registry) and the kernel is loaded or may be loaded now. A single run of a small
+    graph (:func:`~consensus.centralised.compiled.plain_python_suffices`: the paper's
+    examples) takes the kernel's plain-Python form unless the compiled one is loaded
+    already: the same source and the same answer, bit for bit, without numba's 0.4 s of
+    loading (or without numba). A larger graph while the kernel is being compiled in a
+    background thread (the dashboard's warm-up), or without numba, takes the numpy loop.
     An explicit ``"numba"`` or ``"python"`` for a rule without a compiled form raises.
     """
     from . import compiled
@@ -229,11 +233,16 @@ def choose_backend(backend, rule, state, X0):
         return "numpy", None
     kind = compiled.rule_kind(rule)
     if backend == "auto":
-        if kind is None or not compiled.numba_available():
+        if kind is None:
             return "numpy", None
-        if not compiled.is_ready() and compiled.warming():
-            return "numpy", None
-        return "numba", kind
+        X0 = np.asarray(X0)
+        small = compiled.plain_python_suffices(X0.shape[-1], X0.shape[0] if X0.ndim == 2 else 1)
+        if compiled.numba_available() and (compiled.is_ready()
+                                           or not (small or compiled.warming())):
+            return "numba", kind
+        if small:        # the same source as the compiled loop, so the same answer
+            return "python", kind
+        return "numpy", None
     if kind is None:
         raise ValueError(f"backend: rule {rule.id} has no compiled form; use backend='numpy'")
     return backend, kind

@@ -257,6 +257,8 @@ class SimulationResult:
             "arithmetic": self.extras.get("arithmetic", "float64"),
             "digits": self.extras.get("digits"),
         }
+        if "event_loop" in self.extras:   # the event loop that ran (issue 20: JSON names it)
+            out["event_loop"] = self.extras["event_loop"]
         if "zeno_at" in self.extras:
             out["zeno_at"] = self.extras["zeno_at"]
         out["horizon"] = None if self.horizon is None else {

@@ -249,7 +249,7 @@ def simulate(
     extras = {"a": _a_values(rule, state), "arithmetic": state.arith.name,
               "digits": digits}
     if max_wall_time is not None and digits is None and rule.mode != "continuous":
-        _compiled_ready()         # the loop's one-time compile is not this run's work
+        _compiled_ready(graph.n_agents)   # the loop's one-time compile is not this run's work
     start = time.perf_counter()
     if rule.mode == "continuous":
         return _simulate_continuous(graph, rule, x0, state, t_end, tol, margin, agents,
@@ -267,13 +267,15 @@ def simulate(
     return _checked(res, graph, rule, x0, state, kw, record_agents, record_every, check_wall_time)
 
 
-def _compiled_ready() -> None:
+def _compiled_ready(n_agents: int) -> None:
     """The compiled event loop compiled (or loaded from numba's cache) before a budgeted
     run's clock starts: a cold cache takes 17-35 s here, which a budget of seconds would
     spend on the compiler. Not while the dashboard warms it in the background (its runs
     take the numpy loop meanwhile, :func:`consensus.centralised.compiled.warm_in_background`)."""
     from . import compiled
 
+    if compiled.plain_python_suffices(n_agents):
+        return                    # the run takes the kernel's plain form (no compile)
     if compiled.numba_available() and not compiled.is_ready() and not compiled.warming():
         compiled.warm()
 
@@ -320,6 +322,7 @@ def _simulate_events(graph, rule, x0, state, agents, record_every, extras, start
         rec_t += events[every - 1::every][1 if every == 1 else 0:]
         rec_e += list(runs.rec_e)
         rec_x += list(ref + runs.rec_e)
+    extras["event_loop"] = str(runs.backend)   # which loop ran: numba, python or numpy
     status = str(runs.status[0])
     t_fin = float(runs.t_final[0])
     x_fin = runs.x_final[0]

@@ -114,14 +114,40 @@ def check_output(path, flag: str) -> None:
         raise ParameterError(f"{flag}: cannot write {p} (folder {folder} is not writable)")
 
 
-def warm_event_loop() -> None:
-    """Compile (or load from numba's cache) the compiled event loop now, before a budget's
-    clock starts: its one-time compile (17-35 s on a cold cache) is not the budgeted work,
-    and a hard stop inside it would leave nothing in the cache. For the commands that run
-    the event-based rules in float64 (not ``--digits``, not continuous control only)."""
+def warm_event_loop(n_agents: int | None = None, n_runs: int = 1) -> None:
+    """Compile (or load from numba's cache) the compiled event loop now, outside a
+    budget's clock (before it starts, or in :meth:`_Clock.paused`): its one-time compile
+    (17-35 s on a cold cache) is not the budgeted work, and a hard stop inside it would
+    leave nothing in the cache. For the commands that run the event-based rules in
+    float64 (not ``--digits``, not continuous control only); not for a single run of a
+    small graph (``n_agents``), which takes the kernel's plain-Python form
+    (:func:`consensus.centralised.compiled.plain_python_suffices`)."""
     from ..centralised import compiled
 
+    if n_agents is not None and compiled.plain_python_suffices(n_agents, n_runs):
+        return
     compiled.warm()
+
+
+class _Clock:
+    """What :func:`hard_stop` yields: :meth:`paused` takes work out of the budget."""
+
+    def __init__(self, arm=None, disarm=None):
+        self._arm, self._disarm = arm, disarm
+
+    @contextmanager
+    def paused(self):
+        """The budget's clock stopped while the block runs (the compiled loop's one-time
+        loading or compile, which is not the run's work), then started again with what
+        was left of it."""
+        if self._disarm is None:
+            yield
+            return
+        left = self._disarm()
+        try:
+            yield
+        finally:
+            self._arm(left)
 
 
 @contextmanager
@@ -130,38 +156,57 @@ def hard_stop(seconds: float | None, what: str):
 
     ``what`` names the work in the message. No-op without a budget, off the main
     thread, or where ``signal.setitimer`` does not exist (Windows): there the
-    engine's own budget is the only one.
+    engine's own budget is the only one. Yields a :class:`_Clock` whose ``paused()``
+    takes a block out of the budget.
     """
     import signal
     import threading
 
     if seconds is None or not hasattr(signal, "setitimer") \
             or threading.current_thread() is not threading.main_thread():
-        yield
+        yield _Clock()
         return
     start = time.perf_counter()
     limit = seconds + max(GRACE, 0.1 * seconds)
+    state = {"paused_for": 0.0, "watchdog": None}
 
     def _ring(signum, frame):
-        raise BudgetStop(f"budget: {what} was stopped after {time.perf_counter() - start:.1f} s "
+        raise BudgetStop(f"budget: {what} was stopped after "
+                         f"{time.perf_counter() - start - state['paused_for']:.1f} s "
                          f"(--max-wall {seconds:g}) before it had a result to print")
 
     def _end():  # the main thread is inside compiled code: end the process
         sys.stderr.write(f"\netc-consensus: budget: {what} was stopped after "
-                         f"{time.perf_counter() - start:.1f} s (--max-wall {seconds:g}) inside "
+                         f"{time.perf_counter() - start - state['paused_for']:.1f} s "
+                         f"(--max-wall {seconds:g}) inside "
                          "a computation that cannot be interrupted; the process ended\n")
         sys.stderr.flush()
         os._exit(EXIT_BUDGET)
 
-    watchdog = threading.Timer(limit + max(LAST_GRACE, 0.1 * seconds), _end)
-    watchdog.daemon = True
+    def arm(left):
+        state["watchdog"] = threading.Timer(left + max(LAST_GRACE, 0.1 * seconds), _end)
+        state["watchdog"].daemon = True
+        signal.setitimer(signal.ITIMER_REAL, max(left, 1e-3))
+        state["watchdog"].start()
+        state["armed_at"], state["left"] = time.perf_counter(), left
+
+    def disarm():
+        state["watchdog"].cancel()
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        now = time.perf_counter()
+        state["paused_at"] = now
+        return state["left"] - (now - state["armed_at"])
+
+    def resume(left):
+        state["paused_for"] += time.perf_counter() - state["paused_at"]
+        arm(left)
+
     old = signal.signal(signal.SIGALRM, _ring)
-    signal.setitimer(signal.ITIMER_REAL, limit)
-    watchdog.start()
+    arm(limit)
     try:
-        yield
+        yield _Clock(resume, disarm)
     finally:
-        watchdog.cancel()
+        state["watchdog"].cancel()
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old)
 

@@ -303,11 +303,12 @@ def _cmd_simulate(args):
     from ..centralised.rules import ALIASES, RULES
 
     paper_rule = RULES.get(ALIASES.get(sc.rule, sc.rule))
-    if digits is None and paper_rule is not None and paper_rule.mode != "continuous":
-        budget.warm_event_loop()
-    with budget.hard_stop(wall, what), progress.clock(what, wall, progress.wanted(args)):
+    with budget.hard_stop(wall, what) as clock, progress.clock(what, wall, progress.wanted(args)):
         g = _read_kind(args) if (args.kind and args.graph) else sc.build_graph(allow_files=True)
         rule = sc.build_rule()
+        if digits is None and paper_rule is not None and paper_rule.mode != "continuous":
+            with clock.paused():          # loading the compiled loop is not the run's work
+                budget.warm_event_loop(g.n_agents)
         # the states at every instant only for --csv, estimated first (the rest needs none
         # of them: on 10^5 agents they would be gigabytes)
         keep = _record_agents(g, args.max_events, summary) if args.csv else np.zeros(0, dtype=int)

@@ -151,3 +151,24 @@ def test_compiled_code_that_never_returns_ends_the_process():
     # inside LAPACK the watchdog ends it; on a loaded machine the signal may land before
     assert "cannot be interrupted" in line or "before it had a result to print" in line
     assert took < 1 + GRACE + LAST_GRACE + 30          # the imports, on a loaded machine
+
+
+def test_a_paused_block_is_outside_the_hard_stop_and_the_rest_inside():
+    """``hard_stop(...).paused()``: the compiled loop's loading (a sleep here, longer than
+    the budget and its grace) is not counted; after it, the budget's remainder still is."""
+    import time as _time
+
+    from consensus.cli import budget as _budget
+
+    start = _time.perf_counter()
+    with pytest.raises(_budget.BudgetStop) as stop:
+        with _budget.hard_stop(0.2, "the test") as clock:
+            with clock.paused():
+                _time.sleep(_budget.GRACE + 0.6)        # past 0.2 s + grace: not counted
+            paused_until = _time.perf_counter()
+            while _time.perf_counter() - paused_until < 30:   # the run's work: counted
+                pass
+    took = _time.perf_counter() - paused_until
+    assert 0.2 <= took < 0.2 + _budget.GRACE + 1.0, took
+    assert "the test was stopped after" in str(stop.value)
+    assert _time.perf_counter() - start > _budget.GRACE + 0.6

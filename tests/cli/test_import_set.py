@@ -35,12 +35,15 @@ CASES = [
     (["info", "--graph", "example1"], ()),
     (["info", "--graph", "example2", "--json"], ()),
     (["info", "--graph", "ring:600"], ()),
-    # what a run needs, it loads: the compiled event loop (numba) for the paper's
-    # event-based rules in float64 (issue 23), the per-agent engine's kernels, continuous
-    # control's root search, the oracle's multiprecision, a table's DataFrame
-    (["simulate", "--graph", "example1", "--rule", "thm5", "--json"], ("numba",)),
-    (["simulate", "--graph", "example2", "--rule", "thm9", "--json"], ("numba",)),
-    (["simulate", "--graph", "example1", "--rule", "cor3"], ("numba",)),
+    # what a run needs, it loads: the paper's examples run the event loop's plain-Python
+    # form (the compiled loop's source, the same bits: numba's loading would be most of
+    # their time), a larger graph or a batch the compiled loop (numba, issue 23), the
+    # per-agent engine its kernels, continuous control its root search, the oracle its
+    # multiprecision, a table its DataFrame
+    (["simulate", "--graph", "example1", "--rule", "thm5", "--json"], ()),
+    (["simulate", "--graph", "example2", "--rule", "thm9", "--json"], ()),
+    (["simulate", "--graph", "example1", "--rule", "cor3"], ()),
+    (["simulate", "--graph", "ring:40", "--rule", "thm6", "--json"], ("numba",)),
     (["simulate", "--graph", "ring:12", "--rule", "seyboth", "--seed", "1", "--json",
       "--summary"], ("numba",)),
     (["simulate", "--graph", "example1", "--rule", "continuous", "--json"], ("scipy.optimize",)),
