@@ -119,7 +119,9 @@ def test_a_chunk_stops_at_the_sweeps_deadline():
 
     ring = GENERATORS["ring"](40)
     t0 = time.perf_counter()
-    job = sweep_job.run_job(_job(graph=ring, steps=3, runs=64), budget=0.3)
+    # 3 x 400 runs: about 2.7 s in the compiled loop, warm (3 x 64 took 0.43 s, near the
+    # budget: one run of the suite finished it inside 0.3 s)
+    job = sweep_job.run_job(_job(graph=ring, steps=3, runs=400), budget=0.3)
     assert time.perf_counter() - t0 < 5.0
     assert job["state"] == "budget" and job["stopped"] > 0
 
