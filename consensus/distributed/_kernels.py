@@ -985,6 +985,34 @@ def _retune(kind, P, S, r, t, w, indptr, indices, data, agg):
 
 
 @_jit
+def _step_to(t, tnow, t_end, tol2, check_t1, agg, scal, div2):
+    """The head of both event loops (:func:`_run_sequential`, :func:`_run_simultaneous`):
+    from ``tnow`` to the next crossing ``t`` (the heap's root), the run's stop if one comes
+    first, else :data:`RUNNING` with the running norm's aggregates ``agg`` advanced to ``t``.
+
+    In order: consensus within ``tol`` on ``[tnow, min(t, t_end)]`` (``scal[1]`` = T1,
+    :data:`ST_CONVERGED`); no crossing left (:data:`ST_QUIET`); ``t`` past ``t_end``
+    (:data:`ST_T_END`); the norm past ``div2`` at ``t`` (:data:`ST_DIVERGED`).
+    """
+    if check_t1:
+        tseg = min(t, t_end)
+        s1 = _t1_root(agg[0], agg[1], agg[2], tol2, tseg - tnow)
+        if s1 >= 0.0:
+            scal[1] = tnow + s1
+            return ST_CONVERGED
+    if not t < INF:
+        return ST_QUIET
+    if t > t_end:
+        return ST_T_END
+    dt = t - tnow
+    agg[0] += (2.0 * agg[1] + agg[2] * dt) * dt
+    agg[1] += agg[2] * dt
+    if agg[0] > div2:
+        return ST_DIVERGED
+    return RUNNING
+
+
+@_jit
 def _run_sequential(kind, P, h, S, H, indptr, indices, data, rptr, rind, rdata,
                     log_a, log_t, log_v, log_s, nlog, n_stop, t_end, tol2, check_t1,
                     Z, zeno_patience, zeno_ratio, agg, scal, out_i, div2):
@@ -1018,28 +1046,10 @@ def _run_sequential(kind, P, h, S, H, indptr, indices, data, rptr, rind, rdata,
         heap_repair_root(H, S)
         t = H[0, 0]
         i = int(H[0, 1])
-        found = t < INF
-        # consensus within tol on [tnow, min(t, t_end)]
-        if check_t1:
-            tseg = min(t, t_end)
-            s1 = _t1_root(agg[0], agg[1], agg[2], tol2, tseg - tnow)
-            if s1 >= 0.0:
-                scal[1] = tnow + s1
-                status = ST_CONVERGED
-                break
-        if not found:
-            status = ST_QUIET
-            break
-        if t > t_end:
-            status = ST_T_END
-            break
-        # running norm aggregates to time t
-        dt = t - tnow
-        agg[0] += (2.0 * agg[1] + agg[2] * dt) * dt
-        agg[1] += agg[2] * dt
-        tnow = t
-        if agg[0] > div2:
-            status = ST_DIVERGED
+        status = _step_to(t, tnow, t_end, tol2, check_t1, agg, scal, div2)
+        if status == RUNNING or status == ST_DIVERGED:
+            tnow = t                  # the aggregates are at t
+        if status != RUNNING:
             break
         # broadcast of agent i at t
         _advance(kind, P, S, i, t, w)
@@ -1181,26 +1191,10 @@ def _run_simultaneous(kind, P, h, S, H, indptr, indices, data, rptr, rind, rdata
             break
         heap_repair_root(H, S)
         t = H[0, 0]
-        found = t < INF
-        if check_t1:
-            tseg = min(t, t_end)
-            s1 = _t1_root(agg[0], agg[1], agg[2], tol2, tseg - tnow)
-            if s1 >= 0.0:
-                scal[1] = tnow + s1
-                status = ST_CONVERGED
-                break
-        if not found:
-            status = ST_QUIET
-            break
-        if t > t_end:
-            status = ST_T_END
-            break
-        dt = t - tnow
-        agg[0] += (2.0 * agg[1] + agg[2] * dt) * dt
-        agg[1] += agg[2] * dt
-        tnow = t
-        if agg[0] > div2:
-            status = ST_DIVERGED
+        status = _step_to(t, tnow, t_end, tol2, check_t1, agg, scal, div2)
+        if status == RUNNING or status == ST_DIVERGED:
+            tnow = t                  # the aggregates are at t
+        if status != RUNNING:
             break
         # the step: who is due at t, decided before any of them broadcasts
         nb = _due_at(H, S, t, nodes, due)
