@@ -77,9 +77,10 @@ def _spec(args, graph):
     from .distributed import check_flags, flag_values
 
     rule = str(args.rule).strip().lower()
-    if getattr(args, "ties", None) is not None:
-        raise ParameterError("--ties: a sweep runs the per-agent rules with simultaneous ties "
-                             "(the default)")
+    ties = getattr(args, "ties", None)
+    if ties is not None and not is_distributed(rule):
+        raise ParameterError(f"--ties: only for the per-agent rules (dfj-dist, seyboth, "
+                             f"dfj-dyn, seyboth-dyn), not {rule}")
     if is_distributed(rule):
         if args.gammas is not None:
             raise ParameterError(f"--gammas: rule {rule} has no gamma; give the swept values "
@@ -104,9 +105,16 @@ def _spec(args, graph):
             fixed["a"] = _parse_a(args.a)
         values = None if args.gammas is None else parse_vector(args.gammas, "--gammas").tolist()
         parameter = None
-    return sweep_spec(graph, rule, values, runs=args.runs, seed=args.seed, parameter=parameter,
+    spec = sweep_spec(graph, rule, values, runs=args.runs, seed=args.seed, parameter=parameter,
                       t_end=_number("--t-end", args.t_end), tol=_number("--tol", args.tol),
                       max_events=args.max_events, **fixed)
+    if ties is not None:        # every run's tie semantics (issue 21; simultaneous by default)
+        from dataclasses import replace
+
+        from ..distributed.engine import check_ties
+
+        spec = replace(spec, fixed={**spec.fixed, "ties": check_ties(ties)})
+    return spec
 
 
 def chunk_size(block: int, seconds: float, target: float, remaining: int) -> int:

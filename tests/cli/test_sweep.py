@@ -20,7 +20,7 @@ from consensus.analysis.experiments import initial_states
 from consensus.centralised.simulate import simulate
 from consensus.cli.commands import main
 from consensus.distributed.engine import simulate_distributed
-from consensus.network.presets import example1, example2
+from consensus.network.presets import complete_graph, example1, example2
 
 
 def _run(capsys, *argv):
@@ -102,6 +102,22 @@ def test_per_agent_rows_are_the_runs_one_by_one(capsys):
         assert row["shortest_inter_event"] == min(float(r.min_inter_event.min()) for r in res)
 
 
+@pytest.mark.parametrize("ties", ["sequential", "simultaneous"])
+def test_per_agent_rows_follow_ties_as_simulate_does(capsys, ties):
+    """``--ties`` reaches every run (issue 21), as ``simulate --ties`` does: a graph with
+    built-in ties (the complete graph, every degree equal) under both semantics."""
+    runs, seed = 3, 1
+    d = _json(capsys, "--graph", "complete:6", "--rule", "seyboth", "--sweep-param", "alpha",
+              "--values", "0.5", "--runs", str(runs), "--seed", str(seed), "--ties", ties)
+    assert d["fixed"] == {"ties": ties}
+    g = complete_graph(6)
+    res = [simulate_distributed(g, "seyboth", x0, alpha=0.5, ties=ties)
+           for x0 in initial_states(g.n_agents, runs, seed)]
+    bc = [r.broadcasts_until(r.T1) + g.n_agents for r in res]
+    assert math.isclose(d["rows"][0]["broadcasts_to_T1_mean"], _mean_se(bc)[0], rel_tol=1e-12)
+    assert d["rows"][0]["T1_mean"] == pytest.approx(statistics.fmean(r.T1 for r in res), rel=1e-12)
+
+
 def test_text_table_and_csv(capsys, tmp_path):
     path = tmp_path / "rows.csv"
     code, out, err = _run(capsys, "sweep", "--graph", "example1", "--rule", "thm9",
@@ -129,6 +145,7 @@ def test_text_table_and_csv(capsys, tmp_path):
     (["--rule", "thm5", "--sigma", "0.5"], "--sigma: only for the per-agent rules"),
     (["--rule", "seyboth", "--values", "9"], "--alpha: must lie in (0, lambda_2)"),
     (["--rule", "thm5", "--runs", "0"], "--runs: must be >= 1"),
+    (["--rule", "thm5", "--ties", "sequential"], "--ties: only for the per-agent rules"),
     (["--rule", "thm5", "--scheduler", "localhost:8786"], "--scheduler: expected tcp://HOST:PORT"),
 ])
 def test_bad_input_is_one_line(capsys, argv, needle):
