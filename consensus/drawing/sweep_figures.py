@@ -64,6 +64,12 @@ def sweep_figure(df: pd.DataFrame, *, title: str | None = None, paper: pd.DataFr
                               line=dict(color=ROOT_COLOUR, dash="dash", width=1.5)), row=1, col=2)
     fig.add_trace(scatter(x=g, y=df["T1"], mode="lines+markers", name="T1",
                           line=dict(color=PALETTE[2], **line)), row=1, col=3)
+    if not pd.to_numeric(df["T1"], errors="coerce").notna().any():
+        # no run reached tol before t_end: an empty panel says why (a 40-agent ring at
+        # t_end 50, seen in the gallery, docs/GALLERY.md)
+        fig.add_annotation(text="no run reached tol<br>before t_end", xref="x3 domain",
+                           yref="y3 domain", x=0.5, y=0.5, showarrow=False,
+                           font=dict(color="#52606d"), name="no-T1")
     if paper is not None and len(paper):
         for col, key in ((1, "n_events"), (2, "min_interval"), (3, "T1")):
             fig.add_trace(scatter(x=paper["gamma"], y=paper[key], mode="markers",

@@ -156,3 +156,21 @@ def test_lyapunov_legend_box_covers_little_of_the_curves(graph, x0, rule, share)
             covered += int(np.count_nonzero(inx & iny))
             total += len(u)
         assert covered <= share * total, (graph.name, covered, total)
+
+
+def test_a_sweep_whose_runs_never_reach_tol_says_so_in_its_T1_panel():
+    """On a 40-agent ring at t_end 50 no run reaches tol: the T1 panel was blank without a
+    word (docs/GALLERY.md); a sweep with T1 values has no such note."""
+    import numpy as np
+    import pandas as pd
+
+    from consensus.drawing.sweep_figures import sweep_figure
+
+    base = dict(gamma=[0.1, 0.5, 0.9], n_events=[4000.0, 1800.0, 1300.0],
+                min_interval=[0.01, 0.02, 0.03])
+    never = sweep_figure(pd.DataFrame({**base, "T1": [np.nan] * 3}))
+    notes = [a for a in never.layout.annotations if a.name == "no-T1"]
+    assert len(notes) == 1 and "no run reached tol" in notes[0].text
+    assert notes[0].xref == "x3 domain"
+    reached = sweep_figure(pd.DataFrame({**base, "T1": [2.6, np.nan, 2.4]}))
+    assert not [a for a in reached.layout.annotations if a.name == "no-T1"]
