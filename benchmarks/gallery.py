@@ -17,12 +17,10 @@ choice), and the Sweep tab after a 9 γ × 20 runs sweep: ``<graph>-<mode>-<tab>
 from __future__ import annotations
 
 import argparse
-import subprocess
-import sys
 import time
 from pathlib import Path
 
-from benchmarks.screenshots import ROOT, _browser, _free_port, _until, _wait
+from benchmarks.screenshots import ROOT, _until, dashboard_in_browser
 
 SCENARIOS = (
     ("example1", "rule=thm5&gamma=0.9&graph=example1"),
@@ -75,39 +73,26 @@ def take(out: Path) -> list[Path]:
     from selenium.webdriver.common.by import By
 
     out.mkdir(parents=True, exist_ok=True)
-    port = _free_port()
-    url = f"http://127.0.0.1:{port}/"
-    server = subprocess.Popen([sys.executable, "-c", "from app.entry import main; main()", "serve",
-                               "--port", str(port)], cwd=ROOT,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     saved = []
-    try:
-        _wait(url)
-        d = _browser()
-        try:
-            for name, query in SCENARIOS:
-                for mode in ("normal", "presentation"):
-                    d.get(f"{url}?{query}")
-                    _until(d, "return !!document.querySelector('#fig-traj .main-svg')", 60)
-                    time.sleep(2.0)
-                    _set_mode(d, mode == "presentation")
+    with dashboard_in_browser() as (d, url):
+        for name, query in SCENARIOS:
+            for mode in ("normal", "presentation"):
+                d.get(f"{url}?{query}")
+                _until(d, "return !!document.querySelector('#fig-traj .main-svg')", 60)
+                time.sleep(2.0)
+                _set_mode(d, mode == "presentation")
+                time.sleep(1.5)
+                for tab, label in TABS:
+                    _tab(d, label)
+                    if tab == "compare":
+                        d.find_element(By.ID, "compare-run").click()
+                        _until(d, "return !!document.querySelector("
+                                  "'#fig-compare .main-svg .legend')", 60)
+                    elif tab == "sweep":
+                        _fill_sweep(d)
                     time.sleep(1.5)
-                    for tab, label in TABS:
-                        _tab(d, label)
-                        if tab == "compare":
-                            d.find_element(By.ID, "compare-run").click()
-                            _until(d, "return !!document.querySelector("
-                                      "'#fig-compare .main-svg .legend')", 60)
-                        elif tab == "sweep":
-                            _fill_sweep(d)
-                        time.sleep(1.5)
-                        saved.append(out / f"{name}-{mode}-{tab}.png")
-                        d.save_screenshot(str(saved[-1]))
-        finally:
-            d.quit()
-    finally:
-        server.terminate()
-        server.wait(10)
+                    saved.append(out / f"{name}-{mode}-{tab}.png")
+                    d.save_screenshot(str(saved[-1]))
     return saved
 
 

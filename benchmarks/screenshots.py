@@ -20,6 +20,7 @@ import subprocess
 import sys
 import time
 import urllib.request
+from contextlib import contextmanager
 from pathlib import Path
 
 os.environ.setdefault("SE_OFFLINE", "true")
@@ -70,54 +71,62 @@ def _until(d, script, timeout=30.0):
     raise RuntimeError(f"timed out waiting for: {script}")
 
 
-def take(out: Path) -> list[Path]:
-    from selenium.webdriver.common.by import By
-
-    out.mkdir(parents=True, exist_ok=True)
+@contextmanager
+def dashboard_in_browser():
+    """``etc-consensus serve`` on a free loopback port and headless Chromium at
+    :data:`VIEWPORT`: yields ``(driver, url)``; both end with the block."""
     port = _free_port()
     url = f"http://127.0.0.1:{port}/"
     server = subprocess.Popen([sys.executable, "-c", "from app.entry import main; main()", "serve",
                                "--port", str(port)], cwd=ROOT,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    saved = []
     try:
         _wait(url)
         d = _browser()
         try:
-            d.get(url)
-            _until(d, "return !!document.querySelector('#fig-traj .main-svg')"
-                      " && !!document.querySelector('#rule-formula mjx-container')")
-            time.sleep(1.5)
-            saved.append(out / "dashboard-1366x768.png")
-            d.save_screenshot(str(saved[-1]))
-            d.find_element(By.ID, "present-btn").click()
-            _until(d, "return document.getElementById('page').classList.contains('presenting')")
-            time.sleep(1.5)
-            saved.append(out / "dashboard-presentation.png")
-            d.save_screenshot(str(saved[-1]))
-            d.find_element(By.ID, "present-btn").click()
-            d.find_element(By.CSS_SELECTOR, "#preset").click()
-            time.sleep(0.4)
-            d.find_elements(By.CSS_SELECTOR, "#preset [role=option], [role=listbox] [role=option]")[1].click()
-            d.find_element(By.ID, "preset-load").click()
-            _until(d, "const e = document.getElementById('diag-k'); return e && e.textContent == 'K = 2'")
-            d.find_element(By.XPATH, "//*[contains(concat(' ', normalize-space(@class), ' '), ' tab ')"
-                                     " and normalize-space(.)='Compare rules']").click()
-            # a per-agent rule beside the paper's (drawn in its own panel)
-            d.find_element(By.CSS_SELECTOR, "#compare-rules input[value='seyboth']").click()
-            time.sleep(0.3)
-            d.find_element(By.ID, "compare-run").click()
-            _until(d, "return !!document.querySelector('#fig-compare .main-svg .legend')", 60)
-            time.sleep(1.5)
-            d.execute_script("document.getElementById('fig-compare').scrollIntoView()")
-            time.sleep(0.5)
-            saved.append(out / "dashboard-compare.png")
-            d.save_screenshot(str(saved[-1]))
+            yield d, url
         finally:
             d.quit()
     finally:
         server.terminate()
         server.wait(10)
+
+
+def take(out: Path) -> list[Path]:
+    from selenium.webdriver.common.by import By
+
+    out.mkdir(parents=True, exist_ok=True)
+    saved = []
+    with dashboard_in_browser() as (d, url):
+        d.get(url)
+        _until(d, "return !!document.querySelector('#fig-traj .main-svg')"
+                  " && !!document.querySelector('#rule-formula mjx-container')")
+        time.sleep(1.5)
+        saved.append(out / "dashboard-1366x768.png")
+        d.save_screenshot(str(saved[-1]))
+        d.find_element(By.ID, "present-btn").click()
+        _until(d, "return document.getElementById('page').classList.contains('presenting')")
+        time.sleep(1.5)
+        saved.append(out / "dashboard-presentation.png")
+        d.save_screenshot(str(saved[-1]))
+        d.find_element(By.ID, "present-btn").click()
+        d.find_element(By.CSS_SELECTOR, "#preset").click()
+        time.sleep(0.4)
+        d.find_elements(By.CSS_SELECTOR, "#preset [role=option], [role=listbox] [role=option]")[1].click()
+        d.find_element(By.ID, "preset-load").click()
+        _until(d, "const e = document.getElementById('diag-k'); return e && e.textContent == 'K = 2'")
+        d.find_element(By.XPATH, "//*[contains(concat(' ', normalize-space(@class), ' '), ' tab ')"
+                                 " and normalize-space(.)='Compare rules']").click()
+        # a per-agent rule beside the paper's (drawn in its own panel)
+        d.find_element(By.CSS_SELECTOR, "#compare-rules input[value='seyboth']").click()
+        time.sleep(0.3)
+        d.find_element(By.ID, "compare-run").click()
+        _until(d, "return !!document.querySelector('#fig-compare .main-svg .legend')", 60)
+        time.sleep(1.5)
+        d.execute_script("document.getElementById('fig-compare').scrollIntoView()")
+        time.sleep(0.5)
+        saved.append(out / "dashboard-compare.png")
+        d.save_screenshot(str(saved[-1]))
     return saved
 
 
