@@ -300,13 +300,10 @@ def _cmd_simulate(args):
             raise ParameterError(f"--digits: {args.digits!r} is not an integer") from None
     summary = getattr(args, "summary", False)
     what = f"simulate --rule {sc.rule}" + (f" --digits {digits}" if digits else "")
-    from ..centralised.rules import ALIASES, RULES
-
-    paper_rule = RULES.get(ALIASES.get(sc.rule, sc.rule))
     with budget.hard_stop(wall, what) as clock, progress.clock(what, wall, progress.wanted(args)):
         g = _read_kind(args) if (args.kind and args.graph) else sc.build_graph(allow_files=True)
         rule = sc.build_rule()
-        if digits is None and paper_rule is not None and paper_rule.mode != "continuous":
+        if digits is None and rule.mode != "continuous":
             with clock.paused():          # loading the compiled loop is not the run's work
                 budget.warm_event_loop(g.n_agents)
         # the states at every instant only for --csv, estimated first (the rest needs none
