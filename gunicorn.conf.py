@@ -55,6 +55,24 @@ control_socket_disable = True
 worker_tmp_dir = "/dev/shm" if os.path.isdir("/dev/shm") else None
 
 
+def when_ready(server):
+    """The master, its app loaded (``preload_app``) and its workers not yet forked: give the
+    first answers once here, so that every worker shares what they load instead of loading
+    it again (app/preload.py; docs/RELIABILITY.md, "A class of 30")."""
+    if not server.cfg.preload_app:
+        return
+    try:
+        from app.preload import answer_before_fork
+        from app.wsgi import app
+
+        report = answer_before_fork(app)
+    except Exception as exc:                    # the server starts regardless
+        server.log.warning("no answers before the fork: %s", exc)
+        return
+    if report.get("error") or any(s != 200 for s in report["statuses"]):
+        server.log.warning("answers before the fork: %s", report)
+
+
 def worker_exit(server, worker):
     """A worker is exiting (its requests answered or its graceful time up): end the export
     browser (kaleido's Chromium) and the sweep's fork server and job processes it started,

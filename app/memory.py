@@ -85,8 +85,14 @@ def trim_after_requests(server) -> None:
     lock = threading.Lock()
     state = {"pid": None, "boot": 0, "last": 0.0}
 
+    from flask import request
+
+    from .preload import is_warm_up
+
     @server.teardown_request
     def _trim(_exc=None):
+        if is_warm_up(request):          # the master's answers before the fork (app.preload)
+            return
         now = time.monotonic()
         if now - state["last"] < TRIM_EVERY and state["pid"] == os.getpid():
             return

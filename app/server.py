@@ -236,12 +236,16 @@ def warm_event_loop_on_first_request(server) -> None:
     gives: under ``gunicorn --preload`` a thread started in the master does not survive
     the fork into the workers.
     """
+    from flask import request
+
+    from .preload import is_warm_up
+
     warmed: set[int] = set()
 
     @server.before_request
     def _warm_event_loop_once():
         pid = os.getpid()
-        if pid not in warmed:
+        if pid not in warmed and not is_warm_up(request):   # the master loads it itself
             warmed.add(pid)
             from consensus.centralised.compiled import warm_in_background
 

@@ -171,15 +171,20 @@ def warm_on_first_request(server) -> None:
     10), so the warm-up moves to the first request of the process, normally the page
     load. Not at import or in :func:`app.server.create_app`: under ``gunicorn --preload``
     the app is built in the master, and a fork server started there would be shared by
-    every forked worker. The set of process ids it has run in is the hook's own (a
+    every forked worker (nor at the master's own answers before the fork,
+    :mod:`app.preload`). The set of process ids it has run in is the hook's own (a
     worker's first request runs it once per process); it holds no user data.
     """
+    from flask import request
+
+    from app.preload import is_warm_up
+
     warmed: set[int] = set()
 
     @server.before_request
     def _warm_fork_server_once():
         pid = os.getpid()
-        if pid not in warmed:
+        if pid not in warmed and not is_warm_up(request):   # not in the master before the fork
             warmed.add(pid)
             warm_fork_server()
 

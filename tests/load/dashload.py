@@ -43,6 +43,10 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
+if str(ROOT) not in sys.path:       # run as a script from a checkout: its app and consensus
+    sys.path.insert(0, str(ROOT))
+from app.preload import CallbackBodies  # noqa: E402  (the bodies the renderer sends)
+
 HOST = "127.0.0.1"          # loopback only: never bind or drive anything else
 KINDS = ("gamma", "diagnostics", "rule", "formula", "compare")
 RULES = ("thm5", "cor3", "thm6", "thm9", "continuous")
@@ -154,57 +158,13 @@ def _get_json(url):
         return json.loads(r.read())
 
 
-def _props_by_id(node, out=None):
-    out = {} if out is None else out
-    if isinstance(node, dict):
-        props = node.get("props")
-        if isinstance(props, dict):
-            if "id" in props and isinstance(props["id"], str):
-                out[props["id"]] = props
-            for v in props.values():
-                _props_by_id(v, out)
-    elif isinstance(node, list):
-        for v in node:
-            _props_by_id(v, out)
-    return out
-
-
-def _outputs(output: str):
-    if output.startswith("..") and output.endswith(".."):
-        parts = output[2:-2].split("...")
-        return [dict(zip(("id", "property"), p.rsplit(".", 1))) for p in parts], True
-    return dict(zip(("id", "property"), output.rsplit(".", 1))), False
-
-
-class Payloads:
-    """Request bodies for the driven callbacks, from the live callback map and layout."""
+class Payloads(CallbackBodies):
+    """Request bodies for the driven callbacks, from the live callback map and layout
+    (the bodies are built as the master's own answers before the fork build them:
+    :class:`app.preload.CallbackBodies`)."""
 
     def __init__(self, base: str):
-        deps = _get_json(base + "/_dash-dependencies")
-        self.props = _props_by_id(_get_json(base + "/_dash-layout"))
-        self.deps = {}
-        for key, needle in (("simulate", "fig-traj.figure..."), ("diagnostics", "diagnostics.children"),
-                            ("formula", "rule-formula.children"), ("compare", "fig-compare.figure")):
-            found = [d for d in deps if needle in d["output"] and not d.get("clientside_function")]
-            if not found:
-                raise RuntimeError(f"no callback for {needle!r} in /_dash-dependencies")
-            self.deps[key] = found[0]
-
-    def _value(self, cid, prop, over):
-        if (cid, prop) in over:
-            return over[(cid, prop)]
-        return self.props.get(cid, {}).get(prop)
-
-    def body(self, key: str, changed: list[str], **over) -> dict:
-        over = {tuple(k.split("__")): v for k, v in over.items()}
-        dep = self.deps[key]
-        outputs, _multi = _outputs(dep["output"])
-        body = {"output": dep["output"], "outputs": outputs,
-                "inputs": [{**i, "value": self._value(i["id"], i["property"], over)} for i in dep["inputs"]],
-                "changedPropIds": changed}
-        if dep.get("state"):
-            body["state"] = [{**s, "value": self._value(s["id"], s["property"], over)} for s in dep["state"]]
-        return body
+        super().__init__(_get_json(base + "/_dash-dependencies"), _get_json(base + "/_dash-layout"))
 
     def request(self, kind: str, rng: random.Random) -> tuple[dict, str]:
         """(body, output id that must be in the answer) for one request of ``kind``."""

@@ -25,6 +25,21 @@ def server():
         assert "Traceback" not in log, log[-2000:]
 
 
+def test_the_workers_share_what_the_master_loaded(server):
+    """After the page's first answers, a worker's private memory is a small part of its
+    RSS: the master gave such answers before the fork (gunicorn.conf.py's ``when_ready``,
+    app/preload.py), so the modules, the compiled event loop and the caches they load are
+    shared. Without it a worker's own first answers loaded them privately: 147 of its 225
+    MiB were its own after the page's first requests, against 21 of 193 with it (issue 18)."""
+    proc, base = server
+    payloads = dashload.Payloads(base)
+    results = dashload.run_clients(base, payloads, clients=4, requests=2)
+    assert dashload.summarise(results)["errors"] == 0
+    mem = dashload.server_memory(proc.pid)
+    for rss, private in zip(mem["workers_mib"], mem["workers_private_mib"]):
+        assert private < 0.4 * rss, mem
+
+
 def test_health_and_headers_under_gunicorn(server):
     _, base = server
     with urllib.request.urlopen(base + "/health", timeout=10) as r:
