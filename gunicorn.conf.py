@@ -14,8 +14,8 @@ Every setting follows the environment, in gunicorn's own order (later wins):
 Stopping (``docker stop``: SIGTERM, then SIGKILL after 10 s): workers get
 :data:`graceful_timeout` to finish their requests, then the master kills them;
 each worker, as it exits, kills the export browser and the sweep's job
-processes it started (:func:`worker_exit`). docs/RELIABILITY.md has the measured
-stop times.
+processes it started (:func:`worker_exit`); the master then ends the jobs of workers
+that were recycled (:func:`on_exit`). docs/RELIABILITY.md has the measured stop times.
 """
 
 import os
@@ -47,12 +47,27 @@ timeout = 30
 #: Below docker stop's 10 s, so a stop never ends in SIGKILL.
 graceful_timeout = 3
 preload_app = True
+#: A worker is replaced by a fresh fork of the master after this many requests (plus up to
+#: :data:`max_requests_jitter`, so that the workers do not all go at once): what a worker's
+#: memory gained over its life comes back (issue 18). Its requests in flight are answered
+#: first; its sweep jobs run on (:func:`worker_exit`). ``ETC_CONSENSUS_MAX_REQUESTS``, 0 for
+#: never.
+max_requests = _whole("ETC_CONSENSUS_MAX_REQUESTS", 500, 0, 10 ** 9)
+max_requests_jitter = max_requests // 4
 loglevel = "warning"
 #: No control socket (gunicorn >= 24 opens ~/.gunicorn/gunicorn.ctl, one path for every
 #: gunicorn of the user: two servers would take each other's). Nothing here uses it.
 control_socket_disable = True
 #: gunicorn's heartbeat files in memory (the image's /tmp), not on a possibly slow disk.
 worker_tmp_dir = "/dev/shm" if os.path.isdir("/dev/shm") else None
+
+
+def on_starting(server):
+    """The master, before anything: it adopts its workers' orphans, so that a recycled
+    worker's sweep jobs stay in the server's process tree (app/jobs/shutdown.py)."""
+    from app.jobs.shutdown import adopt_orphans
+
+    adopt_orphans()
 
 
 def when_ready(server):
@@ -77,13 +92,15 @@ def worker_exit(server, worker):
     """A worker is exiting (its requests answered or its graceful time up): end the export
     browser (kaleido's Chromium) and the sweep's fork server and job processes it started,
     then exit without the interpreter's 1-3 s teardown (app/jobs/shutdown.py). A worker
-    that never booted exits the usual way, with the code that tells the master why."""
+    recycled after its ``max_requests`` leaves its sweep jobs running: they finish under
+    the master and any worker answers their polls. A worker that never booted exits the
+    usual way, with the code that tells the master why."""
     try:
-        from app.jobs.shutdown import end_children, exit_now
+        from app.jobs.shutdown import end_children, exit_now, recycled
     except Exception as exc:                    # a stop must not fail on the clean-up
         server.log.warning("worker %s: no clean-up at exit: %s", worker.pid, exc)
         return
-    end_children()
+    end_children(keep_jobs=recycled(worker))
     if getattr(worker, "booted", False):
         exit_now(getattr(worker, "etc_exit_code", 0))
 
@@ -99,6 +116,12 @@ def on_exit(server):
     its pid file removed, just before ``sys.exit(exit_status)``. Exit with that status now,
     without the interpreter's teardown of the preloaded app (0.8-3 s measured, the longest
     part of a stop). Where the caller is not ``halt`` (another gunicorn), the usual exit."""
+    try:                                        # a recycled worker's sweep jobs, adopted
+        from app.jobs.shutdown import end_children
+
+        end_children()
+    except Exception as exc:                    # noqa: BLE001 -- the stop goes on
+        server.log.warning("no clean-up at exit: %s", exc)
     status = sys._getframe(1).f_locals.get("exit_status")
     if sys._getframe(1).f_code.co_name == "halt" and isinstance(status, int):
         from app.jobs.shutdown import exit_now

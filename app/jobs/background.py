@@ -220,7 +220,7 @@ def job_manager_class():
 
         def terminate_job(self, job):
             if job is not None and str(job).isdigit() and int(job) > 0 \
-                    and _is_job_process(int(job)):
+                    and _is_job_process(int(job), getattr(self, "instance", None)):
                 import psutil
 
                 try:
@@ -313,15 +313,28 @@ def _run_job(job_fn, directory, key, progress_key, args, context, instance):
     job_fn(key, progress_key, args, context)
 
 
-def _is_job_process(pid: int) -> bool:
-    """Whether ``pid`` is one of our jobs: this user's child of a ``multiprocess`` fork server."""
+FORK_SERVER_MARK = "multiprocess.forkserver"
+
+
+def _is_job_process(pid: int, instance: str | None = None) -> bool:
+    """Whether ``pid`` is one of our jobs: this user's child of a ``multiprocess`` fork
+    server, or, given the server ``instance`` (``"<pid>:<start time>"`` of the process
+    that built the app: gunicorn's master), such a job whose web worker was recycled
+    (gunicorn's ``max_requests``): its fork server gone, it runs on as a child of the
+    master, which adopts it (:func:`app.jobs.shutdown.adopt_orphans`). A job is a fork of
+    its fork server, so it carries the fork server's command line; the fork server itself
+    is a web worker's child, never the master's."""
     import psutil
 
     try:
         proc = psutil.Process(pid)
         parent = proc.parent()
-        return (parent is not None and proc.uids().real == os.getuid()
-                and "multiprocess.forkserver" in " ".join(parent.cmdline()))
+        if parent is None or proc.uids().real != os.getuid():
+            return False
+        if FORK_SERVER_MARK in " ".join(parent.cmdline()):
+            return True
+        return (instance is not None and FORK_SERVER_MARK in " ".join(proc.cmdline())
+                and f"{parent.pid}:{parent.create_time():.3f}" == instance)
     except (psutil.NoSuchProcess, psutil.AccessDenied, psutil.ZombieProcess):
         return False
 

@@ -63,19 +63,24 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def gunicorn_command(port: int, workers: int, timeout: int = 30) -> list[str]:
+def gunicorn_command(port: int, workers: int, timeout: int = 30, max_requests: int = 500,
+                     max_requests_jitter: int | None = None) -> list[str]:
     """The deployment's settings (gunicorn.conf.py's defaults, which the image's CMD reads) as flags,
     with a loopback bind; tests/test_deployment.py keeps the two equal. Run from the checkout,
-    gunicorn also reads ./gunicorn.conf.py (its hooks: the fast stop), the flags win."""
+    gunicorn also reads ./gunicorn.conf.py (its hooks: the fast stop, the answers before the
+    fork, the recycled workers' jobs), the flags win."""
+    jitter = max_requests // 4 if max_requests_jitter is None else max_requests_jitter
     return [sys.executable, "-m", "gunicorn", "--bind", f"{HOST}:{port}", "--workers", str(workers),
             "--threads", "4", "--timeout", str(timeout), "--preload", "--log-level", "warning",
+            "--max-requests", str(max_requests), "--max-requests-jitter", str(jitter),
             "app.wsgi:server"]
 
 
-def start_server(workers: int, port: int | None = None, timeout_s: float = 60.0):
-    """gunicorn in a subprocess; returns (process, base URL) once /health answers."""
+def start_server(workers: int, port: int | None = None, timeout_s: float = 60.0, **flags):
+    """gunicorn in a subprocess; returns (process, base URL) once /health answers. ``flags``
+    go to :func:`gunicorn_command`."""
     port = port or free_port()
-    proc = subprocess.Popen(gunicorn_command(port, workers), cwd=ROOT, stdout=subprocess.PIPE,
+    proc = subprocess.Popen(gunicorn_command(port, workers, **flags), cwd=ROOT, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, env={**os.environ, "PYTHONUNBUFFERED": "1"})
     base = f"http://{HOST}:{port}"
     end = time.time() + timeout_s
