@@ -62,6 +62,29 @@ control_socket_disable = True
 worker_tmp_dir = "/dev/shm" if os.path.isdir("/dev/shm") else None
 
 
+def recycle_grace() -> float:
+    """Seconds a recycled worker gives its requests in flight before it exits, instead of
+    :data:`graceful_timeout` (a stop's): the longest answer's own bounds, an export's
+    (its browser's start, its wait for the browser and its render:
+    ``consensus.drawing.renderer``'s ``START_SECONDS + QUEUE_SECONDS + RENDER_SECONDS``).
+    With 3 s a recycling worker cut exports off ("Remote end closed connection without
+    response")."""
+    from consensus.drawing import renderer
+
+    return renderer.START_SECONDS + renderer.QUEUE_SECONDS + renderer.RENDER_SECONDS
+
+
+def pre_request(worker, req):
+    """The request that makes ``worker`` reach its ``max_requests`` (gunicorn then stops
+    accepting and exits once its requests in flight are answered): give those requests
+    :func:`recycle_grace`. The master's own stop still ends every worker after
+    :data:`graceful_timeout`."""
+    if worker.nr + 1 >= worker.max_requests:
+        grace = recycle_grace()
+        if worker.cfg.graceful_timeout < grace:
+            worker.cfg.set("graceful_timeout", int(grace))
+
+
 def on_starting(server):
     """The master, before anything: it adopts its workers' orphans, so that a recycled
     worker's sweep jobs stay in the server's process tree (app/jobs/shutdown.py)."""

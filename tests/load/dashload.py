@@ -111,11 +111,21 @@ def stop_server(proc) -> str:
 
 
 def worker_pids(master: int) -> list[int]:
+    """The master's worker processes: its children, less the sweep jobs of recycled workers
+    that it adopted (forks of a fork server: gunicorn.conf.py's ``worker_exit``)."""
     try:
         text = Path(f"/proc/{master}/task/{master}/children").read_text()
     except OSError:
         return []
-    return [int(p) for p in text.split()]
+    out = []
+    for p in text.split():
+        try:
+            cmd = Path(f"/proc/{p}/cmdline").read_bytes()
+        except OSError:
+            continue
+        if b"multiprocess.forkserver" not in cmd:
+            out.append(int(p))
+    return out
 
 
 def _kib(path: str, field: str) -> int:
@@ -153,7 +163,7 @@ def server_memory(master: int) -> dict:
             "workers_file_mib": [round(x, 1) for x in files],
             "workers_private_mib": [round(x, 1) for x in uss],
             "total_mib": round(m + sum(per), 1), "pss_total_mib": round(pss, 1),
-            "n_workers": len(workers)}
+            "n_workers": len(workers), "worker_pids": workers}
 
 
 # ---------------------------------------------------------------- the payloads

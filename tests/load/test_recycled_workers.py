@@ -92,3 +92,28 @@ def test_a_stop_ends_the_sweep_of_a_recycled_worker(server):
             and psutil.Process(job).status() != psutil.STATUS_ZOMBIE:
         time.sleep(0.1)
     assert not psutil.pid_exists(job) or psutil.Process(job).status() == psutil.STATUS_ZOMBIE
+
+
+def test_a_recycling_worker_answers_the_export_it_is_rendering(server):
+    """The worker reaches its ``max_requests`` while its first export (which starts the
+    export browser, seconds) is in flight: the export is answered, not cut off after the
+    stop's 3 s graceful time (gunicorn.conf.py's ``pre_request`` gives a recycling worker
+    ``recycle_grace``)."""
+    import threading
+
+    proc, base = server
+    room = classroom.Classroom(base)
+    out = {}
+
+    def export():
+        t = time.monotonic()
+        out["status"], out["raw"] = classroom._post(base, room.export(1))
+        out["seconds"] = time.monotonic() - t
+
+    th = threading.Thread(target=export)
+    th.start()
+    before, after = _recycle(proc, base, room)
+    th.join(120)
+    # answered: the file, or (on a loaded machine) the export's own budget message
+    assert out.get("status") == 200, out
+    assert b"saved " in out["raw"] or b"export: rendering took longer than the limit" in out["raw"], out
