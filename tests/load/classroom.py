@@ -180,10 +180,10 @@ def exporter(base, room, stop):
 
 
 def run(n_students=30, seconds=60.0, workers=4, sweeps=2, exports=1, idle=20.0, seed=0,
-        log=print, heavy_requests=16) -> dict:
-    proc, base = dashload.start_server(workers)
+        log=print, heavy_requests=16, max_requests=500) -> dict:
+    proc, base = dashload.start_server(workers, max_requests=max_requests)
     report = {"students": n_students, "seconds": seconds, "workers": workers, "sweeps": sweeps,
-              "exports": exports, "cpus": os.cpu_count(),
+              "exports": exports, "cpus": os.cpu_count(), "max_requests": max_requests,
               "loadavg_at_start": [round(x, 2) for x in os.getloadavg()]}
     try:
         room = Classroom(base)
@@ -245,11 +245,13 @@ def main(argv=None) -> int:
     p.add_argument("--idle", type=float, default=20.0, help="pause before the last memory reading")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--heavy", type=int, default=16, help="heaviest requests after the lecture")
+    p.add_argument("--max-requests", type=int, default=500,
+                   help="gunicorn's max_requests (the deployment's 500; 0: workers never recycled)")
     p.add_argument("--json", help="write the report here")
     a = p.parse_args(argv)
     report = run(min(a.students, MAX_STUDENTS), a.seconds, a.workers, min(a.sweeps, 4),
                  min(a.exports, 2), a.idle, a.seed, log=lambda s: print(s, file=sys.stderr, flush=True),
-                 heavy_requests=min(a.heavy, 64))
+                 heavy_requests=min(a.heavy, 64), max_requests=max(a.max_requests, 0))
     text = json.dumps(report, indent=2)
     if a.json:
         Path(a.json).write_text(text)

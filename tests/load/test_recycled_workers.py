@@ -62,6 +62,12 @@ def test_a_recycled_workers_sweep_finishes_and_is_read_through_its_successor(ser
     before, after = _recycle(proc, base, room)
     assert not psutil.pid_exists(before[0]) or psutil.Process(before[0]).status() == psutil.STATUS_ZOMBIE
     assert psutil.pid_exists(job) and psutil.Process(job).ppid() == proc.pid   # adopted by the master
+    # a Cancel still reaches it: the manager knows it for a job of its own server instance
+    from app.jobs.background import _is_job_process
+
+    instance = f"{proc.pid}:{psutil.Process(proc.pid).create_time():.3f}"
+    assert _is_job_process(job, instance) and not _is_job_process(job)
+    assert not _is_job_process(after[0], instance)            # a worker is not a job
     end = time.monotonic() + 120
     while time.monotonic() < end:
         status, raw = classroom._post(base, body, query)
