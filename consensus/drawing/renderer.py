@@ -65,16 +65,10 @@ MARKER_FLAG = "--etc-consensus-export-browser"
 
 
 def offline_flags() -> list[str]:
-    """The Chromium flags that take the export browser off the network, cap its heap, and
-    start no crash handler: Chromium's ``chrome_crashpad_handler`` detaches from the
-    browser's process tree (two of them per browser, 4 MiB each) and outlived it, so a
-    recycled web worker left them behind (issue 18); ``--disable-crashpad-for-testing`` is
-    the switch that stops them (Debian's Chromium 156: 0 handlers against 2 without it;
-    ``--disable-crash-reporter`` and ``--disable-breakpad`` leave them)."""
+    """The Chromium flags that take the export browser off the network, and cap its heap."""
     return [MARKER_FLAG, "--proxy-server=127.0.0.1:9", "--proxy-bypass-list=<-loopback>",
             "--host-resolver-rules=MAP * ~NOTFOUND , EXCLUDE localhost",
             "--disable-background-networking", "--no-pings", "--dns-prefetch-disable",
-            "--disable-crashpad-for-testing",
             f"--js-flags=--max-old-space-size={JS_HEAP_MIB}"]
 
 

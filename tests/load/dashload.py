@@ -111,8 +111,10 @@ def stop_server(proc) -> str:
 
 
 def worker_pids(master: int) -> list[int]:
-    """The master's worker processes: its children, less the sweep jobs of recycled workers
-    that it adopted (forks of a fork server: gunicorn.conf.py's ``worker_exit``)."""
+    """The master's worker processes: its gunicorn children. The master also adopts its
+    descendants' orphans (gunicorn.conf.py's ``on_starting``): the sweep jobs of recycled
+    workers (forks of a fork server) and the export browser's crash handlers, which detach
+    from the browser's tree and end with it; those are not workers."""
     try:
         text = Path(f"/proc/{master}/task/{master}/children").read_text()
     except OSError:
@@ -123,7 +125,7 @@ def worker_pids(master: int) -> list[int]:
             cmd = Path(f"/proc/{p}/cmdline").read_bytes()
         except OSError:
             continue
-        if b"multiprocess.forkserver" not in cmd:
+        if b"gunicorn" in cmd and b"multiprocess.forkserver" not in cmd:
             out.append(int(p))
     return out
 
