@@ -251,6 +251,36 @@ def _advance_dot(y, e, u, tau, w):
 
 
 @_jit
+def _advance_jitter_dot(y, e, u, tau, f, w):
+    """``y = (e + tau u) f`` entrywise (the noise twin's step with its jitter factors ``f``)
+    and then ``y . w`` as :func:`_dot` sums it (one pass)."""
+    n = y.shape[0]
+    n4 = n - n % 4
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    for i in range(0, n4, 4):
+        a0 = (e[i] + tau * u[i]) * f[i]
+        a1 = (e[i + 1] + tau * u[i + 1]) * f[i + 1]
+        a2 = (e[i + 2] + tau * u[i + 2]) * f[i + 2]
+        a3 = (e[i + 3] + tau * u[i + 3]) * f[i + 3]
+        y[i] = a0
+        y[i + 1] = a1
+        y[i + 2] = a2
+        y[i + 3] = a3
+        s0 += a0 * w[i]
+        s1 += a1 * w[i + 1]
+        s2 += a2 * w[i + 2]
+        s3 += a3 * w[i + 3]
+    for i in range(n4, n):
+        a0 = (e[i] + tau * u[i]) * f[i]
+        y[i] = a0
+        s0 += a0 * w[i]
+    return (s0 + s1) + (s2 + s3)
+
+
+@_jit
 def _dot3(a, w, b):
     """``sum_i a_i w_i b_i`` (``(a_i w_i) b_i``), four interleaved partial sums as :func:`_dot`."""
     n = a.shape[0]
@@ -637,8 +667,9 @@ def run_runs(kind, r0, r1, budget, indptr, indices, data, same, block_of, xi, ac
     instant, its state in ``Y, P, F, I``; call again to resume it. With ``log_on`` (one
     run) instant ``n`` is written to ``log_t[n - log_base]`` and, every ``rec_every``
     instants, the deviations of the agents ``rec_idx`` to ``rec_e[n // rec_every - rec_base]``.
-    With ``jit_h > 0`` every entry of the state is multiplied by ``1 + jit_h J[j, i]``
-    after the ``j``-th step of this call (the noise twin).
+    With ``jit_h > 0`` every entry of the state is multiplied by ``J[j, i]`` (the
+    caller's ``1 + jit_h w``, ``w ~ U[-1, 1]``) after the ``j``-th step of this call (the
+    noise twin), in the same pass as the step.
     """
     m = Y.shape[1]
     E = W[0]
@@ -715,22 +746,23 @@ def run_runs(kind, r0, r1, budget, indptr, indices, data, same, block_of, xi, ac
                     st = S_T_END
                 _finish(r, st, stop_at, W[6], sig, block_of, nu, F, I, xfin, efin, keep)
                 break
-            # advance to the next instant
-            fused = nroot == m and jit_h == 0
+            # advance to the next instant (the noise twin: times its factors J[done])
             d = 0.0
-            if fused:  # with the root's weighted mean (the same sums as _dot)
-                d = _advance_dot(y, Ev, U, tau, root_xi)
+            if nroot == m:  # with the root's weighted mean (the same sums as _dot)
+                if jit_h > 0:
+                    d = _advance_jitter_dot(y, Ev, U, tau, J[done], root_xi)
+                else:
+                    d = _advance_dot(y, Ev, U, tau, root_xi)
+            elif jit_h > 0:
+                f = J[done]
+                for i in range(m):
+                    y[i] = (Ev[i] + tau * U[i]) * f[i]
             else:
                 for i in range(m):
                     y[i] = Ev[i] + tau * U[i]
             for k in range(K):
                 p[k] = sig[k]
-            if jit_h > 0:
-                for i in range(m):
-                    y[i] = y[i] * (1.0 + jit_h * J[done, i])
             if nroot == m:  # strongly connected: xi is root_xi in agent order
-                if not fused:
-                    d = _dot(y, root_xi)
                 for i in range(m):
                     y[i] -= d
             elif nroot:  # the root SCC's xi-weighted mean stays 0

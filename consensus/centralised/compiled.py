@@ -370,7 +370,8 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
             log_t, rec_base, rec_e = np.zeros(1), 0, zero2
         if rng is not None:
             b = max(1, min(b, cap_bytes // (8 * max(m, 1))))
-            J = rng.uniform(-1.0, 1.0, size=(b, m))
+            # the factors 1 + h w, drawn for the chunk at once (the kernel multiplies by them)
+            J = 1.0 + jit_h * rng.uniform(-1.0, 1.0, size=(b, m))
         else:
             J = zero2
         t0 = time.perf_counter()

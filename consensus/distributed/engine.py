@@ -485,23 +485,28 @@ def _heap_array(m):
     return raw[k:k + 2 * m].reshape(m, 2)
 
 
-def prepare_arrays(A, x0, reference, P, eta0):
+def prepare_arrays(A, x0, reference, P, eta0, csr=None):
     """The engine's arrays: CSR of ``A`` and of its transpose (the same arrays when
     ``A`` is symmetric), the packed agent state ``S`` (one 64-byte row per agent:
     state, control, times, heap slot, broadcast value), the parameter table (one
-    shared row when all agents have the same), heap and Zeno tracker."""
+    shared row when all agents have the same), heap and Zeno tracker. ``csr``: the
+    CSR arrays of an earlier call on the same ``A`` (its ``["csr"]``; the kernel only
+    reads them), so that another ``x(0)`` does not build them again."""
     m = A.shape[0]
-    indptr, indices, data = (A.indptr.astype(np.int64), A.indices.astype(np.int64),
-                             A.data.astype(float))
-    AT = A.T.tocsr()
-    AT.sort_indices()
-    if (AT.nnz == A.nnz and np.array_equal(AT.indptr, A.indptr)
-            and np.array_equal(AT.indices, A.indices) and np.array_equal(AT.data, A.data)):
-        rptr, rind, rdata = indptr, indices, data
-    else:
-        rptr, rind, rdata = (AT.indptr.astype(np.int64), AT.indices.astype(np.int64),
-                             AT.data.astype(float))
-    del AT
+    if csr is None:
+        indptr, indices, data = (A.indptr.astype(np.int64), A.indices.astype(np.int64),
+                                 A.data.astype(float))
+        AT = A.T.tocsr()
+        AT.sort_indices()
+        if (AT.nnz == A.nnz and np.array_equal(AT.indptr, A.indptr)
+                and np.array_equal(AT.indices, A.indices) and np.array_equal(AT.data, A.data)):
+            rptr, rind, rdata = indptr, indices, data
+        else:
+            rptr, rind, rdata = (AT.indptr.astype(np.int64), AT.indices.astype(np.int64),
+                                 AT.data.astype(float))
+        del AT
+        csr = (indptr, indices, data, rptr, rind, rdata)
+    indptr, indices, data, rptr, rind, rdata = csr
     P = np.ascontiguousarray(P, dtype=float)
     S = np.zeros((m, 8))
     S[:, 6] = P[:, 0]  # k_i lives in the agent's row; the kernel reads P[:, 1:] only
@@ -515,7 +520,8 @@ def prepare_arrays(A, x0, reference, P, eta0):
     Z[:, 0] = -np.inf
     Z[:, 1] = np.inf
     return {"indptr": indptr, "indices": indices, "data": data, "rptr": rptr, "rind": rind,
-            "rdata": rdata, "S": S, "P": P, "H": _heap_array(m), "Z": Z, "agg": np.zeros(3)}
+            "rdata": rdata, "S": S, "P": P, "H": _heap_array(m), "Z": Z, "agg": np.zeros(3),
+            "csr": csr}
 
 
 def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0,
@@ -592,12 +598,57 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
         raise ParameterError(f"max_events: must be >= 1, got {max_events!r}")
     A = adjacency_csr(graph)
     resolved = rule.resolve(graph, A, check=check)
-    P = rule.kernel_params(resolved, m)
-    xi = _xi(graph, A, m)
+    setup = _Setup(graph, rule, A, resolved, kernels(backend))
+    run = dict(t_end=t_end, tol=tol, max_events=max_events, max_wall_time=max_wall_time,
+               zeno_patience=zeno_patience, zeno_ratio=zeno_ratio, check_t1=check_t1,
+               ties=ties)
+    res = _run(setup, x0, **run)
+    if not check_roundoff:
+        return res
+    from dataclasses import replace
+
+    from .horizon import measure_horizon
+
+    t0 = time.perf_counter() - res.wall_time
+
+    def again(x, **more):
+        # max_wall_time bounds the whole call: the twins get what the run left of it.
+        # The twins share the run's set-up (the graph's arrays, the rule's parameters):
+        # only x(0) differs, so they are the runs simulate_distributed(x, check=False) makes
+        left = None if max_wall_time is None else max(1e-3, max_wall_time - (time.perf_counter() - t0))
+        return _run(setup, check_x0(x, m), **{**run, "max_wall_time": left, **more})
+
+    start = time.perf_counter()
+    horizon = measure_horizon(res, again)
+    return replace(res, horizon=horizon,
+                   extras={**res.extras, "check_time": time.perf_counter() - start})
+
+
+class _Setup:
+    """What a run needs besides ``x(0)``: the graph's arrays, the rule's resolved
+    parameters and ``xi``, the kernel (shared by the decision horizon's twins)."""
+
+    def __init__(self, graph, rule, A, resolved, K):
+        m = graph.n_agents
+        self.graph, self.rule, self.A, self.resolved, self.K = graph, rule, A, resolved, K
+        self.be = "numba" if getattr(K, "USE_NUMBA", False) else "python"
+        self.P = rule.kernel_params(resolved, m)
+        self.xi = _xi(graph, A, m)
+        self.eta0 = rule.eta_initial(resolved, m) if rule.dynamic else np.zeros(m)
+        self.csr = None   # the CSR arrays of A and its transpose, from the first run
+
+
+def _run(setup, x0, *, t_end, tol, max_events, max_wall_time, zeno_patience, zeno_ratio,
+         check_t1, ties):
+    """One run of :func:`simulate_distributed` from ``x0`` (checked), without the check."""
+    graph, rule, A, resolved, K, be = (setup.graph, setup.rule, setup.A, setup.resolved,
+                                       setup.K, setup.be)
+    simultaneous = ties == "simultaneous"
+    m = graph.n_agents
+    P, xi = setup.P, setup.xi
     reference = float(xi @ x0)
-    K = kernels(backend)
-    be = "numba" if getattr(K, "USE_NUMBA", False) else "python"
-    st = prepare_arrays(A, x0, reference, P, rule.eta_initial(resolved, m) if rule.dynamic else np.zeros(m))
+    st = prepare_arrays(A, x0, reference, P, setup.eta0, csr=setup.csr)
+    setup.csr = st["csr"]
     h = float(rule.period or 0.0)
     kind = int(rule.kernel)
     d0 = float(np.sqrt(np.sum(st["S"][:, 0] ** 2)))
@@ -681,24 +732,7 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
         zeno_agent=zeno_agent, zeno_time=float(scal[2]) if status == "zeno" else float("nan"),
         extras={"cpu_time": cpu}, broadcast_steps=log_s[:nlog].copy(),
         ties=ties)
-    if not check_roundoff:
-        return res
-    from dataclasses import replace
-
-    from .horizon import measure_horizon
-
-    def again(x, **more):
-        # max_wall_time bounds the whole call: the twins get what the run left of it
-        left = None if max_wall_time is None else max(1e-3, max_wall_time - (time.perf_counter() - t0))
-        kw = dict(t_end=t_end, tol=tol, max_events=max_events, max_wall_time=left,
-                  zeno_patience=zeno_patience, zeno_ratio=zeno_ratio, backend=backend,
-                  check=False, check_t1=check_t1, ties=ties, check_roundoff=False)
-        return simulate_distributed(graph, rule, x, **{**kw, **more})
-
-    start = time.perf_counter()
-    horizon = measure_horizon(res, again)
-    return replace(res, horizon=horizon,
-                   extras={**res.extras, "check_time": time.perf_counter() - start})
+    return res
 
 
 def _xi(graph, A, m):
