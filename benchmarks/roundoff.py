@@ -105,19 +105,23 @@ def compare_case(edges, x0, rule, digits=60):
             "t_plain": t_plain, "t_run": t_run}
 
 
-def _cpu(fn, repeats):
-    """Median CPU seconds of ``fn()`` over ``repeats`` calls."""
-    out = []
+def _cpu_pair(on, off, repeats):
+    """Median CPU seconds of ``on()`` and of ``off()``, the calls interleaved (on, off, on,
+    off, ...), so that a change of the machine's load falls on both alike."""
+    a, b = [], []
     for _ in range(repeats):
-        c = time.process_time()
-        fn()
-        out.append(time.process_time() - c)
-    return float(np.median(out))
+        for fn, out in ((on, a), (off, b)):
+            c = time.process_time()
+            fn()
+            out.append(time.process_time() - c)
+    return float(np.median(a)), float(np.median(b))
 
 
 def cost(repeats=31):
     """The round-off check's cost (docs/PERFORMANCE.md section 12): CPU time of a run with
-    the check over one without, interleaved in one process, on Examples 1 and 2 (the
+    the check over one without, the calls interleaved in one process (on, off, on, ...;
+    before 2026-12-24 the ``repeats`` calls with the check ran before those without), on
+    Examples 1 and 2 (the
     paper's x(0), gamma 0.9, t_end 50): the ten centralised rules of Tables 4-5 and the
     two Seyboth rules per agent. Prints one line per case and the medians."""
     import os
@@ -129,8 +133,8 @@ def cost(repeats=31):
     print(f"load average {os.getloadavg()[0]:.2f} at the start")
     ratios = []
     for g, x0, rid in cases:
-        on = _cpu(lambda: simulate(g, rid, x0, gamma=0.9), repeats)
-        off = _cpu(lambda: simulate(g, rid, x0, gamma=0.9, check_roundoff=False), repeats)
+        on, off = _cpu_pair(lambda: simulate(g, rid, x0, gamma=0.9),
+                            lambda: simulate(g, rid, x0, gamma=0.9, check_roundoff=False), repeats)
         ratios.append(on / off)
         print(f"{g.name} {rid:5s} check on {on * 1e3:7.2f} ms, off {off * 1e3:7.2f} ms: {on / off:.2f}x")
     print(f"centralised: {min(ratios):.2f}-{max(ratios):.2f}x, median {np.median(ratios):.2f}x")
@@ -139,9 +143,10 @@ def cost(repeats=31):
     for g, x0 in ((example1(), EXAMPLE1_X0), (example2(), EXAMPLE2_X0)):
         for rid in ("seyboth", "seyboth-dyn"):
             for tol in (1e-4, 1e-10):
-                on = _cpu(lambda: simulate_distributed(g, rid, x0, tol=tol), repeats)
-                off = _cpu(lambda: simulate_distributed(g, rid, x0, tol=tol, check_roundoff=False),
-                           repeats)
+                on, off = _cpu_pair(
+                    lambda: simulate_distributed(g, rid, x0, tol=tol),
+                    lambda: simulate_distributed(g, rid, x0, tol=tol, check_roundoff=False),
+                    repeats)
                 res = simulate_distributed(g, rid, x0, tol=tol)
                 per.append(on / off)
                 print(f"{g.name} {rid:11s} tol {tol:g}: on {on * 1e3:7.2f} ms, off "

@@ -1,0 +1,79 @@
+"""The per-agent horizon's twins share the run's set-up (issue 24, the check's cost).
+
+:func:`consensus.distributed.horizon.measure_horizon` runs one twin of ``x(0)`` (and a
+second, partial one where the first flags an instant). On the paper's examples a run's
+kernel takes well under its set-up (the rule's admissible parameters, ``lambda_2``,
+``xi``, the CSR arrays of ``A`` and ``A^T``: scipy.sparse calls); the twins differ from
+the run only in ``x(0)``, so they take the run's set-up and its kernel. Not a timing
+test: it counts the calls.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from consensus import EXAMPLE1_X0, EXAMPLE2_X0, example1, example2, simulate_distributed
+from consensus.distributed import engine, rules
+
+
+@pytest.mark.parametrize("graph, x0, rule, tol, n_runs", [
+    (example1(), EXAMPLE1_X0, "seyboth", 1e-4, 2),        # decided to T1: one twin
+    (example1(), EXAMPLE1_X0, "seyboth", 1e-10, 3),       # a horizon: the second twin too
+    (example2(), EXAMPLE2_X0, "seyboth-dyn", 1e-10, 3)])
+def test_the_twins_share_the_runs_set_up_and_kernel(monkeypatch, graph, x0, rule, tol, n_runs):
+    calls = {"adjacency": 0, "resolve": 0, "xi": 0, "csr": 0}
+    kernels_used = []
+
+    def count(name, fn):
+        def wrapped(*a, **kw):
+            calls[name] += 1
+            return fn(*a, **kw)
+        return wrapped
+
+    monkeypatch.setattr(engine, "adjacency_csr", count("adjacency", engine.adjacency_csr))
+    monkeypatch.setattr(engine, "_xi", count("xi", engine._xi))
+    monkeypatch.setattr(rules.DistributedRule, "resolve",
+                        count("resolve", rules.DistributedRule.resolve))
+    real_prepare = engine.prepare_arrays
+
+    def prepare(*a, csr=None, **kw):
+        calls["csr"] += csr is None
+        st = real_prepare(*a, csr=csr, **kw)
+        kernels_used.append(st["csr"])
+        return st
+
+    monkeypatch.setattr(engine, "prepare_arrays", prepare)
+    res = simulate_distributed(graph, rule, x0, tol=tol)
+    assert (res.horizon["instant"] is None) == (n_runs == 2)
+    # the run and its twins: one set-up, n_runs runs on the same CSR arrays
+    assert calls == {"adjacency": 1, "resolve": 1, "xi": 1, "csr": 1}, calls
+    assert len(kernels_used) == n_runs and all(c is kernels_used[0] for c in kernels_used)
+
+
+def test_a_twin_is_the_run_simulate_distributed_makes_from_its_x0():
+    """Sharing the set-up changes nothing: a twin's log is that of a fresh call."""
+    from consensus.distributed.horizon import TWIN_ULPS
+
+    g, x0 = example1(), np.asarray(EXAMPLE1_X0)
+    twins = []
+    real = engine._run
+
+    def spy(setup, x, **kw):
+        out = real(setup, x, **kw)
+        twins.append((x, kw, out))
+        return out
+
+    import unittest.mock as mock
+
+    with mock.patch.object(engine, "_run", spy):
+        res = simulate_distributed(g, "seyboth", x0, t_end=200.0, tol=1e-10)
+    assert res.horizon["kind"] == "x0" and len(twins) == 3
+    for x, kw, out in twins[1:]:
+        fresh = simulate_distributed(g, "seyboth", x, check_roundoff=False, check=False,
+                                     **{k: v for k, v in kw.items() if k != "max_wall_time"})
+        assert np.array_equal(out.broadcast_times, fresh.broadcast_times)
+        assert np.array_equal(out.broadcast_agents, fresh.broadcast_agents)
+        assert out.status == fresh.status and (out.T1 == fresh.T1 or out.T1 != out.T1)
+    moved = np.abs(twins[1][0] - x0) / np.spacing(np.abs(x0))
+    assert np.allclose(moved, TWIN_ULPS[0])
