@@ -107,7 +107,10 @@ def compare_case(edges, x0, rule, digits=60):
 
 def _cpu_pair(on, off, repeats):
     """Median CPU seconds of ``on()`` and of ``off()``, the calls interleaved (on, off, on,
-    off, ...), so that a change of the machine's load falls on both alike."""
+    off, ...), so that a change of the machine's load falls on both alike; one untimed call
+    of each first (the process's first run imports and builds what later runs reuse)."""
+    on()
+    off()
     a, b = [], []
     for _ in range(repeats):
         for fn, out in ((on, a), (off, b)):

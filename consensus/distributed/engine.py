@@ -576,8 +576,9 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
         :attr:`DistributedResult.broadcast_steps` says which step each broadcast was in.
     check_roundoff : bool
         Measure the decision horizon (default True; :mod:`consensus.distributed.horizon`):
-        one twin from ``x(0)`` moved by 4096 ulps per agent (about the run's own cost),
-        and a second one (65536 ulps, as far as the first flags) that tells the model's
+        one twin from ``x(0)`` moved by 4096 ulps per agent (the run's kernel once more: the
+        twins share the run's set-up), and a second one (65536 ulps, as far as the first
+        flags) that tells the model's
         sensitivity from float64 round-off. ``result.horizon`` is None without it; turn
         it off for sweeps.
     """

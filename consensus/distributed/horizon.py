@@ -28,7 +28,8 @@ changes of less than ``N1`` ulps where it is not linear (a broadcast that a
 4096-ulp change adds or removes is counted as undecided, although one ulp may
 not change it: the horizon errs early). The second twin runs only when the
 first flags an instant, and only as far as that instant, so a decided run costs
-one more run.
+one more run of the kernel (the twins share the run's set-up: the rule's parameters,
+``xi``, the graph's arrays; docs/PERFORMANCE.md section 12).
 """
 
 from __future__ import annotations
