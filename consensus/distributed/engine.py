@@ -585,7 +585,6 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
     from ..centralised.simulate import check_x0, random_x0
 
     ties = check_ties(ties)
-    simultaneous = ties == "simultaneous"
     if isinstance(rule, str):
         rule = make_distributed_rule(rule, **params)
     elif params:
