@@ -48,23 +48,42 @@ _FLOOR = 64 * 2.0 ** -52
 _WINDOW = 20
 
 
-def matched_distances(run, twin) -> np.ndarray:
+class _Log:
+    """What the comparisons read of the run's log, computed once for both twins: its
+    instants (:attr:`event_times`), each broadcast's instant (:attr:`broadcast_instants`)
+    and its rank among its agent's broadcasts."""
+
+    def __init__(self, run):
+        self.a = np.asarray(run.broadcast_agents)
+        self.t = np.asarray(run.broadcast_times)
+        self.m = m = run.n_agents
+        self.times, inv = np.unique(self.t, return_inverse=True)
+        self.inst = inv.astype(np.int64)
+        n = len(self.t)
+        self.rank = np.empty(n, dtype=np.int64)
+        if n:
+            ca = np.bincount(self.a, minlength=m)
+            sa = np.concatenate(([0], np.cumsum(ca)[:-1]))
+            self.rank[np.argsort(self.a, kind="stable")] = np.arange(n) - np.repeat(sa, ca)
+        # the log is in time order, so each instant's broadcasts are one run of the log:
+        # their maximum is one reduceat (np.maximum.at where the order says otherwise)
+        self.starts = (np.flatnonzero(np.r_[True, self.inst[1:] != self.inst[:-1]])
+                       if n and np.all(self.inst[1:] >= self.inst[:-1]) else None)
+
+
+def matched_distances(run, twin, log=None) -> np.ndarray:
     """Per broadcast of ``run`` (log order), the relative distance of its time to the twin's
-    broadcast of the same agent and rank (``inf`` where the twin has none)."""
-    a, b = np.asarray(run.broadcast_agents), np.asarray(twin.broadcast_agents)
-    ta, tb = np.asarray(run.broadcast_times), np.asarray(twin.broadcast_times)
-    m = run.n_agents
+    broadcast of the same agent and rank (``inf`` where the twin has none). ``log``: the
+    run's :class:`_Log`, when it is at hand."""
+    L = _Log(run) if log is None else log
+    a, ta, m, rank = L.a, L.t, L.m, L.rank
+    b, tb = np.asarray(twin.broadcast_agents), np.asarray(twin.broadcast_times)
     out = np.full(len(ta), np.inf)
     if not len(ta):
         return out
-    oa = np.argsort(a, kind="stable")
     ob = np.argsort(b, kind="stable")
-    ca = np.bincount(a, minlength=m)
     cb = np.bincount(b, minlength=m)
-    sa = np.concatenate(([0], np.cumsum(ca)[:-1]))
     sb = np.concatenate(([0], np.cumsum(cb)[:-1]))
-    rank = np.empty(len(ta), dtype=np.int64)
-    rank[oa] = np.arange(len(ta)) - np.repeat(sa, ca)
     ok = rank < cb[a]
     j = ob[(sb[a] + rank)[ok]]
     t = ta[ok]
@@ -73,15 +92,18 @@ def matched_distances(run, twin) -> np.ndarray:
     return out
 
 
-def _per_instant(run, r, upto=None):
-    """The largest distance per instant of ``run`` (instants of broadcasts at times
-    ``<= upto`` only; later ones are NaN: not compared)."""
-    inst = run.broadcast_instants
-    n = len(run.event_times)
+def _per_instant(log, r, upto=None):
+    """The largest distance per instant of the run (its :class:`_Log`; instants of
+    broadcasts at times ``<= upto`` only; later ones are NaN: not compared)."""
+    n = len(log.times)
     out = np.zeros(n)
-    np.maximum.at(out, inst, r)
+    if log.starts is not None:
+        out[log.inst[log.starts]] = np.maximum(out[log.inst[log.starts]],
+                                               np.maximum.reduceat(r, log.starts))
+    else:
+        np.maximum.at(out, log.inst, r)
     if upto is not None:
-        out[run.event_times > upto] = np.nan
+        out[log.times > upto] = np.nan
     return out
 
 
@@ -107,7 +129,8 @@ def measure_horizon(run, simulate, seed=0) -> dict:
     cut = t1.status == "budget" and run.status != "budget"
     # the runs stop at their own T1 (or budget): compare where both ran
     upto = min(run.t_final, t1.t_final)
-    r1 = _per_instant(run, matched_distances(run, t1), upto)
+    log = _Log(run)
+    r1 = _per_instant(log, matched_distances(run, t1, log), upto)
     est = r1 / n1
     over = np.flatnonzero(est > HORIZON_TOL)
     T1_decided = None
@@ -116,7 +139,7 @@ def measure_horizon(run, simulate, seed=0) -> dict:
     elif np.isfinite(run.T1):
         T1_decided = False
     base = {"tolerance": HORIZON_TOL, "T1_decided": T1_decided, "ulps": TWIN_ULPS}
-    times = run.event_times
+    times = log.times
     if not len(over):
         if cut:
             k = int(np.count_nonzero(times <= t1.t_final)) + 1
@@ -130,7 +153,7 @@ def measure_horizon(run, simulate, seed=0) -> dict:
     # the second twin, as far as the flagged instant (its broadcasts and one more round)
     n_bc = int(np.searchsorted(run.broadcast_times, times[k0], side="right"))
     t2 = _twin(run, simulate, n2, signs, max_events=n_bc + run.n_agents + 1)
-    r2 = _per_instant(run, matched_distances(run, t2), min(upto, t2.t_final))
+    r2 = _per_instant(log, matched_distances(run, t2, log), min(upto, t2.t_final))
     lo = max(0, k0 - 200)
     win = np.arange(lo, k0 + 1)
     good = win[np.isfinite(r1[win]) & (r1[win] > _FLOOR) & ~np.isnan(r2[win])]

@@ -77,3 +77,27 @@ def test_a_twin_is_the_run_simulate_distributed_makes_from_its_x0():
         assert out.status == fresh.status and (out.T1 == fresh.T1 or out.T1 != out.T1)
     moved = np.abs(twins[1][0] - x0) / np.spacing(np.abs(x0))
     assert np.allclose(moved, TWIN_ULPS[0])
+
+
+def test_the_per_instant_maxima_are_those_of_a_plain_maximum_at():
+    """The run's log is read once for both twins (:class:`horizon._Log`) and an instant's
+    largest distance is one ``reduceat`` over its broadcasts: the same numbers as
+    ``np.maximum.at`` over :attr:`broadcast_instants`, shared instants included."""
+    from consensus.distributed import horizon
+    from consensus.network.presets import path_graph
+
+    rng = np.random.default_rng(3)
+    for res in (simulate_distributed(example2(), "seyboth", EXAMPLE2_X0, tol=1e-10,
+                                     check_roundoff=False),
+                simulate_distributed(path_graph(4), "seyboth", np.array([2.0, 1.0, -1.0, -2.0]),
+                                     check_roundoff=False)):
+        log = horizon._Log(res)
+        assert np.array_equal(log.times, res.event_times)
+        assert np.array_equal(log.inst, res.broadcast_instants) and log.starts is not None
+        r = rng.exponential(size=len(res.broadcast_times))
+        r[rng.random(len(r)) < 0.2] = np.inf
+        r[rng.random(len(r)) < 0.2] = 0.0
+        plain = np.zeros(len(res.event_times))
+        np.maximum.at(plain, res.broadcast_instants, r)
+        assert np.array_equal(horizon._per_instant(log, r), plain)
+    assert res.n_shared > 0      # the symmetric x(0): broadcasts that share their instant
