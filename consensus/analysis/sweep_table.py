@@ -131,7 +131,7 @@ def sweep_spec(graph, rule: str, values=None, runs: int = 50, seed: int = 0,
     >>> s.parameter, s.values, s.total
     ('gamma', (0.5, 0.9), 6)
     """
-    from ..distributed.rules import is_distributed
+    from ..distributed.ids import is_distributed
 
     for name, v in (("--runs", runs), ("--seed", seed), ("--max-events", max_events)):
         if isinstance(v, bool) or int(v) != v:

@@ -281,13 +281,31 @@ def rule_kind(rule) -> int | None:
     return _KIND[key]
 
 
+class _Absent:
+    """Stands for a formula class whose module is not imported: no rule is an instance of
+    it, and no class holds its ``intervals``."""
+
+    intervals = object()
+
+
+def _formula_class(module: str, name: str):
+    """The registry's class ``name`` of ``rules.<module>`` if that module is imported, else
+    :class:`_Absent`. A rule's classes are imported once it exists, so the tests below
+    give what they gave with every rule module imported, without importing the others
+    (a run of thm5 loaded all sixteen rules' modules here, issue 20)."""
+    mod = sys.modules.get(f"{__package__}.rules.{module}")
+    return getattr(mod, name) if mod is not None else _Absent
+
+
 def _rule_kind(rule):
-    from .rules.band import BandRule
-    from .rules.dimarogonas import DimarogonasRule, DimarogonasSelfTriggered
-    from .rules.error_norm import ErrorNormRule
-    from .rules.lyapunov import LyapunovRule
-    from .rules.periodic import PeriodicRule
-    from .rules.simple import Corollary4, SimpleRule
+    BandRule = _formula_class("band", "BandRule")
+    DimarogonasRule = _formula_class("dimarogonas", "DimarogonasRule")
+    DimarogonasSelfTriggered = _formula_class("dimarogonas", "DimarogonasSelfTriggered")
+    ErrorNormRule = _formula_class("error_norm", "ErrorNormRule")
+    LyapunovRule = _formula_class("lyapunov", "LyapunovRule")
+    PeriodicRule = _formula_class("periodic", "PeriodicRule")
+    Corollary4 = _formula_class("simple", "Corollary4")
+    SimpleRule = _formula_class("simple", "SimpleRule")
 
     cls = type(rule)
     # only the registry's own formulas: a subclass may override intervals()

@@ -21,7 +21,6 @@ from typing import Callable, Sequence
 
 
 from ..errors import ConsensusError, ParameterError
-from .budget import BudgetStop
 from ..readwrite.spec import is_number_text, parse_graph_spec, parse_vector
 
 __all__ = ["Command", "build_parser", "main", "parse_graph_spec", "parse_vector"]
@@ -69,28 +68,24 @@ def _gamma(text):
         raise ParameterError(f"--gamma: {text!r} is not a number") from None
 
 
-def build_parser(commands: Sequence[Command] = ()):
-    """The argument parser of the package's commands, then ``commands`` (see :class:`Command`)."""
-    p = _Parser(prog="etc-consensus",
-                description="Exact event-triggered consensus (Yi, Lu & Chen).")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+def _graph_args(q, required=True, matrix_kind=True):
+    q.add_argument("--graph", required=required,
+                   help="example1, example2, NAME:N[:SEED] (ring, star, tree, scc, sym, path, "
+                        "complete) or a file (CSV matrix, edge list, GraphML, GML, JSON)")
+    if matrix_kind:
+        q.add_argument("--kind", choices=["adjacency", "laplacian"],
+                       help="how to read a CSV matrix (default: detect)")
+    q.add_argument("--gamma", default=None, help="gamma in (0, 1) (default 0.9)")
+    q.add_argument("--a", default=None, help="a (or a^1,a^2,... per SCC), default 'auto'")
+    q.add_argument("--json", action="store_true", help="print one JSON object")
 
-    def graph_args(q, required=True, matrix_kind=True):
-        q.add_argument("--graph", required=required,
-                       help="example1, example2, NAME:N[:SEED] (ring, star, tree, scc, sym, path, "
-                            "complete) or a file (CSV matrix, edge list, GraphML, GML, JSON)")
-        if matrix_kind:
-            q.add_argument("--kind", choices=["adjacency", "laplacian"],
-                           help="how to read a CSV matrix (default: detect)")
-        q.add_argument("--gamma", default=None, help="gamma in (0, 1) (default 0.9)")
-        q.add_argument("--a", default=None, help="a (or a^1,a^2,... per SCC), default 'auto'")
-        q.add_argument("--json", action="store_true", help="print one JSON object")
 
-    q = sub.add_parser("info", help="graph diagnostics")
-    graph_args(q)
+def _info_arguments(q):
+    _graph_args(q)
 
-    q = sub.add_parser("simulate", help="simulate one rule exactly")
-    graph_args(q, required=False)
+
+def _simulate_arguments(q):
+    _graph_args(q, required=False)
     q.add_argument("--rule", default=None, help="rule id: thm1, thm5, cor3, thm6, thm9, ...")
     q.add_argument("--scenario", default=None, metavar="FILE",
                    help="a scenario JSON file (graph, rule, gamma, a, x0, seed); flags override it")
@@ -115,7 +110,8 @@ def build_parser(commands: Sequence[Command] = ()):
 
     _budget.add_arguments(q)
 
-    q = sub.add_parser("reproduce", help="reproduce Table N of Section 5")
+
+def _reproduce_arguments(q):
     q.add_argument("--table", required=True, help="1, 2, 3, 4 or 5")
     q.add_argument("--runs", type=int, default=50)
     q.add_argument("--seed", type=int, default=0)
@@ -126,15 +122,19 @@ def build_parser(commands: Sequence[Command] = ()):
                         "in broadcasts to T1 (a centralised instant = m broadcasts)")
     q.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                    help="run the Monte Carlo chunks on this dask.distributed scheduler")
+    from . import budget as _budget
+
     _budget.add_arguments(q, progress=False)
 
+
+def _sweep_arguments(q):
     from .sweep import add_arguments as _add_sweep_command
 
-    _add_sweep_command(sub.add_parser("sweep", help="a sweep's table: rows per gamma or "
-                                                    "per-agent parameter value"))
+    _add_sweep_command(q)
 
-    q = sub.add_parser("figure", help="export a comparison, decay, interval or sweep figure")
-    graph_args(q, required=False, matrix_kind=False)
+
+def _figure_arguments(q):
+    _graph_args(q, required=False, matrix_kind=False)
     q.add_argument("--rules", default=None,
                    help="comma-separated rule ids (default thm5,cor3,thm6,thm9,continuous; "
                         "the first one for single-rule kinds and sweeps)")
@@ -164,9 +164,45 @@ def build_parser(commands: Sequence[Command] = ()):
     _add_rule_arguments(q)
     _add_sweep_arguments(q)
 
-    for cmd in commands:
-        cmd.add_arguments(sub.add_parser(cmd.name, help=cmd.help))
+
+#: The package's subcommands, in the order ``--help`` lists them: (name, help, declare
+#: its arguments).
+_OWN = (
+    ("info", "graph diagnostics", _info_arguments),
+    ("simulate", "simulate one rule exactly", _simulate_arguments),
+    ("reproduce", "reproduce Table N of Section 5", _reproduce_arguments),
+    ("sweep", "a sweep's table: rows per gamma or per-agent parameter value", _sweep_arguments),
+    ("figure", "export a comparison, decay, interval or sweep figure", _figure_arguments),
+)
+
+
+def build_parser(commands: Sequence[Command] = (), *, only: str | None = None):
+    """The argument parser of the package's commands, then ``commands`` (see :class:`Command`).
+
+    ``only`` names the one subcommand whose arguments are declared (:func:`main` passes
+    the one its command line runs); the others are listed, with their help line, but
+    take no arguments. Declaring them all imports the modules behind their flags
+    (the per-agent rules', the sweep's): ``info`` and ``simulate`` paid for those.
+    """
+    p = _Parser(prog="etc-consensus",
+                description="Exact event-triggered consensus (Yi, Lu & Chen).")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    every = [(name, text, declare) for name, text, declare in _OWN]
+    every += [(c.name, c.help, c.add_arguments) for c in commands]
+    for name, text, declare in every:
+        q = sub.add_parser(name, help=text)
+        if only is None or name == only:
+            declare(q)
     return p
+
+
+def _command_of(argv, names):
+    """The subcommand ``argv`` runs (its first word that is not an option), or None when
+    it names none of ``names`` (argparse then says what is wrong, from the full parser)."""
+    for tok in argv:
+        if not tok.startswith("-"):
+            return tok if tok in names else None
+    return None
 
 
 def _fix_negative_values(argv):
@@ -188,12 +224,13 @@ def _cmd_info(args):
     g = parse_graph_spec(args.graph) if not args.kind else _read_kind(args)
     gamma = _gamma(args.gamma)
     from ..centralised.rules.base import check_gamma
-    from ..centralised.rules.error_norm import resolve_a
 
     check_gamma(gamma, "--gamma")
     a = _parse_a(args.a)
     d = g.diagnostics
     if d.has_spanning_tree and a is not None:
+        from ..centralised.rules.error_norm import resolve_a   # only a given --a is checked
+
         resolve_a(a, d)
     from ..network.infobudget import bounded_summary
 
@@ -221,7 +258,7 @@ def _scenario_from_args(args):
     params (which belonged to that rule) are dropped."""
     from .distributed import check_flags, flag_values
     from ..readwrite.scenario import Scenario
-    from ..distributed.rules import is_distributed
+    from ..distributed.ids import is_distributed
 
     base = Scenario.read(args.scenario).to_dict() if args.scenario else {}
     base.pop("scenario", None)
@@ -364,7 +401,7 @@ def _cmd_figure(args):
     check_output(args.out, "--out")
     from ..drawing.composer import compose_figure
     from ..readwrite.export import write_figure
-    from ..distributed.rules import is_distributed
+    from ..distributed.ids import is_distributed
 
     rules = [r.strip() for r in args.rules.split(",") if r.strip()] if args.rules else None
     args.rule = rules[0] if rules else (None if args.scenario else "thm5")
@@ -490,9 +527,10 @@ def main(argv=None, commands: Sequence[Command] = ()) -> int:
 
     ``commands`` adds client subcommands (``serve``, ``bench``: :mod:`app.entry`).
     """
-    argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser(commands)
-    args = parser.parse_args(_fix_negative_values(argv))
+    argv = _fix_negative_values(list(sys.argv[1:] if argv is None else argv))
+    names = [name for name, _, _ in _OWN] + [c.name for c in commands]
+    parser = build_parser(commands, only=_command_of(argv, names))
+    args = parser.parse_args(argv)
     handlers = {"info": _cmd_info, "simulate": _cmd_simulate, "reproduce": _cmd_reproduce,
                 "figure": _cmd_figure, "sweep": _cmd_sweep, **{c.name: c.run for c in commands}}
     handler = handlers[args.command]
@@ -509,10 +547,13 @@ def main(argv=None, commands: Sequence[Command] = ()) -> int:
     except KeyboardInterrupt:
         print("etc-consensus: interrupted", file=sys.stderr)
         return 130
-    except BudgetStop as exc:
-        from .budget import report_stop
-
-        return report_stop(exc)
+    except BaseException as exc:
+        # a --max-wall stop (budget.BudgetStop); only a command that set a budget imported
+        # that module, so the others need not import it to recognise the stop
+        budget = sys.modules.get(f"{__package__}.budget")
+        if budget is None or not isinstance(exc, budget.BudgetStop):
+            raise
+        return budget.report_stop(exc)
 
 
 if __name__ == "__main__":  # pragma: no cover

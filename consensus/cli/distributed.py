@@ -11,7 +11,7 @@ import json
 import sys
 
 from ..errors import ParameterError
-from ..distributed.rules import DIST_RULES, is_distributed
+from ..distributed.ids import is_distributed
 
 __all__ = ["add_arguments", "add_rule_arguments", "run_simulate", "is_distributed", "announce_compiling",
            "format_result", "flag_values", "check_flags", "add_sweep_arguments",
@@ -75,6 +75,8 @@ def check_flags(args, rule_id) -> dict:
 
     if getattr(args, "gamma", None) is not None:
         raise ParameterError(f"--gamma: rule {rule_id} has no gamma (use --sigma, --c0, ...)")
+    from ..distributed.rules import DIST_RULES
+
     cls = DIST_RULES[rule_id]
     allowed = {f.name for f in fields(cls)}
     out = flag_values(args)

@@ -72,7 +72,7 @@ def _number(flag, text):
 
 def _spec(args, graph):
     from ..analysis.sweep_table import sweep_spec
-    from ..distributed.rules import is_distributed
+    from ..distributed.ids import is_distributed
     from ..readwrite.spec import parse_vector
     from .distributed import check_flags, flag_values
 
@@ -234,7 +234,7 @@ def run(args) -> int:
 
         client = connect(args.scheduler)
     try:
-        from ..distributed.rules import is_distributed
+        from ..distributed.ids import is_distributed
 
         if not is_distributed(str(args.rule).strip().lower()):
             budget.warm_event_loop()

@@ -29,6 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import ParameterError, RuleNotApplicableError, UnknownRuleError
+from .ids import DIST_IDS, is_distributed
 
 __all__ = ["SparseNetwork", "DistributedRule", "DFJDistributed", "Seyboth", "DFJDynamic", "SeybothDynamic",
            "DIST_RULES", "make_distributed_rule", "is_distributed", "adjacency_csr"]
@@ -433,8 +434,9 @@ DIST_RULES: dict[str, type[DistributedRule]] = {
     cls.id: cls for cls in (DFJDistributed, Seyboth, DFJDynamic, SeybothDynamic)}
 
 
-def is_distributed(rule_id) -> bool:
-    return str(rule_id).strip().lower() in DIST_RULES
+if tuple(DIST_RULES) != DIST_IDS:  # pragma: no cover - a rule added here, not in ids.py
+    raise ImportError(f"consensus.distributed.ids.DIST_IDS {DIST_IDS} does not list the "
+                      f"rules of DIST_RULES {tuple(DIST_RULES)}")
 
 
 def make_distributed_rule(rule_id: str, **params) -> DistributedRule:

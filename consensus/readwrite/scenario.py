@@ -77,7 +77,7 @@ class Scenario:
     @property
     def distributed(self) -> bool:
         """Whether ``rule`` is a per-agent rule (run by the asynchronous engine)."""
-        from ..distributed.rules import is_distributed
+        from ..distributed.ids import is_distributed
 
         return is_distributed(self.rule)
 
@@ -267,7 +267,7 @@ class Scenario:
         if unknown:
             raise ParameterError(f"scenario: unknown key {sorted(unknown)[0]!r}")
         kw = {k: data[k] for k in _KEYS if k in data}
-        from ..distributed.rules import is_distributed
+        from ..distributed.ids import is_distributed
 
         if is_distributed(kw.get("rule", "")) and "ties" not in kw:
             kw["ties"] = LEGACY_TIES
@@ -351,7 +351,7 @@ class Scenario:
         for key in ("rule", "gamma", "seed", "t_end", "tol"):
             if key in q:
                 kw[key] = q[key]
-        from ..distributed.rules import is_distributed
+        from ..distributed.ids import is_distributed
 
         if is_distributed(q.get("rule", "")):
             try:

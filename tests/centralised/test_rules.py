@@ -28,6 +28,32 @@ def test_every_id_of_the_contract_is_registered():
     assert sorted(i for ids in FAMILIES.values() for i in ids) == sorted(contract)
 
 
+def test_the_lazy_registry_names_each_class_and_family_as_the_class_does():
+    """``RULES`` imports a rule's module on first use (issue 20); its table of modules and
+    families must say what the classes say, and a module is loaded only when asked for."""
+    import subprocess
+    import sys
+
+    from consensus.centralised.rules.base import Rule
+    from consensus.centralised.rules.registry import _WHERE
+
+    for rule_id, (module, name, family) in _WHERE.items():
+        cls = RULES[rule_id]
+        assert (cls.__module__, cls.__name__, cls.id, cls.family) == (
+            f"consensus.centralised.rules.{module}", name, rule_id, family)
+        assert issubclass(cls, Rule)
+    assert FAMILIES == {f: [r for r in RULES if RULES[r].family == f]
+                        for f in dict.fromkeys(RULES[r].family for r in RULES)}
+    assert dict(RULES) == {r: RULES[r] for r in RULES} and len(RULES) == len(_WHERE)
+    assert "nosuch" not in RULES and RULES.get("nosuch") is None
+    code = ("import sys\nfrom consensus import make_rule, RULES\nmake_rule('thm5')\n"
+            "assert 'thm9' in RULES and list(RULES)[0] == 'thm1'\n"
+            "print(sorted(m.rsplit('.', 1)[1] for m in sys.modules "
+            "if m.startswith('consensus.centralised.rules.')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["['base',", "'error_norm',", "'registry']"], out.stdout
+
+
 @pytest.mark.parametrize("rule_id", list(RULES))
 def test_rule_metadata(rule_id):
     cls = RULES[rule_id]

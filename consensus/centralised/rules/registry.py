@@ -8,30 +8,72 @@ Theorem5(gamma=0.5, a=None)
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import fields
+from importlib import import_module
 
 from ...errors import ParameterError, UnknownRuleError
-from .band import BandRule
 from .base import Rule
-from .continuous import ContinuousControl
-from .dimarogonas import DimarogonasRule, DimarogonasSelfTriggered
-from .error_norm import Theorem1, Theorem4, Theorem5, Theorem7
-from .lyapunov import Corollary1, Corollary2, Corollary3, Corollary6
-from .periodic import PeriodicRule
-from .simple import Corollary4, Theorem6, Theorem8
 
 __all__ = ["RULES", "ALIASES", "FAMILIES", "make_rule", "rule_class"]
 
-_CLASSES = (
-    Theorem1, Theorem4, Theorem5, Theorem7,
-    Corollary1, Corollary2, Corollary3, Corollary6,
-    Theorem6, Theorem8, Corollary4,
-    PeriodicRule, BandRule, ContinuousControl,
-    DimarogonasRule, DimarogonasSelfTriggered,
-)
+#: id -> (module, class, family), in the order the paper presents them. A rule's module
+#: is imported when its class is first asked for: a run of thm5 loads the error-norm
+#: rules only (the sixteen dataclasses together were most of this package's import,
+#: issue 20). tests/centralised/test_rules.py checks each entry against its class.
+_WHERE = {
+    "thm1": ("error_norm", "Theorem1", "error_norm"),
+    "thm4": ("error_norm", "Theorem4", "error_norm"),
+    "thm5": ("error_norm", "Theorem5", "error_norm"),
+    "thm7": ("error_norm", "Theorem7", "error_norm"),
+    "cor1": ("lyapunov", "Corollary1", "lyapunov"),
+    "cor2": ("lyapunov", "Corollary2", "lyapunov"),
+    "cor3": ("lyapunov", "Corollary3", "lyapunov"),
+    "cor6": ("lyapunov", "Corollary6", "lyapunov"),
+    "thm6": ("simple", "Theorem6", "simple"),
+    "thm8": ("simple", "Theorem8", "simple"),
+    "cor4": ("simple", "Corollary4", "simple"),
+    "thm9": ("periodic", "PeriodicRule", "periodic"),
+    "cor5": ("band", "BandRule", "band"),
+    "continuous": ("continuous", "ContinuousControl", "continuous"),
+    "dimarogonas": ("dimarogonas", "DimarogonasRule", "dimarogonas"),
+    "dimarogonas_self": ("dimarogonas", "DimarogonasSelfTriggered", "dimarogonas"),
+}
+
+
+class _Registry(Mapping):
+    """``RULES``: id -> rule class, read-only, each class imported on first access.
+
+    A mapping like the dict it was (``in``, ``[]``, ``get``, ``items``, iteration in the
+    paper's order); ``in`` and iteration import nothing.
+    """
+
+    def __init__(self, where):
+        self._where = where
+        self._loaded: dict[str, type[Rule]] = {}
+
+    def __getitem__(self, key) -> type[Rule]:
+        cls = self._loaded.get(key)
+        if cls is None:
+            module, name, _ = self._where[key]
+            cls = self._loaded[key] = getattr(import_module(f".{module}", __package__), name)
+        return cls
+
+    def __contains__(self, key) -> bool:
+        return key in self._where
+
+    def __iter__(self):
+        return iter(self._where)
+
+    def __len__(self) -> int:
+        return len(self._where)
+
+    def __repr__(self) -> str:
+        return repr(dict(self))
+
 
 #: id -> rule class, in the order the paper presents them.
-RULES: dict[str, type[Rule]] = {cls.id: cls for cls in _CLASSES}
+RULES: Mapping[str, type[Rule]] = _Registry(_WHERE)
 
 #: Long, descriptive names accepted wherever an id is.
 ALIASES = {
@@ -47,8 +89,8 @@ ALIASES = {
 
 #: family -> ids, for grouped selectors.
 FAMILIES: dict[str, list[str]] = {}
-for _cls in _CLASSES:
-    FAMILIES.setdefault(_cls.family, []).append(_cls.id)
+for _id, (_, _, _family) in _WHERE.items():
+    FAMILIES.setdefault(_family, []).append(_id)
 
 
 def rule_class(rule_id: str) -> type[Rule]:
