@@ -22,9 +22,9 @@ runs in-process. A ``dask.distributed`` cluster works the same way::
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from ..centralised.batch import simulate_batch
 from ..errors import ParameterError
@@ -34,8 +34,11 @@ from ..network.presets import preset
 from ..centralised.rules import make_rule
 from ..centralised.simulate import simulate
 
+if TYPE_CHECKING:  # the tables handed out are DataFrames; the work and the CLI need no pandas
+    import pandas as pd
+
 __all__ = ["monte_carlo", "MonteCarloResult", "gamma_sweep", "sweep_pairs", "sweep_means",
-           "reproduce_table", "initial_states"]
+           "reproduce_table", "reproduce_rows", "initial_states"]
 
 
 def initial_states(n_agents: int, runs: int, seed=0, low=-5.0, high=5.0) -> np.ndarray:
@@ -55,13 +58,48 @@ class MonteCarloResult:
     def mean(self) -> dict:
         """Means over the runs; NaN cells (e.g. ``T1`` of a run that never converged) are
         left out, and ``n_converged`` says how many runs reached the tolerance."""
-        cols = ["min_interval", "n_events", "T1", "mean_interval", "max_interval"]
-        out = {c: float(self.runs[c].mean()) for c in cols}
-        out["n_converged"] = int((self.runs["status"] == "converged").sum())
-        return out
+        return _run_means(self.runs)
 
     def to_pandas(self) -> pd.DataFrame:
         return self.runs.copy()
+
+
+def _nanmean(values) -> float:
+    """The mean of ``values`` with the NaN (and None) cells left out; NaN when none is left.
+
+    pandas' ``Series.mean()`` to the last bit: the NaN cells set to 0, one pairwise
+    ``numpy.sum``, divided by the count (``pandas.core.nanops.nanmean``; tested against it),
+    so the tables need no pandas to compute.
+    """
+    v = np.asarray(values, dtype=float)
+    keep = ~np.isnan(v)
+    n = int(keep.sum())
+    return float(np.where(keep, v, 0.0).sum() / n) if n else float("nan")
+
+
+def _nanmin(values) -> float:
+    """The least of ``values``, NaN cells left out (``Series.min()``); NaN when none is left."""
+    v = np.asarray(values, dtype=float)
+    v = v[~np.isnan(v)]
+    return float(v.min()) if len(v) else float("nan")
+
+
+def _n_converged(runs) -> int:
+    return int((np.asarray(runs["status"], dtype=object) == "converged").sum())
+
+
+def _by_column(rows: list[dict], columns) -> dict[str, list]:
+    """``rows`` (one dict per run) as ``{column: [value per run]}``."""
+    return {c: [r[c] for r in rows] for c in columns}
+
+
+def _run_means(runs) -> dict:
+    """:attr:`MonteCarloResult.mean` of ``runs``, a table by column (a DataFrame, or a
+    dict of column -> values)."""
+    cols = ["min_interval", "n_events", "T1", "mean_interval", "max_interval"]
+    out = {c: _nanmean(runs[c]) for c in cols}
+    out["n_converged"] = _n_converged(runs)
+    return out
 
 
 def _run_chunk(args):
@@ -119,17 +157,24 @@ def monte_carlo(graph: Graph, rule: str, runs: int = 50, seed=0, gamma: float = 
     vectorised batch. ``max_wall_time`` is a per-run budget; a batch of
     ``n`` runs gets ``n`` times it.
     """
+    import pandas as pd
+
+    rows = _monte_carlo_rows(graph, rule, runs, seed, gamma, executor, chunks, x0s, params)
+    df = pd.DataFrame(rows, columns=_COLUMNS)
+    df.insert(0, "run", np.arange(len(df)))
+    return MonteCarloResult(rule, float(gamma), df)
+
+
+def _monte_carlo_rows(graph, rule, runs, seed, gamma, executor, chunks, x0s, params) -> list[dict]:
+    """:func:`monte_carlo`'s runs, one dict per run (the columns of ``_COLUMNS``)."""
     params, sim_kwargs = _split_params(dict(params))
     make_rule(rule, gamma=gamma, **params)  # validate before fanning out
     if x0s is None:
         x0s = initial_states(graph.n_agents, runs, seed)
     x0s = np.asarray(x0s, dtype=float)
     which = np.zeros(len(x0s), dtype=int)
-    rows = _fan_out(graph, rule, [dict(gamma=gamma, **params)], which, x0s, sim_kwargs,
+    return _fan_out(graph, rule, [dict(gamma=gamma, **params)], which, x0s, sim_kwargs,
                     executor, chunks)
-    df = pd.DataFrame(rows, columns=_COLUMNS)
-    df.insert(0, "run", np.arange(len(df)))
-    return MonteCarloResult(rule, float(gamma), df)
 
 
 _COLUMNS = ["n_events", "min_interval", "mean_interval", "max_interval", "T1", "status",
@@ -147,6 +192,8 @@ def gamma_sweep(graph: Graph, rule: str, gammas=GAMMAS, runs: int = 50, seed=0,
     run once more by :func:`consensus.simulate` with its round-off check, so it costs
     about three batches more).
     """
+    import pandas as pd
+
     params = dict(params)
     check_roundoff = bool(params.pop("check_roundoff", False))
     params, sim_kwargs = _split_params(params)
@@ -154,17 +201,7 @@ def gamma_sweep(graph: Graph, rule: str, gammas=GAMMAS, runs: int = 50, seed=0,
     for g in gammas:
         make_rule(rule, gamma=g, **params)  # validate before fanning out
     x0s = initial_states(graph.n_agents, runs, seed)
-    n = len(x0s)
-    which = np.repeat(np.arange(len(gammas)), n)
-    all_x0 = np.tile(x0s, (len(gammas), 1))
-    rows = _fan_out(graph, rule, [dict(gamma=g, **params) for g in gammas], which, all_x0,
-                    sim_kwargs, executor, chunks)
-    df = pd.DataFrame(rows, columns=_COLUMNS)
-    d = graph.diagnostics
-    a = params.get("a")
-    a_root = None if a is None else float(np.atleast_1d(a)[-1])  # tau0 is the root SCC's bound
-    out = pd.DataFrame([sweep_means(d, g, df.iloc[k * n:(k + 1) * n], a_root)
-                        for k, g in enumerate(gammas)])
+    out = pd.DataFrame(_sweep_rows(graph, rule, gammas, x0s, executor, chunks, params, sim_kwargs))
     if check_roundoff:
         from .roundoff import DECIDED_COLUMN, decided_share
 
@@ -174,18 +211,34 @@ def gamma_sweep(graph: Graph, rule: str, gammas=GAMMAS, runs: int = 50, seed=0,
     return out
 
 
-def sweep_means(diagnostics, gamma: float, runs: pd.DataFrame, a_root=None) -> dict:
+def _sweep_rows(graph, rule, gammas, x0s, executor, chunks, params, sim_kwargs) -> list[dict]:
+    """:func:`gamma_sweep`'s rows (one dict per gamma, :func:`sweep_means`), without pandas;
+    the rule's parameters are validated by the caller."""
+    n = len(x0s)
+    which = np.repeat(np.arange(len(gammas)), n)
+    all_x0 = np.tile(x0s, (len(gammas), 1))
+    rows = _fan_out(graph, rule, [dict(gamma=g, **params) for g in gammas], which, all_x0,
+                    sim_kwargs, executor, chunks)
+    d = graph.diagnostics
+    a = params.get("a")
+    a_root = None if a is None else float(np.atleast_1d(a)[-1])  # tau0 is the root SCC's bound
+    return [sweep_means(d, g, _by_column(rows[k * n:(k + 1) * n], _COLUMNS), a_root)
+            for k, g in enumerate(gammas)]
+
+
+def sweep_means(diagnostics, gamma: float, runs, a_root=None) -> dict:
     """One row of a gamma sweep (Tables 1-3): the means of ``runs``' metrics at ``gamma``.
 
     ``runs`` has the columns ``min_interval, n_events, T1, status`` (one row
-    per run); NaN cells (no interval, ``T1`` not reached) are left out of the
-    means, as pandas does. ``tau0`` is eq. (tau0) of Theorem 2 for the root
-    SCC (``a_root`` its ``a``, default the paper's).
+    per run): a DataFrame, or a dict of column -> values. NaN cells (no interval,
+    ``T1`` not reached) are left out of the means, as pandas does, to the last bit.
+    ``tau0`` is eq. (tau0) of Theorem 2 for the root SCC (``a_root`` its ``a``,
+    default the paper's).
     """
     row = {"gamma": float(gamma), "tau0": diagnostics.tau0(gamma, a_root)}
-    row.update({c: float(runs[c].mean()) for c in ("min_interval", "n_events", "T1")})
-    row["min_interval_min"] = float(runs["min_interval"].min())
-    row["n_converged"] = int((runs["status"] == "converged").sum())
+    row.update({c: _nanmean(runs[c]) for c in ("min_interval", "n_events", "T1")})
+    row["min_interval_min"] = _nanmin(runs["min_interval"])
+    row["n_converged"] = _n_converged(runs)
     return row
 
 
@@ -239,14 +292,29 @@ def reproduce_table(n: int, runs: int = 50, seed=0, executor=None, tol: float = 
     :func:`monte_carlo`; ``chunks=1`` over an executor gives the in-process table to
     the last bit (another split of a batch rounds its runs' last bits differently).
     """
+    import pandas as pd
+
+    return pd.DataFrame(reproduce_rows(n, runs=runs, seed=seed, executor=executor, tol=tol,
+                                       chunks=chunks))
+
+
+def reproduce_rows(n: int, runs: int = 50, seed=0, executor=None, tol: float = 1e-4,
+                   chunks: int | None = None) -> list[dict]:
+    """:func:`reproduce_table`'s rows, one dict each (the same columns and values),
+    computed without pandas: what ``etc-consensus reproduce`` prints.
+
+    Every number is a float or None (the paper's "/"), so ``pandas.DataFrame(rows)`` is
+    :func:`reproduce_table`'s table.
+    """
     spec = table_spec(n)
     graph = preset(spec["graph"])
     rows = []
     if spec["kind"] == "gamma":
-        gammas = [r["gamma"] for r in spec["rows"]]
-        ours = gamma_sweep(graph, spec["rule"], gammas, runs=runs, seed=seed, executor=executor,
-                           chunks=chunks, tol=tol)
-        for paper_row, (_, our) in zip(spec["rows"], ours.iterrows()):
+        gammas = [float(r["gamma"]) for r in spec["rows"]]
+        x0s = initial_states(graph.n_agents, runs, seed)
+        ours = _sweep_rows(graph, spec["rule"], gammas, x0s, executor, chunks, {},
+                           {"tol": tol})
+        for paper_row, our in zip(spec["rows"], ours):
             row = {"gamma": paper_row["gamma"]}
             for key in ("tau0", "min_interval", "n_events", "T1"):
                 row[key] = float(our[key])
@@ -256,9 +324,9 @@ def reproduce_table(n: int, runs: int = 50, seed=0, executor=None, tol: float = 
     else:
         x0s = initial_states(graph.n_agents, runs, seed)
         for paper_row in spec["rows"]:
-            mc = monte_carlo(graph, paper_row["rule"], gamma=spec["gamma"], x0s=x0s,
-                             executor=executor, chunks=chunks, tol=tol)
-            mean = mc.mean
+            mean = _run_means(_by_column(
+                _monte_carlo_rows(graph, paper_row["rule"], runs, seed, spec["gamma"], executor,
+                                  chunks, x0s, {"tol": tol}), _COLUMNS))
             row = {"rule": paper_row["rule"]}
             for key in ("min_interval", "n_events", "T1"):
                 val = mean[key]
@@ -269,4 +337,4 @@ def reproduce_table(n: int, runs: int = 50, seed=0, executor=None, tol: float = 
                 row[f"paper_{key}"] = pv
                 row[f"diff_{key}"] = (val - pv) if (val is not None and pv is not None) else None
             rows.append(row)
-    return pd.DataFrame(rows)
+    return rows

@@ -22,8 +22,9 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pandas as pd
 
 from ..errors import ParameterError
 from ..network.graph import Graph
@@ -31,6 +32,9 @@ from .rules import Rule, make_rule
 from .event_loop import run_events
 
 __all__ = ["simulate_batch", "BatchResult"]
+
+if TYPE_CHECKING:  # to_pandas() only: a batch's work needs no pandas
+    import pandas as pd
 
 _METRIC_COLUMNS = ("n_events", "min_interval", "mean_interval", "max_interval", "T1",
                    "status", "consensus_value")
@@ -85,6 +89,8 @@ class BatchResult:
         return [dict(zip(_METRIC_COLUMNS, vals)) for vals in zip(*(cols[c] for c in _METRIC_COLUMNS))]
 
     def to_pandas(self) -> pd.DataFrame:
+        import pandas as pd
+
         df = pd.DataFrame({c: getattr(self, c) for c in _METRIC_COLUMNS})
         df.insert(0, "run", np.arange(len(df)))
         return df

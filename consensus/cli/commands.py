@@ -440,7 +440,7 @@ def _cmd_figure(args):
 
 
 def _cmd_reproduce(args):
-    from ..analysis.experiments import reproduce_table
+    from ..analysis.experiments import reproduce_rows
     from ..analysis.paper import table_spec
     from ..readwrite.report import format_table
     from . import budget
@@ -476,8 +476,9 @@ def _cmd_reproduce(args):
         return 0
     budget.warm_event_loop()
     with budget.hard_stop(budget.max_wall(args), f"reproduce --table {args.table}"):
-        df = reproduce_table(int(args.table), runs=args.runs, seed=args.seed, tol=tol)
-    print(format_table(df, spec, args.format, runs=args.runs, seed=args.seed, tol=tol))
+        rows = reproduce_rows(int(args.table), runs=args.runs, seed=args.seed, tol=tol)
+    # the rows, not reproduce_table's DataFrame: pandas is imported for --format csv only
+    print(format_table(rows, spec, args.format, runs=args.runs, seed=args.seed, tol=tol))
     return 0
 
 
@@ -488,7 +489,7 @@ def _reproduce_on(args, spec, tol):
     task, so the rows are the in-process ones to the last bit (a batch split in parts
     rounds its runs' last bits differently); the tables are small (50 runs of 4 to 10
     agents), so this is for uniformity, not speed."""
-    from ..analysis.experiments import reproduce_table
+    from ..analysis.experiments import reproduce_rows
     from ..readwrite.report import format_table
     from . import budget
     from .scheduler import connect
@@ -497,11 +498,11 @@ def _reproduce_on(args, spec, tol):
     client = connect(args.scheduler)
     try:
         with budget.hard_stop(wall, f"reproduce --table {args.table}"):
-            df = reproduce_table(int(args.table), runs=args.runs, seed=args.seed, tol=tol,
-                                 executor=client.get_executor(), chunks=1)
+            rows = reproduce_rows(int(args.table), runs=args.runs, seed=args.seed, tol=tol,
+                                  executor=client.get_executor(), chunks=1)
     finally:
         client.close()
-    print(format_table(df, spec, args.format, runs=args.runs, seed=args.seed, tol=tol))
+    print(format_table(rows, spec, args.format, runs=args.runs, seed=args.seed, tol=tol))
     return 0
 
 

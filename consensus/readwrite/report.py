@@ -9,7 +9,7 @@ import json
 import math
 from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:  # tables arrive as DataFrames; pandas itself is not needed here
+if TYPE_CHECKING:  # tables arrive as DataFrames or lists of dicts; pandas is not needed here
     import pandas as pd
 
 __all__ = ["format_info", "format_result", "format_table", "latex_booktabs", "table_json"]
@@ -92,15 +92,41 @@ _TEX = {"gamma": r"$\gamma$", "rule": "rule", "tau0": r"$\tau_0$", "min_interval
         "n_events": "events", "T1": r"$T_1$"}
 
 
+def _columns(table) -> list:
+    """The column names of a table: a DataFrame's, or the keys of a list of dicts (its rows)."""
+    if isinstance(table, list):
+        return list(dict.fromkeys(k for row in table for k in row))
+    return list(table.columns)
+
+
+def _rows(table):
+    """The rows of a table, each indexable by column: a list of dicts as it is, a
+    DataFrame's rows (``iterrows``)."""
+    if isinstance(table, list):
+        return table
+    return [r for _, r in table.iterrows()]
+
+
 def _keys(df):
-    first = "gamma" if "gamma" in df.columns else "rule"
-    return first, [k for k in ("tau0", "min_interval", "n_events", "T1") if k in df.columns]
+    columns = _columns(df)
+    first = "gamma" if "gamma" in columns else "rule"
+    return first, [k for k in ("tau0", "min_interval", "n_events", "T1") if k in columns]
 
 
-def format_table(df: pd.DataFrame, spec: dict, fmt: str = "text", runs: int = 50, seed=0,
-                 tol: float = 1e-4) -> str:
-    """Render a reproduced table (``ours``, ``paper``, ``diff`` per column)."""
+def format_table(df: pd.DataFrame | list[dict], spec: dict, fmt: str = "text", runs: int = 50,
+                 seed=0, tol: float = 1e-4) -> str:
+    """Render a reproduced table (``ours``, ``paper``, ``diff`` per column).
+
+    ``df`` is :func:`~consensus.analysis.experiments.reproduce_table`'s DataFrame or
+    :func:`~consensus.analysis.experiments.reproduce_rows`' list of dicts (every number
+    a float or None): the same text. Only CSV is written by pandas (``DataFrame.to_csv``,
+    its number format), so only ``csv`` imports it for a list.
+    """
     if fmt == "csv":
+        if isinstance(df, list):
+            import pandas as pd
+
+            df = pd.DataFrame(df)
         return df.to_csv(index=False).rstrip("\n")
     if fmt == "json":
         return table_json(df)
@@ -110,7 +136,7 @@ def format_table(df: pd.DataFrame, spec: dict, fmt: str = "text", runs: int = 50
     first, keys = _keys(df)
     head = [_HEAD[first]] + [f"{_HEAD[k]} (ours | paper | diff)" for k in keys]
     rows = []
-    for _, r in df.iterrows():
+    for r in _rows(df):
         cells = [_f(r[first], 1) if first == "gamma" else str(r[first])]
         for k in keys:
             d = 2 if k == "n_events" else 4
@@ -130,16 +156,16 @@ def _signed(v, digits=4):
     return f"{v:+.{digits}f}"
 
 
-def table_json(df: pd.DataFrame) -> str:
-    """One JSON object per row; ``None`` for the paper's "/" cells."""
+def table_json(df: pd.DataFrame | list[dict]) -> str:
+    """One JSON object per row; ``None`` for the paper's "/" cells (a DataFrame's NaN)."""
     recs = []
-    for rec in df.to_dict(orient="records"):
+    for rec in (df if isinstance(df, list) else df.to_dict(orient="records")):
         recs.append({k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                      for k, v in rec.items()})
     return json.dumps(recs)
 
 
-def latex_booktabs(df: pd.DataFrame, caption: str = "") -> str:
+def latex_booktabs(df: pd.DataFrame | list[dict], caption: str = "") -> str:
     """A booktabs ``tabular`` with ours and the paper's value side by side."""
     first, keys = _keys(df)
     cols = "l" + "rr" * len(keys)
@@ -147,7 +173,7 @@ def latex_booktabs(df: pd.DataFrame, caption: str = "") -> str:
     rule = "".join(rf"\cmidrule(lr){{{2 + 2 * i}-{3 + 2 * i}}}" for i in range(len(keys)))
     head2 = " & ".join([_TEX[first]] + ["ours", "paper"] * len(keys))
     body = []
-    for _, r in df.iterrows():
+    for r in _rows(df):
         cells = [_f(r[first], 1) if first == "gamma" else _tex_rule(r[first])]
         for k in keys:
             d = 2 if k == "n_events" else 4

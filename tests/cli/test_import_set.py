@@ -4,7 +4,11 @@
 ``import numpy, scipy.sparse``, ``info`` 2.0x: every command paid for scipy.optimize,
 pandas and the rest. This test runs each command in a fresh interpreter and asserts
 which of the heavy modules are in ``sys.modules`` afterwards -- not a timing (the
-ratios are measured with farm-bench in docs/PERFORMANCE.md).
+ratios are in docs/PERFORMANCE.md, section 13). The package's own modules are held to
+it too: ``info`` and ``simulate`` declare only their own flags and load only the rules
+they run (the parser built every command's flags, importing the per-agent rules and the
+sweep; the registry imported all sixteen rules), and ``reproduce`` prints its rows
+without pandas, which only ``--format csv`` loads (``DataFrame.to_csv``).
 """
 
 from __future__ import annotations
@@ -39,7 +43,7 @@ CASES = [
     # form (the compiled loop's source, the same bits: numba's loading would be most of
     # their time), a larger graph or a batch the compiled loop (numba, issue 23), the
     # per-agent engine its kernels, continuous control its root search, the oracle its
-    # multiprecision, a table its DataFrame
+    # multiprecision; a table is printed without pandas (only its CSV is pandas')
     (["simulate", "--graph", "example1", "--rule", "thm5", "--json"], ()),
     (["simulate", "--graph", "example2", "--rule", "thm9", "--json"], ()),
     (["simulate", "--graph", "example1", "--rule", "cor3"], ()),
@@ -49,13 +53,40 @@ CASES = [
     (["simulate", "--graph", "example1", "--rule", "continuous", "--json"], ("scipy.optimize",)),
     (["simulate", "--graph", "example1", "--rule", "thm5", "--digits", "30", "--json"],
      ("mpmath",)),
-    (["reproduce", "--table", "1", "--runs", "2"], ("pandas", "numba")),
-    (["reproduce", "--table", "4", "--runs", "2"], ("pandas", "scipy.optimize", "numba")),
+    (["reproduce", "--table", "1", "--runs", "2"], ("numba",)),
+    (["reproduce", "--table", "2", "--runs", "2", "--format", "json"], ("numba",)),
+    (["reproduce", "--table", "4", "--runs", "2"], ("scipy.optimize", "numba")),
+    (["reproduce", "--table", "4", "--runs", "2", "--format", "latex"], ("scipy.optimize", "numba")),
+    (["reproduce", "--table", "4", "--runs", "2", "--format", "csv"],
+     ("pandas", "scipy.optimize", "numba")),
+]
+
+_RULE_MODULES = tuple(f"consensus.centralised.rules.{m}" for m in (
+    "error_norm", "lyapunov", "simple", "periodic", "band", "continuous", "dimarogonas"))
+#: The package's modules a command does not use, which it must not import.
+_NOT_FOR_INFO = ("consensus.distributed.rules", "consensus.cli.distributed", "consensus.cli.sweep",
+                 "consensus.cli.budget", "consensus.centralised.simulate",
+                 "consensus.readwrite.scenario") + _RULE_MODULES
+#: (argv, those of the package's modules it may load of ``OWN``)
+OWN = _NOT_FOR_INFO + ("consensus.distributed", "consensus.analysis.experiments")
+OWN_CASES = [
+    (["info", "--graph", "example1"], ()),
+    (["info", "--graph", "example2", "--json"], ()),
+    (["info", "--graph", "example1", "--a", "0.05"], ("consensus.centralised.rules.error_norm",)),
+    (["simulate", "--graph", "example1", "--rule", "thm5", "--json"],
+     ("consensus.cli.distributed", "consensus.cli.budget", "consensus.centralised.simulate",
+      "consensus.readwrite.scenario", "consensus.distributed",
+      "consensus.centralised.rules.error_norm")),
+    (["simulate", "--graph", "example2", "--rule", "thm9", "--json"],
+     ("consensus.cli.distributed", "consensus.cli.budget", "consensus.centralised.simulate",
+      "consensus.readwrite.scenario", "consensus.distributed",
+      "consensus.centralised.rules.periodic")),
 ]
 
 
-def _loaded(argv):
-    out = subprocess.run([sys.executable, "-c", _DRIVER, json.dumps(HEAVY), *argv],
+def _loaded(argv, watch=HEAVY):
+    """Which of the modules ``watch`` are loaded after ``etc-consensus argv`` ran."""
+    out = subprocess.run([sys.executable, "-c", _DRIVER, json.dumps(list(watch)), *argv],
                          capture_output=True, text=True, cwd=ROOT, timeout=600,
                          env={**os.environ, "PYTHONPATH": str(ROOT)})
     if argv == ["--help"]:           # argparse exits after printing the help
@@ -64,7 +95,7 @@ def _loaded(argv):
                               "import sys, json\nfrom app.entry import build_parser\n"
                               "build_parser()\n"
                               f"print(json.dumps({{'code': 0, 'loaded': sorted(m for m in "
-                              f"{list(HEAVY)!r} if m in sys.modules)}}))"],
+                              f"{list(watch)!r} if m in sys.modules)}}))"],
                              capture_output=True, text=True, cwd=ROOT, timeout=600,
                              env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert out.returncode == 0, out.stderr
@@ -77,6 +108,16 @@ def _loaded(argv):
 def test_each_command_imports_only_the_heavy_modules_it_uses(argv, needs):
     loaded = _loaded(argv)
     assert loaded == set(needs), f"{' '.join(argv)}: loaded {sorted(loaded)}, needs {sorted(needs)}"
+
+
+@pytest.mark.parametrize("argv,uses", OWN_CASES, ids=[" ".join(c[0][:4]) for c in OWN_CASES])
+def test_each_command_imports_only_the_package_modules_it_uses(argv, uses):
+    """``info`` needs no rule module (but error_norm's ``resolve_a`` for a given ``--a``),
+    no budget, no per-agent rule; ``simulate`` of a centralised rule loads that rule's
+    module and no other rule's."""
+    loaded = _loaded(argv, OWN)
+    assert loaded == set(uses), (f"{' '.join(argv)}: loaded {sorted(loaded - set(uses))} it does "
+                                 f"not use; did not load {sorted(set(uses) - loaded)}")
 
 
 def test_the_json_of_a_file_read_loads_no_pandas_where_a_preset_does_not(tmp_path):
