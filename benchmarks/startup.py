@@ -1,4 +1,4 @@
-"""Start-up of the command line against a bare ``import numpy, scipy.sparse`` (issue 10).
+"""Start-up of the command line against a bare ``import numpy, scipy.sparse`` (issues 10, 20).
 
 Each command is a fresh interpreter, timed from outside (wall clock, start to
 exit), the three in turn so that a drift of the machine's speed hits them
@@ -6,7 +6,10 @@ alike; the ratio is taken run by run and its median reported. The code timed
 is this checkout's (``PYTHONPATH`` = the repository root), run as the
 installed script runs it (``python -m app.entry``, the ``etc-consensus``
 target). A missed target is reported, loudly, as a REGRESSION; no test
-asserts on these times.
+asserts on these times (tests/cli/test_import_set.py asserts what each command imports).
+Issue 20 set ``info`` and ``simulate`` on Example 1 at 1.5x. The report says whether the
+package's modules had their ``.pyc`` files (``PYTHONDONTWRITEBYTECODE`` set and none
+written: every start compiles them).
 """
 
 from __future__ import annotations
@@ -26,8 +29,20 @@ BASELINE = ("bare import", [sys.executable, "-c", "import numpy, scipy.sparse"])
 COMMANDS = (
     ("etc-consensus --help", [sys.executable, "-m", "app.entry", "--help"], 1.5),
     ("etc-consensus info --graph example1",
-     [sys.executable, "-m", "app.entry", "info", "--graph", "example1"], 2.0),
+     [sys.executable, "-m", "app.entry", "info", "--graph", "example1"], 1.5),
+    ("etc-consensus simulate --graph example1 --rule thm5 --json",
+     [sys.executable, "-m", "app.entry", "simulate", "--graph", "example1", "--rule", "thm5",
+      "--json"], 1.5),
 )
+
+
+def _bytecode() -> str:
+    """Whether this checkout's modules are read from ``.pyc`` files or compiled at each start."""
+    cached = any((ROOT / "consensus" / "cli" / "__pycache__").glob("commands.*.pyc"))
+    if os.environ.get("PYTHONDONTWRITEBYTECODE") and not cached:
+        return ("no `.pyc` files (`PYTHONDONTWRITEBYTECODE` set): the package's modules "
+                "compiled at each start")
+    return "the package's modules read from their `.pyc` files"
 
 
 def _env():
@@ -70,7 +85,8 @@ def measure(reps: int = 11, warmup: int = 1) -> dict:
         ratio = float(np.median(t / base))
         rows.append({"label": label, "seconds": float(np.median(t)), "ratio": ratio,
                      "target": target, "ok": ratio <= target})
-    return {"baseline": float(np.median(base)), "rows": rows, "reps": reps}
+    return {"baseline": float(np.median(base)), "rows": rows, "reps": reps,
+            "bytecode": _bytecode(), "load": os.getloadavg()[0]}
 
 
 def render(result: dict) -> list[str]:
@@ -78,7 +94,10 @@ def render(result: dict) -> list[str]:
     L = [f"Each command in a fresh interpreter, wall clock from outside, the baseline "
          f"`python -c \"import numpy, scipy.sparse\"` and the commands in turn, {result['reps']} "
          "rounds after one warm-up; *ratio* = median over rounds of command / baseline "
-         "(`benchmarks/startup.py`).\n"]
+         "(`benchmarks/startup.py`)"
+         + (f"; {result['bytecode']}" if result.get("bytecode") else "")
+         + (f"; 1-minute load average {result['load']:.1f} at the end" if "load" in result else "")
+         + ".\n"]
     rows = [["bare `import numpy, scipy.sparse`", f"{result['baseline'] * 1e3:.0f}", "1", "—", "—"]]
     for r in result["rows"]:
         rows.append([f"`{r['label']}`", f"{r['seconds'] * 1e3:.0f}", f"{r['ratio']:.2f}",
@@ -94,5 +113,5 @@ def render(result: dict) -> list[str]:
             for r in missed) + ".** Find the new import with `python -X importtime -m app.entry "
             "--help`.\n")
     else:
-        L.append("Both start-up targets met.\n")
+        L.append("All start-up targets met.\n")
     return L
