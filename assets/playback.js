@@ -160,7 +160,7 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
         sim.labels.forEach(function (lab, j) {
           sheet.push({selector: sel(lab), style: {
             "background-color": colourOf(config.scale, x[j], sim.lo, sim.hi),
-            "label": lab + "\n" + x[j].toFixed(2), "text-wrap": "wrap", "font-size": 12}});
+            "label": lab + "\n" + x[j].toFixed(2), "text-wrap": "wrap", "font-size": "data(fs2)"}});
         });
       }
       var bc = broadcastsOf(sim);

@@ -22,10 +22,14 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
   }
 
   /* The drawing: fitted to its canvas, node labels and weights >= 18 px on screen
-     (font-size x zoom; the stylesheet's 15 / 12 px at zoom 0.6 were 9-10 px). The
-     stylesheet the server sends (playback colours) replaces these rules: re-applied. */
+     (font-size x zoom; the stylesheet's 15 / 12 px at zoom 0.6 were 9-10 px) where the
+     room between the agents allows: a node never grows past its data "size" of a
+     crowded drawing (app/editor/elements.py shrinks it with the gap to its neighbour,
+     a 40-agent ring's nodes are about 15 px), and its label fills at most 55 % of it.
+     The stylesheet the server sends (playback colours) replaces these rules: re-applied. */
   var LABEL_PX = 18, NODE_PX = 44;
-  var BASE = {node: {"font-size": 15, width: 38, height: 38}, edge: {"font-size": 12}};
+  var BASE = {node: {"font-size": "data(fs)", width: "data(size)", height: "data(size)"},
+              edge: {"font-size": "data(efs)"}};
 
   function cyOf() {
     var c = document.getElementById("cyto");
@@ -45,15 +49,16 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
       return;
     }
     var n = cy.nodes()[0];
-    var shown = parseFloat(n.style("font-size")) * cy.zoom();
-    if (!force && cy.__etcBig && shown >= LABEL_PX - 0.01) { return; }
+    if (!force && cy.__etcBig && Math.abs(parseFloat(n.style("font-size")) - cy.__etcPx) < 0.01) { return; }
     cy.__etcBig = true;
     cy.fit(undefined, 28);
     var z = cy.zoom() || 1;
-    var px = Math.ceil(10 * (LABEL_PX + 0.5) / z) / 10;
-    var size = Math.max(38, NODE_PX / z);
+    var room = parseFloat(n.data("size")) || 38;
+    var size = room < 38 ? room : Math.max(38, NODE_PX / z);
+    var px = Math.min(Math.ceil(10 * (LABEL_PX + 0.5) / z) / 10, room < 38 ? parseFloat(n.data("fs")) : Infinity);
+    cy.__etcPx = px;
     cy.style().selector("node").style({"font-size": px, width: size, height: size})
-      .selector("edge").style({"font-size": px}).update();
+      .selector("edge").style({"font-size": room < 38 ? "data(efs)" : px}).update();
   }
   window.setInterval(function () { if (presenting()) { sizeDrawing(false); } }, 700);
 
