@@ -326,6 +326,23 @@ def test_scenario_from_query_is_the_package_decoder():
     assert restore_values(s)["x0_mode"] == "paper"
 
 
+@pytest.mark.parametrize("query, mode", [
+    ("?rule=thm5&gamma=0.9&graph=example1", "paper"),          # no x0, no seed: the paper's
+    ("?rule=seyboth&graph=example2", "paper"),
+    ("?rule=thm5&gamma=0.9&graph=example1&seed=0", "random"),  # a seed stays exact
+    ("?rule=thm5&gamma=0.9&graph=ring%3A4", "edit"),           # not a paper example: seed 0's
+])
+def test_a_link_without_x0_on_a_paper_example_restores_the_papers_x0(query, mode):
+    """Issue 17: ``?graph=example1`` opened with seed 0's x(0) typed in ("edit")."""
+    from consensus.centralised.simulate import random_x0
+    from consensus.network.presets import EXAMPLE1_X0, EXAMPLE2_X0
+
+    v = restore_values(scenario_from_query(query))
+    assert v["x0_mode"] == mode
+    paper = EXAMPLE2_X0 if "example2" in query else EXAMPLE1_X0
+    assert v["x0"] == (list(paper) if mode == "paper" else random_x0(4, 0).tolist())
+
+
 def test_export_never_renders_the_browsers_figure(call, shown, dash_app):
     """A crafted figure (a local file as a layout image) is not what gets exported: the
     browser's figures are not even part of the export request any more (issue 11.1: they

@@ -90,3 +90,65 @@ def test_a_crowded_ring_has_nodes_that_do_not_overlap(dash_duo, n):
         shown = [px >= got["minLabel"] for px in got["label"]]
         assert all(shown) if n == 40 else not any(shown), (mode, got["label"][:3], got["minLabel"])
         assert set(got["edgeLabel"]) == {""}, (mode, got["edgeLabel"][:3])
+
+
+# ------------------------------------------------------------------ 4. a link without x0
+def _paper_run(graph, rule, **kw):
+    """The CLI's run of ``graph`` under ``rule`` from the paper's x(0), given as ``--x0``
+    (without ``--x0`` the CLI draws seed 0's, README)."""
+    import contextlib
+    import io
+    import json
+
+    from consensus.cli.commands import main
+    from consensus.network.presets import EXAMPLE1_X0, EXAMPLE2_X0
+
+    x0 = {"example1": EXAMPLE1_X0, "example2": EXAMPLE2_X0}[graph]
+    argv = ["simulate", "--graph", graph, "--rule", rule, "--json",
+            "--x0=" + ",".join(repr(v) for v in x0)]
+    for k, v in kw.items():
+        argv += [f"--{k.replace('_', '-')}", str(v)]
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert main(argv) == 0
+    return json.loads(out.getvalue())
+
+
+@pytest.mark.parametrize("query, graph, rule", [
+    ("rule=thm5&gamma=0.9&graph=example1", "example1", "thm5"),
+    ("rule=thm7&gamma=0.9&graph=example2", "example2", "thm7"),
+])
+def test_a_link_without_x0_opens_a_paper_example_with_the_papers_x0(dash_duo, query, graph, rule):
+    """A share link without x0 or seed opened in x(0) "edit" mode with seed 0's values, also
+    on Examples 1 and 2; a teacher sharing "Example 1" means the paper's x(0). It now opens
+    in "paper" mode, and the run is the CLI's from the paper's x(0), to the printed digit."""
+    from consensus.network.presets import EXAMPLE1_X0, EXAMPLE2_X0
+
+    br = dash_duo
+    _open(br, query)
+    radio = lambda: [i.get_attribute("value") for i in br.find_elements(f"#{ids.X0_MODE} input")
+                     if i.is_selected()]  # noqa: E731
+    wait_until(lambda: radio() == ["paper"], timeout=15, what="x(0) mode 'paper'")
+    want = {"example1": EXAMPLE1_X0, "example2": EXAMPLE2_X0}[graph]
+    text = br.find_element(f"#{ids.X0_TEXT}").get_attribute("value")
+    assert [float(v) for v in text.split(",")] == list(want), text
+    t_end = br.find_element(f"#{ids.T_END}").get_attribute("value")
+    tol = br.find_element(f"#{ids.TOL}").get_attribute("value")
+    cli = _paper_run(graph, rule, gamma=0.9, t_end=t_end, tol=tol)
+    want = {"instants (t = 0 included)": str(cli["n_events"]), "T1": f"{cli['T1']:.4f}",
+            "consensus value ν": f"{cli['consensus_value']:.4f}",
+            "min interval": f"{cli['min_interval']:.4f}", "max interval": f"{cli['max_interval']:.4f}"}
+    seen = []
+    wait_until(lambda: seen.append(_stats(br)) or all(seen[-1].get(k) == v for k, v in want.items()),
+               timeout=20, what="the paper-x(0) run's statistics")
+    assert seen[-1]["status"] == cli["status"], (seen[-1], cli["status"])
+
+def test_a_link_with_a_seed_or_on_another_graph_keeps_its_values(dash_duo):
+    """What a link with a seed says stays exact (seed 0's draw, "random"); without x0
+    on a graph other than the paper's, it is seed 0's draw typed in ("edit"), as before."""
+    br = dash_duo
+    _open(br, "rule=thm5&gamma=0.9&graph=example1&seed=0")
+    radio = lambda: [i.get_attribute("value") for i in br.find_elements(f"#{ids.X0_MODE} input")
+                     if i.is_selected()]  # noqa: E731
+    wait_until(lambda: radio() == ["random"], timeout=15, what="x(0) mode 'random'")
+    assert br.find_element(f"#{ids.X0_SEED}").get_attribute("value") == "0"
