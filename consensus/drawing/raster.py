@@ -182,7 +182,7 @@ def disagreement_figure(res, vertices):
     """``||x(t) - c 1||`` (``c = xi^T x(0)``) at ``t = 0``, every broadcast instant and
     ``t_final`` (exact there: the trajectories are linear between the ``vertices`` of
     :func:`consensus.distributed.replay.trajectory_vertices`), on a log axis with ``tol``
-    and ``T1`` marked. The dashboard's second panel of a per-agent run."""
+    and ``T1`` marked (its label inside the plot, clear of the subtitle). The dashboard's second panel of a per-agent run."""
     times = np.unique(np.concatenate([[0.0], res.broadcast_times, [float(res.t_final)]]))
     x = np.column_stack([np.interp(times, ts, xs) for ts, xs in vertices])
     dis = np.linalg.norm(x - res.reference, axis=1)
@@ -191,12 +191,14 @@ def disagreement_figure(res, vertices):
                                hovertemplate="t=%{x:.6g}<br>‖x − c1‖=%{y:.4g}<extra></extra>")])
     mark_level(fig, float(res.tol), f"tol = {res.tol:g}")
     if np.isfinite(res.T1):
+        # inside the plot, left of the line: a converged run ends at T1, and the label
+        # above the plot's top right corner sat on the subtitle's end (issue 17)
         fig.add_vline(x=float(res.T1), line=dict(color="#52606d", dash="dash", width=1),
-                      annotation_text="T1", annotation_position="top")
+                      annotation_text="T1", annotation_position="top left")
     span = log_range_of(fig)
     span = (min(span[0], float(res.tol)), max(span[1], float(res.tol))) if span else None
     fig.update_layout(template=TEMPLATE, title=dict(
-        text="Disagreement ‖x(t) − c1‖<br><sup>c = ξᵀx(0); a per-agent rule has no V</sup>"),
+        text="Disagreement ‖x − c1‖<br><sup>c = ξᵀx(0) (per-agent: no V)</sup>"),
         xaxis=dict(title="<i>t</i>", range=[0.0, float(res.t_final)]),
         yaxis=dict(title="‖x − c1‖", type="log", exponentformat="power",
                    **(log_ticks(*span) if span else {})), showlegend=False)

@@ -152,3 +152,46 @@ def test_a_link_with_a_seed_or_on_another_graph_keeps_its_values(dash_duo):
                      if i.is_selected()]  # noqa: E731
     wait_until(lambda: radio() == ["random"], timeout=15, what="x(0) mode 'random'")
     assert br.find_element(f"#{ids.X0_SEED}").get_attribute("value") == "0"
+
+
+# ------------------------------------------------------------------ 5. the disagreement plot
+_DISAGREE = """var p = Array.from(document.querySelectorAll('.js-plotly-plot')).filter(function (e) {
+      var t = e.querySelector('.gtitle'); return t && t.textContent.indexOf('Disagreement') === 0; })[0];
+    if (!p) { return null; }
+    function box(e) { var r = e.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; }
+    var t1 = Array.from(p.querySelectorAll('.annotation-text')).filter(function (e) {
+      return e.textContent === 'T1'; });
+    return {title: box(p.querySelector('.gtitle')), t1: t1.map(box),
+            plot: box(p.querySelector('.nsewdrag')), fig: box(p)};"""
+
+
+def _overlap(a, b, slack=0.5):
+    return (min(a[2], b[2]) - max(a[0], b[0]) > slack) and (min(a[3], b[3]) - max(a[1], b[1]) > slack)
+
+
+@pytest.mark.parametrize("size, presenting", [((1366, 768), False), ((1920, 1080), False),
+                                              ((1366, 768), True)])
+def test_the_disagreement_subtitle_is_clear_of_the_t1_label(dash_duo, size, presenting):
+    """The disagreement plot's subtitle ("c = ξᵀx(0); a per-agent rule has no V") ran under
+    the T1 label at its right end (the run ends at T1: the label sat on the plot's top right
+    corner, where the subtitle ends), and at the projector's 22 px the title was wider than
+    its figure. Their boxes are apart, and both are inside the figure."""
+    br = dash_duo
+    _open(br, "rule=seyboth&graph=example2&ties=simultaneous", size=size)
+    if presenting:
+        br.find_element(f"#{ids.PRESENT_BTN}").click()
+        br.wait_for_class_to_equal(f"#{ids.PAGE}", "page presenting", timeout=5)
+        wait_until(lambda: br.driver.execute_script(
+            "return Array.from(document.querySelectorAll('.js-plotly-plot')).every(function (e) {"
+            " return e.layout && e.layout.font && e.layout.font.size === 18; })"), timeout=10,
+            what="presentation fonts")
+    import time
+
+    time.sleep(1.0)                                       # plots settle to their cells
+    got = wait_until(lambda: (lambda g: g if g and g["t1"] else None)(
+        br.driver.execute_script(_DISAGREE)), timeout=20, what="the disagreement plot with T1")
+    (t1,) = got["t1"]
+    assert not _overlap(got["title"], t1), got
+    fig = got["fig"]
+    for b in (got["title"], t1):
+        assert b[0] >= fig[0] - 0.5 and b[2] <= fig[2] + 0.5 and b[1] >= fig[1] - 0.5, got
