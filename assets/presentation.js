@@ -7,6 +7,14 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
   /* the back row (issue 17, trap 7): titles >= 22 px, ticks and legends >= 18 px */
   var BIG = {"font.size": 18, "legend.font.size": 18, "title.font.size": 22};
   var NORMAL = {"font.size": null, "legend.font.size": null, "title.font.size": null};
+  /* At 18 px a legend beside the plot took half a States plot's width (the 40-agent ring's
+     band entries) and one inside the axes covered V(t)'s start: presenting, every legend
+     lies below its plot, horizontal, at the figure's bottom edge (plotly makes room for
+     it); the figure's own placement comes back on leaving. */
+  var BELOW = {"legend.orientation": "h", "legend.xref": "paper", "legend.x": 0,
+               "legend.xanchor": "left", "legend.yref": "container", "legend.y": 0,
+               "legend.yanchor": "bottom"};
+  var PLACE = ["orientation", "xref", "x", "xanchor", "yref", "y", "yanchor"];
 
   function presenting() {
     var page = document.getElementById("page");
@@ -17,8 +25,15 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
     if (!el || !el.layout || !window.Plotly) { return; }
     var on = presenting();
     var size = el.layout.font && el.layout.font.size;
-    if (on && size !== BIG["font.size"]) { window.Plotly.relayout(el, BIG); }
-    if (!on && size === BIG["font.size"]) { window.Plotly.relayout(el, NORMAL); }
+    if (on && size !== BIG["font.size"]) {
+      var own = el.layout.legend || {}, keep = {};
+      PLACE.forEach(function (k) { keep["legend." + k] = own[k] === undefined ? null : own[k]; });
+      el.__etcLegend = keep;
+      window.Plotly.relayout(el, Object.assign({}, BIG, BELOW));
+    }
+    if (!on && size === BIG["font.size"]) {
+      window.Plotly.relayout(el, Object.assign({}, NORMAL, el.__etcLegend || {}));
+    }
   }
 
   /* The drawing: fitted to its canvas, node labels and weights >= 18 px on screen

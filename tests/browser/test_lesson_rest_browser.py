@@ -195,3 +195,59 @@ def test_the_disagreement_subtitle_is_clear_of_the_t1_label(dash_duo, size, pres
     fig = got["fig"]
     for b in (got["title"], t1):
         assert b[0] >= fig[0] - 0.5 and b[2] <= fig[2] + 0.5 and b[1] >= fig[1] - 0.5, got
+
+
+# ------------------------------------------------------------------ 2. legends in presentation
+_LEGENDS = """function box(e) { var r = e.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; }
+    return arguments[0].map(function (id) {
+      var p = document.querySelector('#' + id + ' .js-plotly-plot');
+      var bg = p && p.querySelector('.legend .bg');
+      return {id: id, fig: p && box(p.querySelector('.main-svg')), plot: p && box(p.querySelector('.nsewdrag')),
+              legend: bg ? box(bg) : null, title: p && p.querySelector('.gtitle') ? box(p.querySelector('.gtitle')) : null,
+              xtitle: p && p.querySelector('.xtitle') ? box(p.querySelector('.xtitle')) : null,
+              font: p && p.layout.font && p.layout.font.size};
+    });"""
+
+
+def _plots_settled(br, figs, font):
+    """The plots ``figs`` measured when their layout font is ``font`` (None: normal) and two
+    readings 0.3 s apart agree (plotly redraws after the resize)."""
+    import time
+
+    last = None
+    end = time.time() + 20
+    while time.time() < end:
+        got = br.driver.execute_script(_LEGENDS, list(figs))
+        if all(g["fig"] and g["font"] == font for g in got) and got == last:
+            return got
+        last = got
+        time.sleep(0.3)
+    raise AssertionError(f"plots not settled: {last}")
+
+
+@pytest.mark.parametrize("size", [(1366, 768), (1920, 1080)])
+def test_presentation_legends_leave_the_plot_area_alone(dash_duo, size):
+    """Presentation mode on the 40-agent ring: the band plot's legend (one entry per SCC band)
+    took half the States plot's width at the projector's type, and V(t)'s legend sat on the
+    curve's start. The legends now lie below the plots, horizontal: the States plot area is at
+    least 60 % of its figure's width (V(t)'s, 52 % at 1366x768, is narrowed by its 18 px
+    tick labels, not by its legend), and no legend box meets a plot area, title or axis
+    title."""
+    br = dash_duo
+    _open(br, "rule=thm5&gamma=0.9&graph=ring%3A40", size=size)
+    figs = (ids.FIG_TRAJ, ids.FIG_LYAP)
+    normal = _plots_settled(br, figs, None)
+    br.find_element(f"#{ids.PRESENT_BTN}").click()
+    br.wait_for_class_to_equal(f"#{ids.PAGE}", "page presenting", timeout=5)
+    for p in _plots_settled(br, figs, 18):
+        width = (p["plot"][2] - p["plot"][0]) / (p["fig"][2] - p["fig"][0])
+        assert width >= (0.6 if p["id"] == ids.FIG_TRAJ else 0.5), (p, width)
+        assert p["legend"], p
+        for other in ("plot", "title", "xtitle"):
+            assert not p[other] or not _overlap(p["legend"], p[other]), (other, p)
+        assert p["fig"][0] - 0.5 <= p["legend"][0] and p["legend"][2] <= p["fig"][2] + 0.5, p
+        assert p["legend"][3] <= p["fig"][3] + 0.5, p
+    br.find_element(f"#{ids.PRESENT_BTN}").click()                    # back: as it was
+    br.wait_for_class_to_equal(f"#{ids.PAGE}", "page", timeout=5)
+    back = _plots_settled(br, figs, None)
+    assert [b["legend"] for b in back] == [n["legend"] for n in normal], (back, normal)
