@@ -15,10 +15,49 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
                "legend.xanchor": "left", "legend.yref": "container", "legend.y": 0,
                "legend.yanchor": "bottom"};
   var PLACE = ["orientation", "xref", "x", "xanchor", "yref", "y", "yanchor"];
+  /* The Sweep tab's figure is taller than what is left of a 768 px screen under its form:
+     its legend, at the bottom, was below the fold. Presenting, it sits at the top, under
+     the title and above the panel titles (the top margin grows by its measured height). */
+  var TITLE_PX = 44, PANEL_PX = 40;
 
   function presenting() {
     var page = document.getElementById("page");
     return !!(page && page.classList.contains("presenting"));
+  }
+
+  function atTop(el) { return !!el.closest("#fig-sweep"); }
+
+  /* The figure's own values of ``keys`` (null where unset: plotly's default comes back). */
+  function own(el, keys) {
+    var out = {};
+    keys.forEach(function (k) {
+      var v = k.split(".").reduce(function (o, p) { return o == null ? undefined : o[p]; }, el.layout);
+      out[k] = v === undefined ? null : v;
+    });
+    return out;
+  }
+
+  /* The Sweep figure's annotations in big type: panel titles (make_subplots': above the plots, anchored at
+     their bottom) 22 px, any other with a smaller size of its own 18 px. */
+  function bigAnnotations(el) {
+    var out = {};
+    (el.layout.annotations || []).forEach(function (a, i) {
+      var size = a.font && a.font.size;
+      var panel = a.yref === "paper" && a.yanchor === "bottom" && a.y >= 0.99 && !a.showarrow;
+      if (panel) { out["annotations[" + i + "].font.size"] = 22; }
+      else if (size && size < 18) { out["annotations[" + i + "].font.size"] = 18; }
+    });
+    return out;
+  }
+
+  function topLegend(el) {
+    var H = (el._fullLayout && el._fullLayout.height) || 380;
+    var bg = el.querySelector(".legend .bg");
+    var h = bg ? bg.getBoundingClientRect().height : 30;
+    return {"legend.orientation": "h", "legend.xref": "paper", "legend.x": 0,
+            "legend.xanchor": "left", "legend.yref": "container", "legend.y": 1 - TITLE_PX / H,
+            "legend.yanchor": "top", "title.yref": "container", "title.y": 1 - 8 / H,
+            "title.yanchor": "top", "margin.t": Math.ceil(TITLE_PX + h + PANEL_PX), "margin.b": 80};
   }
 
   function apply(el) {
@@ -26,13 +65,23 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
     var on = presenting();
     var size = el.layout.font && el.layout.font.size;
     if (on && size !== BIG["font.size"]) {
-      var own = el.layout.legend || {}, keep = {};
-      PLACE.forEach(function (k) { keep["legend." + k] = own[k] === undefined ? null : own[k]; });
-      el.__etcLegend = keep;
-      window.Plotly.relayout(el, Object.assign({}, BIG, BELOW));
+      var keys = PLACE.map(function (k) { return "legend." + k; });
+      if (atTop(el)) { keys = keys.concat(["title.yref", "title.y", "title.yanchor", "margin.t", "margin.b"]); }
+      var back = own(el, keys);
+      (el.layout.annotations || []).forEach(function (a, i) {
+        back["annotations[" + i + "].font.size"] = (a.font && a.font.size) || null;
+      });
+      el.__etcBack = back;
+      window.Plotly.relayout(el, Object.assign({}, BIG, atTop(el) ? topLegend(el) : BELOW,
+                                               atTop(el) ? bigAnnotations(el) : {}));
+      return;
+    }
+    if (on && atTop(el)) {          /* the legend's height at 18 px, once it is drawn */
+      var want = topLegend(el), t = el.layout.margin && el.layout.margin.t;
+      if (Math.abs((t || 0) - want["margin.t"]) > 2) { window.Plotly.relayout(el, want); }
     }
     if (!on && size === BIG["font.size"]) {
-      window.Plotly.relayout(el, Object.assign({}, NORMAL, el.__etcLegend || {}));
+      window.Plotly.relayout(el, Object.assign({}, NORMAL, el.__etcBack || {}));
     }
   }
 

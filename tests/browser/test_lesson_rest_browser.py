@@ -251,3 +251,67 @@ def test_presentation_legends_leave_the_plot_area_alone(dash_duo, size):
     br.wait_for_class_to_equal(f"#{ids.PAGE}", "page", timeout=5)
     back = _plots_settled(br, figs, None)
     assert [b["legend"] for b in back] == [n["legend"] for n in normal], (back, normal)
+
+
+# ------------------------------------------------------------------ 3. the Sweep tab presenting
+_SWEEP = """function px(e) { return parseFloat(getComputedStyle(e).fontSize); }
+    function box(e) { var r = e.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; }
+    function all(s) { return Array.from(document.querySelectorAll('#fig-sweep ' + s)).filter(function (e) {
+      return e.getBoundingClientRect().width > 0; }); }
+    var p = document.querySelector('#fig-sweep .js-plotly-plot');
+    return {font: p && p.layout.font && p.layout.font.size,
+            title: all('.gtitle').map(px), panels: all('.annotation-text').map(px),
+            ticks: all('.xtick text, .ytick text').map(px), legend: all('.legendtext').map(px),
+            legendBox: all('.legend .bg').map(box), gtitle: all('.gtitle').map(box),
+            panelBox: all('.annotation').map(box), plots: all('.nsewdrag').map(box),
+            xtitle: all('.xtitle, .x2title, .x3title').map(box), svg: box(p.querySelector('.main-svg')),
+            vh: innerHeight, scroll: scrollY};"""
+
+
+@pytest.mark.parametrize("size", [(1366, 768), (1920, 1080)])
+def test_the_sweep_tab_in_presentation_mode(dash_duo, size):
+    """The Sweep tab kept 12 px panel titles in presentation mode (the target: 22 px titles,
+    18 px ticks and legends), and its legend, at the figure's bottom, was below the fold at
+    1366x768. Measured after a 3 γ x 5 runs sweep: the sizes, and the legend inside the
+    viewport (unscrolled), clear of the titles, panel titles and plots."""
+    from selenium.webdriver.common.by import By
+
+    from test_sweep_browser import _type
+
+    br = dash_duo
+    _open(br, "rule=thm5&gamma=0.9&graph=example1", size=size)
+    br.driver.find_element(
+        By.XPATH, "//*[contains(concat(' ', normalize-space(@class), ' '), ' tab ')"
+                  " and normalize-space(.)='Sweep']").click()
+    br.wait_for_element(f"#{ids.SWEEP_START}", timeout=10)
+    for cid, v in ((ids.SWEEP_GMIN, 0.3), (ids.SWEEP_GMAX, 0.9), (ids.SWEEP_STEPS, 3),
+                   (ids.SWEEP_RUNS, 5)):
+        _type(br, cid, v)
+    br.find_element(f"#{ids.SWEEP_START}").click()
+    br.wait_for_contains_text(f"#{ids.SWEEP_MSG}", "done", timeout=60)
+    br.find_element(f"#{ids.PRESENT_BTN}").click()
+    br.wait_for_class_to_equal(f"#{ids.PAGE}", "page presenting", timeout=5)
+    br.driver.execute_script("window.scrollTo(0, 0)")
+    import time
+
+    last, end = None, time.time() + 20
+    while time.time() < end:                     # settled: two equal readings at 18 px
+        got = br.driver.execute_script(_SWEEP)
+        if got["font"] == 18 and got == last:
+            break
+        last = got
+        time.sleep(0.4)
+    assert got["font"] == 18, got
+    assert min(got["title"]) >= 22 and min(got["panels"]) >= 22, got
+    assert min(got["ticks"]) >= 18 and min(got["legend"]) >= 18, got
+    (legend,) = got["legendBox"]
+    assert got["scroll"] == 0 and legend[3] <= got["vh"] + 0.5, (legend, got["vh"])
+    svg = got["svg"]
+    assert svg[0] - 0.5 <= legend[0] and legend[2] <= svg[2] + 0.5 and svg[1] - 0.5 <= legend[1], got
+    for kind in ("gtitle", "panelBox", "plots", "xtitle"):
+        for other in got[kind]:
+            assert not _overlap(legend, other), (kind, legend, other)
+    for panel in got["panelBox"]:                # panel titles inside the figure, clear of the title
+        assert svg[0] - 0.5 <= panel[0] and panel[2] <= svg[2] + 0.5, (panel, svg)
+        for t in got["gtitle"]:
+            assert not _overlap(panel, t), (panel, t)
