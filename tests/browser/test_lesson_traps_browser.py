@@ -102,7 +102,8 @@ _TOOLBAR = """var out = [];
         r.left >= tr.right || r.bottom <= tr.top || r.top >= tr.bottom); });
       out.push({id: p.id, shown: bar ? getComputedStyle(bar).visibility : 'none',
                 hit: hit, buttons: groups.length,
-                clipped: tr.right > p.getBoundingClientRect().right + 0.5 || tr.left < p.getBoundingClientRect().left - 0.5});
+                clipped: tr.right > p.getBoundingClientRect().right + 0.5 || tr.left < p.getBoundingClientRect().left - 0.5
+                         || tr.top < p.getBoundingClientRect().top - 0.5});
     });
     return out;"""
 
@@ -158,3 +159,32 @@ def test_presentation_mode_sizes_measured_from_the_dom(dash_duo):
     for k in ("title", "ticks", "legend", "stats"):
         assert back[k] == normal[k], (k, back, normal)
     assert back["node"] < 18
+
+
+@pytest.mark.parametrize("size", [(1366, 768), (1920, 1080)], ids=["1366x768", "1920x1080"])
+@pytest.mark.parametrize("graph", ["example1", "ring%3A40", "ring%3A200"])
+def test_toolbars_and_titles_at_both_sizes_and_three_graph_sizes(dash_duo, size, graph):
+    """The issue's "done when": no toolbar over a title and no clipped title (bounding boxes)
+    at 1366x768 and 1920x1080, on 4-, 40- and 200-agent runs, in normal and presentation
+    mode. One page load per case (a share link)."""
+    from browser_page import start_dashboard
+
+    br = dash_duo
+    br.driver.execute_cdp_cmd("Emulation.setDeviceMetricsOverride", {
+        "width": size[0], "height": size[1], "deviceScaleFactor": 1, "mobile": False})
+    start_dashboard(br, f"/?rule=thm5&gamma=0.9&graph={graph}", first_run=False)
+    wait_until(lambda: br.driver.execute_script(
+        "return document.querySelectorAll('#stats td').length > 4 && "
+        "document.querySelectorAll('#fig-traj .gtitle, #fig-lyap .gtitle').length === 2"),
+        timeout=60, what="the link's run")
+    _toolbars(br)
+    br.find_element(f"#{ids.PRESENT_BTN}").click()
+    wait_until(lambda: br.driver.execute_script(
+        "return ['fig-traj', 'fig-lyap'].every(function (id) {"
+        " var e = document.querySelector('#' + id + ' .js-plotly-plot');"
+        " return e && e.layout.font && e.layout.font.size === 18; })"), timeout=15,
+        what="presentation fonts")
+    import time
+
+    time.sleep(0.8)                         # the plots re-laid out to their narrower cells
+    _toolbars(br)
