@@ -315,3 +315,75 @@ def test_the_sweep_tab_in_presentation_mode(dash_duo, size):
         assert svg[0] - 0.5 <= panel[0] and panel[2] <= svg[2] + 0.5, (panel, svg)
         for t in got["gtitle"]:
             assert not _overlap(panel, t), (panel, t)
+
+
+# ------------------------------------------------------------------ 7. the γ slider's drag
+_SLIDER = """var s = document.querySelector('#gamma-slider [role="slider"]');
+    return {now: s && parseFloat(s.getAttribute('aria-valuenow')),
+            field: document.getElementById('gamma-input').value};"""
+
+
+_OVERLAP = """var e = performance.getEntriesByType('resource').filter(function (r) {
+      return r.name.indexOf('_dash-update-component') >= 0; });
+    var n = 0;
+    for (var i = 1; i < e.length; i++) { if (e[i].startTime < e[i - 1].responseEnd) { n++; } }
+    return [e.length, n];"""
+
+
+@pytest.mark.parametrize("query", [None, "rule=thm5&gamma=0.9&graph=ring%3A40"],
+                         ids=["example1", "ring40"])
+def test_the_plots_follow_the_gamma_slider_while_it_is_dragged(dash_duo, query):
+    """The γ slider sent its value on mouse-up only: the plots stood still while a teacher
+    dragged it. Now (updatemode "drag") they follow: with the mouse button still held after
+    a quick series of moves, the statistics are the run of the last γ the slider shows
+    (the newest request wins: on the 40-ring, whose runs take longer than a move, the
+    requests overlap), and they changed before the button was released."""
+    import time
+
+    from selenium.webdriver import ActionChains
+
+    from app.compute.simulation import run_simulation
+    from consensus.centralised.simulate import random_x0
+    from consensus.network.presets import EXAMPLE1_X0, directed_ring, example1
+
+    br = dash_duo
+    if query is None:
+        _viewport(br)
+        start_dashboard(br)                               # Example 1, the paper's x(0), γ = 0.9
+        graph, x0 = example1(), list(EXAMPLE1_X0)
+    else:
+        _open(br, query)                                  # seed 0's x(0), typed in
+        graph, x0 = directed_ring(40), random_x0(40, 0).tolist()
+        wait_until(lambda: _stats(br).get("status"), timeout=30, what="the first run")
+    br.driver.execute_script("performance.setResourceTimingBufferSize(10000); performance.clearResourceTimings();")
+    first = _stats(br)
+    handle = br.find_element(f"#{ids.GAMMA_SLIDER} [role='slider']")
+    chain = ActionChains(br.driver, duration=30).click_and_hold(handle)
+    for _ in range(8):                                    # a quick drag to the left
+        chain.move_by_offset(-12, 0)
+    chain.perform()
+    time.sleep(0.3)
+    held = br.driver.execute_script(_SLIDER)
+    assert held["now"] < 0.9, held
+    t_end = float(br.find_element(f"#{ids.T_END}").get_attribute("value"))
+    tol = float(br.find_element(f"#{ids.TOL}").get_attribute("value"))
+
+    def want(g):
+        res = run_simulation(graph, "thm5", g, "auto", x0, t_end, tol)
+        return str(len(res.event_times)), f"{res.metrics.min_interval:.4f}"
+
+    n, t1 = want(held["now"])
+    seen = []
+    wait_until(lambda: seen.append(_stats(br)) or (seen[-1].get("instants (t = 0 included)"),
+                                                   seen[-1].get("min interval")) == (n, t1),
+               timeout=20, what=f"the run of γ = {held['now']} while the button is held")
+    assert seen[-1] != first
+    assert br.driver.execute_script(_SLIDER)["now"] == held["now"]     # still held there
+    assert br.find_element(f"#{ids.GAMMA_INPUT}").get_attribute("value") == f"{held['now']:g}" \
+        or float(br.find_element(f"#{ids.GAMMA_INPUT}").get_attribute("value")) == held["now"]
+    ActionChains(br.driver).release().perform()
+    time.sleep(1.0)                                       # and it stays the last value's run
+    assert (_stats(br).get("instants (t = 0 included)"), _stats(br).get("min interval")) == (n, t1)
+    assert "busy" not in br.find_element("#page").text
+    requests, overlapping = br.driver.execute_script(_OVERLAP)
+    print(f"drag on {query or 'example1'}: {requests} requests, {overlapping} overlapping")
