@@ -96,3 +96,24 @@ def test_free_spot_edge_cases():
     shift = np.array([10.0, -5.0])
     moved = free_spot([tuple(np.array(p) + shift) for p in pts])
     np.testing.assert_allclose(moved, np.array(spot) + shift, atol=1e-9)
+
+
+# ---------------------------------------------------------------- node sizes (issue 17)
+@pytest.mark.parametrize("n", [4, 12, 40, 200])
+def test_nodes_shrink_with_the_room_between_agents(n):
+    """On a ring's circle neighbouring nodes (their root rings included) never overlap:
+    38 px nodes overlapped on the 40-ring. Roomy drawings keep the 38 px nodes."""
+    from app.editor.elements import NODE_PX, elements
+    from consensus.network.presets import directed_ring, example1, example2
+
+    g = directed_ring(n)
+    nodes = [e for e in elements(g) if "source" not in e["data"]]
+    p = np.array([[e["position"]["x"], e["position"]["y"]] for e in nodes])
+    gap = min(np.linalg.norm(p[i] - p[j]) for i in range(n) for j in range(i + 1, n))
+    d = nodes[0]["data"]
+    assert d["size"] + d["rbw"] * 2 < gap                  # the border drawn half outside and more
+    assert d["fs"] <= 0.55 * d["size"] + 0.01
+    dense = [e.get("classes") == "dense" for e in elements(g) if "source" in e["data"]]
+    assert all(dense) == (n >= 40) and (any(dense) == all(dense))
+    for roomy in (example1(), example2()):
+        assert {e["data"]["size"] for e in elements(roomy) if "source" not in e["data"]} == {NODE_PX}
