@@ -157,6 +157,17 @@ def route_error(exc) -> str:
     return "sim"
 
 
+def slider_mode(graph) -> str:
+    """The γ slider's ``updatemode`` for ``graph``: ``"drag"`` (the plots follow the drag,
+    a run per move, the newest answer shown) up to :data:`~app.limits.validation.HEAVY_AGENTS`
+    agents and links; ``"mouseup"`` above, where runs are heavy: they queue for one slot per
+    worker and a drag's later requests were answered "busy", the last one too."""
+    from ..limits.validation import HEAVY_AGENTS, HEAVY_LINKS
+
+    heavy = graph.n_agents > HEAVY_AGENTS or graph.n_edges > HEAVY_LINKS
+    return "mouseup" if heavy else "drag"
+
+
 def register(app) -> None:
     #: this app's recent Simulate answers (app.compute.answer_cache): per app and process
     answers = AnswerCache()
@@ -171,6 +182,15 @@ def register(app) -> None:
         Input(ids.GAMMA_INPUT, "value"),
         prevent_initial_call=True,
     )
+
+    @callback(
+        app,
+        Output(ids.GAMMA_SLIDER, "updatemode"),
+        Input(ids.GRAPH_STORE, "data"),
+        prevent_initial_call=True,
+    )
+    def gamma_follows_the_drag(store):
+        return slider_mode(graph_from_store(store))
 
     @callback(
         app,

@@ -117,3 +117,13 @@ def test_nodes_shrink_with_the_room_between_agents(n):
     assert all(dense) == (n >= 40) and (any(dense) == all(dense))
     for roomy in (example1(), example2()):
         assert {e["data"]["size"] for e in elements(roomy) if "source" not in e["data"]} == {NODE_PX}
+
+
+def test_the_gamma_slider_follows_the_drag_up_to_heavy_graphs():
+    """The γ slider's updatemode: "drag" on the lesson's graphs, "mouseup" above 60 agents."""
+    from app.callbacks.simulation import slider_mode
+    from consensus.network.presets import example2
+
+    assert slider_mode(example1()) == slider_mode(example2()) == "drag"
+    assert slider_mode(directed_ring(40)) == slider_mode(directed_ring(60)) == "drag"
+    assert slider_mode(directed_ring(61)) == slider_mode(directed_ring(200)) == "mouseup"

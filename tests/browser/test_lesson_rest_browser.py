@@ -387,3 +387,42 @@ def test_the_plots_follow_the_gamma_slider_while_it_is_dragged(dash_duo, query):
     assert "busy" not in br.find_element("#page").text
     requests, overlapping = br.driver.execute_script(_OVERLAP)
     print(f"drag on {query or 'example1'}: {requests} requests, {overlapping} overlapping")
+
+
+def test_on_a_heavy_graph_the_gamma_slider_runs_on_release(dash_duo):
+    """Above 60 agents a run is heavy (one slot per worker, one waiter, more are "busy"): a
+    drag's runs queued and its later requests, the last one too, were answered "busy". On
+    the 200-ring the slider sends its value on release (updatemode "mouseup"): nothing
+    runs while the button is held, and after the release the statistics are that value's
+    run, with no "busy" on the page."""
+    import time
+
+    from selenium.webdriver import ActionChains
+
+    from app.compute.simulation import run_simulation
+    from consensus.centralised.simulate import random_x0
+    from consensus.network.presets import directed_ring
+
+    br = dash_duo
+    _open(br, "rule=thm5&gamma=0.9&graph=ring%3A200")
+    wait_until(lambda: _stats(br).get("status"), timeout=60, what="the first run")
+    first = _stats(br)
+    br.driver.execute_script("performance.setResourceTimingBufferSize(10000); performance.clearResourceTimings();")
+    handle = br.find_element(f"#{ids.GAMMA_SLIDER} [role='slider']")
+    chain = ActionChains(br.driver, duration=30).click_and_hold(handle)
+    for _ in range(8):
+        chain.move_by_offset(-12, 0)
+    chain.perform()
+    time.sleep(1.5)
+    held = br.driver.execute_script(_SLIDER)
+    assert held["now"] < 0.9, held
+    assert _stats(br) == first                                  # nothing ran yet
+    ActionChains(br.driver).release().perform()
+    t_end = float(br.find_element(f"#{ids.T_END}").get_attribute("value"))
+    tol = float(br.find_element(f"#{ids.TOL}").get_attribute("value"))
+    res = run_simulation(directed_ring(200), "thm5", held["now"], "auto", random_x0(200, 0).tolist(),
+                         t_end, tol)
+    want = (str(len(res.event_times)), f"{res.metrics.min_interval:.4f}")
+    wait_until(lambda: (_stats(br).get("instants (t = 0 included)"), _stats(br).get("min interval"))
+               == want, timeout=60, what=f"the run of γ = {held['now']}")
+    assert "busy" not in br.find_element("#page").text
