@@ -5,6 +5,8 @@ example, ...
 
 from __future__ import annotations
 
+import time
+
 import pytest
 
 from app import ids
@@ -22,10 +24,13 @@ def _open(br, query, *, cyto=False, size=(1366, 768)):
     """The page at ``/?query`` (a share link) with its first run drawn."""
     _viewport(br, *size)
     start_dashboard(br, "/?" + query, first_run=False, cyto=cyto)
-    wait_until(lambda: "restored from the link" in br.find_element(f"#{ids.SHARE_MSG}").text
-               or br.driver.execute_script(
-                   "return document.querySelectorAll('#stats td').length > 4"),
-               timeout=30, what="the link's run")
+    wait_until(lambda: "restored from the link" in br.find_element(f"#{ids.SHARE_MSG}").text,
+               timeout=30, what="the link restored")
+    # and its run drawn: the statistics there and nothing loading in two readings in a row
+    idle = """return document.querySelectorAll('#stats td').length > 4 &&
+              !document.querySelector('[data-dash-is-loading="true"]');"""
+    wait_until(lambda: br.driver.execute_script(idle) and (time.sleep(0.3) or True)
+               and br.driver.execute_script(idle), timeout=60, what="the link's run")
 
 
 def _stats(br):
@@ -185,8 +190,6 @@ def test_the_disagreement_subtitle_is_clear_of_the_t1_label(dash_duo, size, pres
             "return Array.from(document.querySelectorAll('.js-plotly-plot')).every(function (e) {"
             " return e.layout && e.layout.font && e.layout.font.size === 18; })"), timeout=10,
             what="presentation fonts")
-    import time
-
     time.sleep(1.0)                                       # plots settle to their cells
     got = wait_until(lambda: (lambda g: g if g and g["t1"] else None)(
         br.driver.execute_script(_DISAGREE)), timeout=20, what="the disagreement plot with T1")
@@ -212,8 +215,6 @@ _LEGENDS = """function box(e) { var r = e.getBoundingClientRect(); return [r.lef
 def _plots_settled(br, figs, font):
     """The plots ``figs`` measured when their layout font is ``font`` (None: normal) and two
     readings 0.3 s apart agree (plotly redraws after the resize)."""
-    import time
-
     last = None
     end = time.time() + 20
     while time.time() < end:
@@ -292,8 +293,6 @@ def test_the_sweep_tab_in_presentation_mode(dash_duo, size):
     br.find_element(f"#{ids.PRESENT_BTN}").click()
     br.wait_for_class_to_equal(f"#{ids.PAGE}", "page presenting", timeout=5)
     br.driver.execute_script("window.scrollTo(0, 0)")
-    import time
-
     last, end = None, time.time() + 20
     while time.time() < end:                     # settled: two equal readings at 18 px
         got = br.driver.execute_script(_SWEEP)
@@ -338,8 +337,6 @@ def test_the_plots_follow_the_gamma_slider_while_it_is_dragged(dash_duo, query):
     a quick series of moves, the statistics are the run of the last γ the slider shows
     (the newest request wins: on the 40-ring, whose runs take longer than a move, the
     requests overlap), and they changed before the button was released."""
-    import time
-
     from selenium.webdriver import ActionChains
 
     from app.compute.simulation import run_simulation
@@ -395,8 +392,6 @@ def test_on_a_heavy_graph_the_gamma_slider_runs_on_release(dash_duo):
     the 200-ring the slider sends its value on release (updatemode "mouseup"): nothing
     runs while the button is held, and after the release the statistics are that value's
     run, with no "busy" on the page."""
-    import time
-
     from selenium.webdriver import ActionChains
 
     from app.compute.simulation import run_simulation
@@ -405,7 +400,20 @@ def test_on_a_heavy_graph_the_gamma_slider_runs_on_release(dash_duo):
 
     br = dash_duo
     _open(br, "rule=thm5&gamma=0.9&graph=ring%3A200")
-    wait_until(lambda: _stats(br).get("status"), timeout=60, what="the first run")
+    t_end = float(br.find_element(f"#{ids.T_END}").get_attribute("value"))
+    tol = float(br.find_element(f"#{ids.TOL}").get_attribute("value"))
+    graph, x0 = directed_ring(200), random_x0(200, 0).tolist()
+
+    def want(g):
+        res = run_simulation(graph, "thm5", g, "auto", x0, t_end, tol)
+        return str(len(res.event_times)), f"{res.metrics.min_interval:.4f}"
+
+    def shown():
+        s = _stats(br)
+        return s.get("instants (t = 0 included)"), s.get("min interval")
+
+    start = want(0.9)                 # the link's run (Example 1's, the page's first, before it)
+    wait_until(lambda: shown() == start, timeout=60, what="the link's run of γ = 0.9")
     first = _stats(br)
     br.driver.execute_script("performance.setResourceTimingBufferSize(10000); performance.clearResourceTimings();")
     handle = br.find_element(f"#{ids.GAMMA_SLIDER} [role='slider']")
@@ -418,11 +426,6 @@ def test_on_a_heavy_graph_the_gamma_slider_runs_on_release(dash_duo):
     assert held["now"] < 0.9, held
     assert _stats(br) == first                                  # nothing ran yet
     ActionChains(br.driver).release().perform()
-    t_end = float(br.find_element(f"#{ids.T_END}").get_attribute("value"))
-    tol = float(br.find_element(f"#{ids.TOL}").get_attribute("value"))
-    res = run_simulation(directed_ring(200), "thm5", held["now"], "auto", random_x0(200, 0).tolist(),
-                         t_end, tol)
-    want = (str(len(res.event_times)), f"{res.metrics.min_interval:.4f}")
-    wait_until(lambda: (_stats(br).get("instants (t = 0 included)"), _stats(br).get("min interval"))
-               == want, timeout=60, what=f"the run of γ = {held['now']}")
+    end = want(held["now"])
+    wait_until(lambda: shown() == end, timeout=60, what=f"the run of γ = {held['now']}")
     assert "busy" not in br.find_element("#page").text
