@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dash import dcc, html, ClientsideFunction, Input, Output, State, ctx, no_update
+from dash.exceptions import PreventUpdate
 
 from consensus import RULES, ConsensusError
 
@@ -157,15 +158,16 @@ def route_error(exc) -> str:
     return "sim"
 
 
-def slider_mode(graph) -> str:
-    """The γ slider's ``updatemode`` for ``graph``: ``"drag"`` (the plots follow the drag,
-    a run per move, the newest answer shown) up to :data:`~app.limits.validation.HEAVY_AGENTS`
-    agents and links; ``"mouseup"`` above, where runs are heavy: they queue for one slot per
-    worker and a drag's later requests were answered "busy", the last one too."""
+def follows_the_drag(graph) -> bool:
+    """Whether the Simulate panels follow the γ slider while it is dragged (its
+    ``drag_value``, a run per move, the newest answer shown) on ``graph``: up to
+    :data:`~app.limits.validation.HEAVY_AGENTS` agents and links. Above, runs are heavy
+    (one slot and one waiter per worker: a drag's later requests were answered "busy",
+    the last one too) and the panels wait for the release (``value``). The other panels
+    (diagnostics, Compare: every selected rule again) always wait for the release."""
     from ..limits.validation import HEAVY_AGENTS, HEAVY_LINKS
 
-    heavy = graph.n_agents > HEAVY_AGENTS or graph.n_edges > HEAVY_LINKS
-    return "mouseup" if heavy else "drag"
+    return graph.n_agents <= HEAVY_AGENTS and graph.n_edges <= HEAVY_LINKS
 
 
 def register(app) -> None:
@@ -180,17 +182,9 @@ def register(app) -> None:
         Output(ids.GAMMA_MSG, "children"),
         Input(ids.GAMMA_SLIDER, "value"),
         Input(ids.GAMMA_INPUT, "value"),
+        Input(ids.GAMMA_SLIDER, "drag_value"),
         prevent_initial_call=True,
     )
-
-    @callback(
-        app,
-        Output(ids.GAMMA_SLIDER, "updatemode"),
-        Input(ids.GRAPH_STORE, "data"),
-        prevent_initial_call=True,
-    )
-    def gamma_follows_the_drag(store):
-        return slider_mode(graph_from_store(store))
 
     @callback(
         app,
@@ -366,11 +360,22 @@ def register(app) -> None:
         Input(ids.TOL, "value"),
         Input(ids.AGENTS, "value"),
         *[Input(ids.DIST_FIELDS[p], "value") for p in PARAMETERS],
+        Input(ids.GAMMA_SLIDER, "drag_value"),          # last: the others keep their places
         prevent_initial_call=True,
         message=(ids.SIM_MSG, "children"),
         heavy=True,
     )
-    def simulate_panels(store, x0, rule_id, gamma, a, t_end, tol, agents=None, *dist_values):
+    def simulate_panels(store, x0, rule_id, gamma, a, t_end, tol, agents=None, *rest):
+        dist_values, dragged = rest[:len(PARAMETERS)], (rest[len(PARAMETERS):] or (None,))[0]
+        fired = ctx.triggered_prop_ids
+        if f"{ids.GAMMA_SLIDER}.drag_value" in fired and f"{ids.GAMMA_SLIDER}.value" not in fired:
+            # the slider held and moved: follow it on small graphs (follows_the_drag), and
+            # leave the release (value) to answer on heavy ones. A drag back to the value
+            # it started from runs too (the release then changes no value, and the panels
+            # must not keep the last other γ's run): answered from the recent answers
+            if dragged is None or not follows_the_drag(graph_from_store(store)):
+                raise PreventUpdate
+            gamma = dragged
         # everything is recomputed from the scenario (graph, rule, gamma, a, x0, t_end, tol,
         # agents, the per-agent parameters: all small): no run data is posted back; a
         # class's repeated scenarios are answered from this process's recent answers

@@ -30,7 +30,7 @@ def controls_card(rule_options, rule="thm5", gamma=0.9):
                        className="rule-field")
     gamma_field = field("γ", html.Div([
         html.Div(dcc.Slider(id=ids.GAMMA_SLIDER, min=0.01, max=0.99, step=0.001, value=gamma,
-                            marks=gamma_marks, updatemode="drag", allow_direct_input=False),
+                            marks=gamma_marks, updatemode="mouseup", allow_direct_input=False),
                  className="grow"),
         dcc.Input(id=ids.GAMMA_INPUT, type="text", inputMode="decimal", value=gamma,
                   debounce=True, className="num"),

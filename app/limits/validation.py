@@ -149,7 +149,7 @@ def _bool(cid, prop, v):
 #: Property name -> its check (``data`` and ``value`` depend on the component too).
 _PROPS = MappingProxyType({
     "n_clicks": _count, "n_intervals": _count, "data_timestamp": _count,
-    "value": _value, "data": _data, "elements": _dicts, "tapNodeData": _dict,
+    "value": _value, "drag_value": _value, "data": _data, "elements": _dicts, "tapNodeData": _dict,
     "selectedNodeData": _dicts, "selectedEdgeData": _dicts, "figure": _dict,
     "relayoutData": _dict, "contents": _text, "filename": _text, "search": _text, "href": _text,
     "disabled": _bool, "columns": _dicts,

@@ -120,10 +120,21 @@ def test_nodes_shrink_with_the_room_between_agents(n):
 
 
 def test_the_gamma_slider_follows_the_drag_up_to_heavy_graphs():
-    """The γ slider's updatemode: "drag" on the lesson's graphs, "mouseup" above 60 agents."""
-    from app.callbacks.simulation import slider_mode
+    """The Simulate panels follow the γ slider's drag on the lesson's graphs and wait for
+    the release above 60 agents; only they (and the γ field's sync) listen to the drag:
+    the diagnostics and Compare (every selected rule again) wait for the release."""
+    from app import ids
+    from app.callbacks.simulation import follows_the_drag
+    from app.server import create_app
     from consensus.network.presets import example2
 
-    assert slider_mode(example1()) == slider_mode(example2()) == "drag"
-    assert slider_mode(directed_ring(40)) == slider_mode(directed_ring(60)) == "drag"
-    assert slider_mode(directed_ring(61)) == slider_mode(directed_ring(200)) == "mouseup"
+    assert follows_the_drag(example1()) and follows_the_drag(example2())
+    assert follows_the_drag(directed_ring(40)) and follows_the_drag(directed_ring(60))
+    assert not follows_the_drag(directed_ring(61)) and not follows_the_drag(directed_ring(200))
+    app = create_app()
+    drag = f"{ids.GAMMA_SLIDER}.drag_value"
+    listeners = [cb["output"] for cb in app._callback_list
+                 if any(f"{i['id']}.{i['property']}" == drag for i in cb["inputs"])]
+    assert len(listeners) == 2, listeners
+    assert any("fig-traj.figure" in o for o in listeners)
+    assert any("gamma-input.value" in o for o in listeners)
