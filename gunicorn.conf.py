@@ -51,8 +51,11 @@ preload_app = True
 #: :data:`max_requests_jitter`, so that the workers do not all go at once): what a worker's
 #: memory gained over its life comes back (issue 18). Its requests in flight are answered
 #: first; its sweep jobs run on (:func:`worker_exit`). ``ETC_CONSENSUS_MAX_REQUESTS``, 0 for
-#: never.
-max_requests = _whole("ETC_CONSENSUS_MAX_REQUESTS", 500, 0, 10 ** 9)
+#: never. A backstop, not the main defence (the answers before the fork are): a worker's
+#: growth has flattened by 2,000 answers, and each recycle costs a new fork server and
+#: export browser (at 500, a class's loaded p95 was 565 ms against 191 ms without:
+#: docs/RELIABILITY.md, "A class of 30").
+max_requests = _whole("ETC_CONSENSUS_MAX_REQUESTS", 2000, 0, 10 ** 9)
 max_requests_jitter = max_requests // 4
 loglevel = "warning"
 #: No control socket (gunicorn >= 24 opens ~/.gunicorn/gunicorn.ctl, one path for every

@@ -182,7 +182,7 @@ def test_config_defaults_are_the_flags_the_load_test_measured():
     assert flags["--threads"] == str(conf["threads"]) and flags["--timeout"] == str(conf["timeout"])
     assert "--preload" in load and conf["preload_app"] is True
     assert flags["--log-level"] == conf["loglevel"]
-    assert flags["--max-requests"] == str(conf["max_requests"]) == "500"
+    assert flags["--max-requests"] == str(conf["max_requests"]) == "2000"
     assert flags["--max-requests-jitter"] == str(conf["max_requests_jitter"])
     assert conf["graceful_timeout"] < 5                       # a stop within docker stop's 5 s aim
 

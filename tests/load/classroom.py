@@ -180,7 +180,7 @@ def exporter(base, room, stop):
 
 
 def run(n_students=30, seconds=60.0, workers=4, sweeps=2, exports=1, idle=20.0, seed=0,
-        log=print, heavy_requests=16, max_requests=500) -> dict:
+        log=print, heavy_requests=16, max_requests=2000) -> dict:
     proc, base = dashload.start_server(workers, max_requests=max_requests)
     report = {"students": n_students, "seconds": seconds, "workers": workers, "sweeps": sweeps,
               "exports": exports, "cpus": os.cpu_count(), "max_requests": max_requests,
@@ -245,8 +245,8 @@ def main(argv=None) -> int:
     p.add_argument("--idle", type=float, default=20.0, help="pause before the last memory reading")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--heavy", type=int, default=16, help="heaviest requests after the lecture")
-    p.add_argument("--max-requests", type=int, default=500,
-                   help="gunicorn's max_requests (the deployment's 500; 0: workers never recycled)")
+    p.add_argument("--max-requests", type=int, default=2000,
+                   help="gunicorn's max_requests (the deployment's 2000; 0: workers never recycled)")
     p.add_argument("--json", help="write the report here")
     a = p.parse_args(argv)
     report = run(min(a.students, MAX_STUDENTS), a.seconds, a.workers, min(a.sweeps, 4),

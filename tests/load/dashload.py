@@ -63,7 +63,7 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def gunicorn_command(port: int, workers: int, timeout: int = 30, max_requests: int = 500,
+def gunicorn_command(port: int, workers: int, timeout: int = 30, max_requests: int = 2000,
                      max_requests_jitter: int | None = None) -> list[str]:
     """The deployment's settings (gunicorn.conf.py's defaults, which the image's CMD reads) as flags,
     with a loopback bind; tests/test_deployment.py keeps the two equal. Run from the checkout,

@@ -1,0 +1,98 @@
+"""End-to-end latency of a small γ sweep in the dashboard, in headless Chromium (issue 17).
+
+Starts the app on loopback (gunicorn, the deployment's command via tests/load/dashload.py,
+or ``etc-consensus serve``), opens the Sweep tab on Example 1, types 9 γ values × 50 runs
+and clicks *Start*; times, from the click, until the sweep's table shows all its rows and
+its message says "done" (``result``), and until its first rows appear (``first``). The
+first sweep of the page is a warm-up (the job's fork server, the batch engine) and is not
+counted; each later sweep uses another seed, so no answer comes from a cache.
+
+``python -m benchmarks.sweep_latency [--n 8] [--steps 9] [--runs 50] [--server gunicorn|serve]``.
+Needs /usr/bin/chromium and chromedriver (the browser tests' setup).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+
+from benchmarks.browser_latency import ARGS, CHROMIUM, _start, _wait
+
+__all__ = ["measure"]
+
+_TABLE_ROWS = "return document.querySelectorAll('#sweep-table tbody tr td').length ? " \
+              "Array.from(document.querySelectorAll('#sweep-table tbody tr'))" \
+              ".filter(r => r.querySelector('td')).length : 0;"
+
+
+def measure(n: int = 8, steps: int = 9, runs: int = 50, server: str = "gunicorn", workers: int = 2) -> dict:
+    """Median and max seconds from Start to the first rows and to the whole result."""
+    from selenium import webdriver
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for a in ARGS:
+        options.add_argument(a)
+    base, stop = _start(server, workers)
+    driver = None
+    rows = []
+    try:
+        driver = webdriver.Chrome(options=options)
+        driver.get(base)
+        _wait(driver, lambda: driver.find_element(By.ID, "diag-k").text == "K = 1")
+        driver.find_element(By.XPATH, "//*[contains(concat(' ', normalize-space(@class), ' '), ' tab ')"
+                                      " and normalize-space(.)='Sweep']").click()
+        _wait(driver, lambda: driver.find_element(By.ID, "sweep-start").is_displayed())
+
+        def type_in(cid, value):
+            el = driver.find_element(By.ID, cid)
+            el.send_keys(Keys.CONTROL, "a", Keys.DELETE)
+            el.send_keys(str(value))
+
+        type_in("sweep-steps", steps)
+        type_in("sweep-runs", runs)
+        for k in range(n + 1):
+            type_in("sweep-seed", 100 + k)
+            time.sleep(0.3)
+            driver.execute_script("document.querySelectorAll('#sweep-table tbody tr').forEach("
+                                  "r => r.remove());")
+            t0 = time.perf_counter()
+            driver.find_element(By.ID, "sweep-start").click()
+            first = None
+            end = time.perf_counter() + 60
+            while time.perf_counter() < end:
+                shown = driver.execute_script(_TABLE_ROWS)
+                if shown and first is None:
+                    first = time.perf_counter() - t0
+                if shown >= steps and "done" in driver.find_element(By.ID, "sweep-msg").text:
+                    break
+                time.sleep(0.01)
+            else:
+                raise TimeoutError("the sweep did not finish within 60 s")
+            rows.append({"first": first, "result": time.perf_counter() - t0})
+            time.sleep(0.5)
+    finally:
+        if driver is not None:
+            driver.quit()
+        stop()
+    rows = rows[1:]                                   # the page's first sweep warms up
+    return {k: {"median": statistics.median(r[k] for r in rows), "max": max(r[k] for r in rows)}
+            for k in ("first", "result")} | {"n": len(rows), "steps": steps, "runs": runs}
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--n", type=int, default=8)
+    p.add_argument("--steps", type=int, default=9)
+    p.add_argument("--runs", type=int, default=50)
+    p.add_argument("--server", default="gunicorn", choices=("gunicorn", "serve"))
+    a = p.parse_args(argv)
+    print(json.dumps(measure(a.n, a.steps, a.runs, a.server), indent=2))
+
+
+if __name__ == "__main__":
+    main()
