@@ -129,8 +129,12 @@ def test_presentation_mode_enlarges_type_and_collapses_editor_and_diagnostics(da
     dash_duo.wait_for_class_to_equal(f"#{ids.PAGE}", "page", timeout=5)
     time.sleep(0.5)
     size = dash_duo.driver.execute_script(
-        "const e = document.querySelector('#fig-traj .js-plotly-plot'); return e.layout.font.size;")
+        "const e = document.querySelector('#fig-traj .js-plotly-plot');"
+        " return e.layout.font ? e.layout.font.size : null;")   # no font left: plotly's own
     assert size is None
+    tick = dash_duo.driver.execute_script(
+        "return parseFloat(getComputedStyle(document.querySelector('#fig-traj .xtick text')).fontSize);")
+    assert tick < 18, tick                                      # what is drawn is normal again
     assert dash_duo.find_element(".diag-card").is_displayed()
 
 
