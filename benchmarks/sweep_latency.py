@@ -58,21 +58,22 @@ def measure(n: int = 8, steps: int = 9, runs: int = 50, server: str = "gunicorn"
         for k in range(n + 1):
             type_in("sweep-seed", 100 + k)
             time.sleep(0.3)
-            driver.execute_script("document.querySelectorAll('#sweep-table tbody tr').forEach("
-                                  "r => r.remove());")
+            before = driver.find_element(By.ID, "sweep-table").text
             t0 = time.perf_counter()
             driver.find_element(By.ID, "sweep-start").click()
             first = None
             end = time.perf_counter() + 60
             while time.perf_counter() < end:
-                shown = driver.execute_script(_TABLE_ROWS)
-                if shown and first is None:
+                text = driver.find_element(By.ID, "sweep-table").text
+                if text != before and first is None:        # another seed: other means
                     first = time.perf_counter() - t0
-                if shown >= steps and "done" in driver.find_element(By.ID, "sweep-msg").text:
+                if first is not None and driver.execute_script(_TABLE_ROWS) >= steps \
+                        and not driver.find_element(By.ID, "sweep-cancel").is_enabled():
                     break
                 time.sleep(0.01)
             else:
-                raise TimeoutError("the sweep did not finish within 60 s")
+                raise TimeoutError("the sweep did not finish within 60 s: "
+                                   + driver.find_element(By.ID, "sweep-msg").text)
             rows.append({"first": first, "result": time.perf_counter() - t0})
             time.sleep(0.5)
     finally:
