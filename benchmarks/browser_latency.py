@@ -91,19 +91,14 @@ def _start(server: str, workers: int):
 
 def measure(n: int = 10, graph: str = "example1", server: str = "gunicorn", workers: int = 2) -> dict:
     """Median and max milliseconds from Enter to response / table / all plots."""
-    from selenium import webdriver
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
 
-    options = webdriver.ChromeOptions()
-    options.binary_location = CHROMIUM
-    for a in ARGS:
-        options.add_argument(a)
     base, stop = _start(server, workers)
     driver = None
     rows = []
     try:
-        driver = webdriver.Chrome(options=options)
+        driver = chrome()
         if graph == "example2":               # a scenario link (app/callbacks/export.py)
             from consensus.network.presets import EXAMPLE2_X0
             from consensus.readwrite.scenario import Scenario
@@ -136,6 +131,17 @@ def measure(n: int = 10, graph: str = "example1", server: str = "gunicorn", work
     rows = rows[1:]                                   # the first change warms caches
     return {k: {"median": statistics.median(r[k] for r in rows), "max": max(r[k] for r in rows)}
             for k in ("request", "stats", "plots")} | {"n": len(rows)}
+
+
+def chrome():
+    """Debian's headless Chromium under Selenium, with :data:`ARGS`."""
+    from selenium import webdriver
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for a in ARGS:
+        options.add_argument(a)
+    return webdriver.Chrome(options=options)
 
 
 def _wait(driver, cond, timeout=30):

@@ -18,7 +18,7 @@ import json
 import statistics
 import time
 
-from benchmarks.browser_latency import ARGS, CHROMIUM, _start, _wait
+from benchmarks.browser_latency import _start, _wait, chrome
 
 __all__ = ["measure"]
 
@@ -29,19 +29,14 @@ _TABLE_ROWS = "return document.querySelectorAll('#sweep-table tbody tr td').leng
 
 def measure(n: int = 8, steps: int = 9, runs: int = 50, server: str = "gunicorn", workers: int = 2) -> dict:
     """Median and max seconds from Start to the first rows and to the whole result."""
-    from selenium import webdriver
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
 
-    options = webdriver.ChromeOptions()
-    options.binary_location = CHROMIUM
-    for a in ARGS:
-        options.add_argument(a)
     base, stop = _start(server, workers)
     driver = None
     rows = []
     try:
-        driver = webdriver.Chrome(options=options)
+        driver = chrome()
         driver.get(base)
         _wait(driver, lambda: driver.find_element(By.ID, "diag-k").text == "K = 1")
         driver.find_element(By.XPATH, "//*[contains(concat(' ', normalize-space(@class), ' '), ' tab ')"
