@@ -55,17 +55,16 @@ def _job_trees(procs) -> set[int]:
     descendants."""
     import psutil
 
-    from .background import FORK_SERVER_MARK
+    from .background import _is_job_process
 
     jobs = set()
     for p in procs:
-        try:
-            if FORK_SERVER_MARK in " ".join(p.parent().cmdline()) \
-                    and FORK_SERVER_MARK in " ".join(p.cmdline()):
-                jobs.add(p.pid)
+        if _is_job_process(p.pid):             # the same test a Cancel passes
+            jobs.add(p.pid)
+            try:
                 jobs.update(c.pid for c in p.children(recursive=True))
-        except (psutil.Error, AttributeError):
-            continue
+            except psutil.Error:
+                continue
     return jobs
 
 
@@ -74,8 +73,8 @@ def end_children(wait: float = 0.5, keep_jobs: bool = False) -> int:
     seconds; returns how many there were. Only this process's own descendants are
     touched (psutil's process tree, no names matched). ``keep_jobs`` (a recycled worker):
     the sweep's job processes are left running (their results go to the shared cache,
-    which every worker serves) and this process stops waiting for them at its exit. Chromium and the job processes
-    end on SIGTERM; multiprocess's resource tracker ignores it and gets the SIGKILL.
+    which every worker serves) and this process stops waiting for them at its exit.
+    Chromium and the job processes end on SIGTERM; multiprocess's resource tracker ignores it and gets the SIGKILL.
     A process that has ended counts as gone while still a zombie: its parent (Chromium's
     own, or this one, which is about to exit) reaps it, and waiting for that cost 1 s."""
     import psutil
