@@ -313,20 +313,16 @@ def _exact(values) -> str:
 def restore_values(s: Scenario) -> dict:
     """The control values that reproduce ``s`` in the dashboard (raises ``ConsensusError``).
 
-    ``x0`` is the scenario's own, or ``random_x0(seed)`` as the CLI draws it; a scenario
-    with neither x0 nor seed on one of the paper's examples opens with the paper's x(0)
-    (a teacher sharing ``?graph=example1`` means the paper's Example 1; the CLI, without
-    ``--x0``, draws seed 0's). It is shown as the paper's or the dashboard's random draw
-    when it is one, else typed in full precision (``repr``) so the run is the same to
-    the bit.
+    ``x0`` is :meth:`Scenario.initial_state`'s, as the CLI runs it: the scenario's own, or
+    ``random_x0(seed)``, or with neither the paper's x(0) on one of its examples (a
+    teacher sharing ``?graph=example1`` means the paper's Example 1). It is shown as the
+    paper's or the dashboard's random draw when it is one, else typed in full precision
+    (``repr``) so the run is the same to the bit.
     """
     graph = scenario_graph(s)
     m = graph.n_agents
     paper = paper_x0(graph.name, m)
-    if s.x0 is None and s.seed is None and paper is not None:
-        x0 = paper
-    else:
-        x0 = [float(v) for v in s.initial_state(graph)]
+    x0 = [float(v) for v in s.initial_state(graph)]
     if len(x0) != m:
         raise ParameterError(f"scenario x0: has {len(x0)} values but the graph has {m} agents")
     seed = s.seed if s.seed is not None else 0

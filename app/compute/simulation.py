@@ -13,6 +13,7 @@ import numpy as np
 
 from consensus import ParameterError, RULES, make_rule, random_x0, simulate
 from consensus.network import presets
+from consensus.network.presets import paper_example
 from consensus.centralised.result import zeno_interval_bound
 from consensus.analysis.bounds import lyapunov_rate
 from consensus.drawing import figures as F
@@ -142,22 +143,6 @@ def parse_a(text):
     if not all(math.isfinite(v) for v in vals):
         raise ParameterError(f"a: must be finite, got {text!r}")
     return vals[0] if len(vals) == 1 else tuple(vals)
-
-
-def paper_example(graph) -> str | None:
-    """``"example1"`` / ``"example2"`` when ``graph`` *is* that example of the paper (its
-    Laplacian, agent for agent), else None: an edited Example 1 keeps its name but is no
-    longer the paper's network, and the paper's x(0) is not its x(0)."""
-    for name, build in (("example1", presets.example1), ("example2", presets.example2)):
-        ref = build()
-        if graph.n_agents == ref.n_agents and graph.n_edges == ref.n_edges:
-            a = graph.laplacian
-            b = ref.laplacian
-            a = a.toarray() if hasattr(a, "toarray") else np.asarray(a)
-            b = b.toarray() if hasattr(b, "toarray") else np.asarray(b)
-            if np.array_equal(a, b):
-                return name
-    return None
 
 
 def check_x0_values(graph, vals) -> list:

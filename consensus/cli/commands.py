@@ -358,6 +358,7 @@ def _cmd_simulate(args):
             raise ParameterError(f"--csv: cannot write {args.csv} ({exc.strerror})") from None
     if args.json:
         out = res.to_dict()
+        out["x0_source"] = sc.initial_state_source(g)
         if summary:                 # the per-agent lists, left out (--summary)
             for key in ("x0", "x_final", "event_times"):
                 out.pop(key, None)
@@ -366,6 +367,7 @@ def _cmd_simulate(args):
     from ..readwrite.report import format_result
 
     print(format_result(res))
+    print(f"x(0)        {sc.initial_state_source(g)}")
     return 0
 
 

@@ -140,9 +140,12 @@ def run_simulate(args, scenario) -> int:
         except OSError as exc:
             raise ParameterError(f"--csv: cannot write {args.csv} ({exc.strerror})") from None
     if args.json:
-        print(json.dumps(res.to_dict(summary=args.summary)))
+        out = res.to_dict(summary=args.summary)
+        out["x0_source"] = scenario.initial_state_source(g)
+        print(json.dumps(out))
     else:
         print(format_result(res))
+        print(f"x(0)        {scenario.initial_state_source(g)}")
     return 0
 
 

@@ -13,7 +13,8 @@ from ..errors import GraphError, ParameterError
 from .graph import Graph
 
 __all__ = [
-    "example1", "example2", "EXAMPLE1_X0", "EXAMPLE2_X0", "PRESETS", "GENERATORS", "SEEDED", "preset",
+    "example1", "example2", "EXAMPLE1_X0", "EXAMPLE2_X0", "paper_example", "paper_initial_state",
+    "PRESETS", "GENERATORS", "SEEDED", "preset",
     "directed_ring", "star", "random_spanning_tree_digraph",
     "random_strongly_connected", "random_symmetric", "path_graph", "complete_graph",
 ]
@@ -65,6 +66,42 @@ def example2() -> Graph:
     pos = {k: (float(x) - 1.5, float(y)) for k, (x, y) in pos.items()}
     pos.update({"5": (1.6, 0.9), "6": (2.6, 0.0), "7": (1.6, -0.9)})
     return Graph(EXAMPLE2_L, positions=pos, name="example2")
+
+
+def paper_example(graph) -> str | None:
+    """``"example1"`` / ``"example2"`` when ``graph`` *is* that example of Section 5 (its
+    Laplacian, agent for agent), else None.
+
+    An edited Example 1 keeps its name but is no longer the paper's network, so the
+    paper's x(0) is not its x(0); a graph read from a file that has the paper's
+    Laplacian is the paper's network, whatever its name.
+
+    >>> paper_example(example2()), paper_example(directed_ring(4))
+    ('example2', None)
+    """
+    for name, laplacian in (("example1", EXAMPLE1_L), ("example2", EXAMPLE2_L)):
+        if graph.n_agents == laplacian.shape[0]:
+            lap = graph.laplacian
+            lap = lap.toarray() if hasattr(lap, "toarray") else np.asarray(lap)
+            if np.array_equal(lap, laplacian):
+                return name
+    return None
+
+
+def paper_initial_state(graph) -> np.ndarray | None:
+    """The paper's x(0) of Section 5 (:data:`EXAMPLE1_X0`, :data:`EXAMPLE2_X0`) when
+    ``graph`` is one of its examples (:func:`paper_example`), else None.
+
+    The default x(0) of a scenario without ``x0`` or ``seed``, in the CLI as in the
+    dashboard (:meth:`consensus.readwrite.scenario.Scenario.initial_state`).
+
+    >>> paper_initial_state(example1())
+    array([ 3.147,  4.058, -3.73 ,  4.134])
+    """
+    name = paper_example(graph)
+    if name is None:
+        return None
+    return np.array(EXAMPLE1_X0 if name == "example1" else EXAMPLE2_X0, dtype=float)
 
 
 def _check_size(n, name, minimum=2):

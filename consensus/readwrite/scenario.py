@@ -220,12 +220,42 @@ class Scenario:
             labels=labels, positions=pos)
 
     def initial_state(self, graph=None) -> np.ndarray:
+        """The run's x(0): the scenario's ``x0``; else ``random_x0(m, seed)``; else, with
+        neither, the paper's x(0) on its Examples 1 and 2 (Section 5) and seed 0's draw
+        on any other graph. The dashboard opens the examples on the same x(0), so
+        ``etc-consensus simulate --graph example1 --rule thm5`` is the run on its screen.
+        """
         graph = graph or self.build_graph()
         if self.x0 is not None:
             return np.asarray(self.x0, dtype=float)
+        if self.seed is None:
+            from ..network.presets import paper_initial_state
+
+            paper = paper_initial_state(graph)
+            if paper is not None:
+                return paper
         from ..centralised.simulate import random_x0
 
         return random_x0(graph.n_agents, self.seed if self.seed is not None else 0)
+
+    def initial_state_source(self, graph=None) -> str:
+        """Where :meth:`initial_state` takes x(0) from, in words: ``"given"``,
+        ``"random, seed 3"``, ``"the paper's (Example 1, Section 5)"``.
+
+        >>> Scenario(graph="example1", rule="thm5").initial_state_source()
+        "the paper's (Example 1, Section 5)"
+        >>> Scenario(graph="ring:5", rule="thm5").initial_state_source()
+        'random, seed 0'
+        """
+        if self.x0 is not None:
+            return "given"
+        if self.seed is None:
+            from ..network.presets import paper_example
+
+            name = paper_example(graph or self.build_graph())
+            if name is not None:
+                return f"the paper's (Example {name[-1]}, Section 5)"
+        return f"random, seed {self.seed if self.seed is not None else 0}"
 
     def run(self, allow_files: bool = False, **kwargs):
         """Simulate the scenario (extra keyword arguments go to :func:`~consensus.simulate`,
