@@ -35,6 +35,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -614,9 +615,11 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
     def again(x, **more):
         # max_wall_time bounds the whole call: the twins get what the run left of it.
         # The twins share the run's set-up (the graph's arrays, the rule's parameters):
-        # only x(0) differs, so they are the runs simulate_distributed(x, check=False) makes
+        # only x(0) differs, so their logs are those simulate_distributed(x, check=False)
+        # makes; x is finite (x(0) moved by some ulps). A twin returns a TwinRun: what the
+        # comparison reads, without the DistributedResult (values, final state, message)
         left = None if max_wall_time is None else max(1e-3, max_wall_time - (time.perf_counter() - t0))
-        return _run(setup, check_x0(x, m), **{**run, "max_wall_time": left, **more})
+        return _run(setup, x, **{**run, "max_wall_time": left, **more}, twin=True)
 
     start = time.perf_counter()
     horizon = measure_horizon(res, again)
@@ -638,9 +641,24 @@ class _Setup:
         self.csr = None   # the CSR arrays of A and its transpose, from the first run
 
 
+class TwinRun(NamedTuple):
+    """What :func:`consensus.distributed.horizon.measure_horizon` reads of a twin: its
+    log (agents and times, the run's own arrays), ``T1``, its final time and status --
+    the fields of the :class:`DistributedResult` :func:`simulate_distributed` would make
+    from the twin's ``x(0)``, without building the rest (values, final state, message)."""
+
+    broadcast_agents: np.ndarray
+    broadcast_times: np.ndarray
+    T1: float
+    t_final: float
+    status: str
+
+
 def _run(setup, x0, *, t_end, tol, max_events, max_wall_time, zeno_patience, zeno_ratio,
-         check_t1, ties):
-    """One run of :func:`simulate_distributed` from ``x0`` (checked), without the check."""
+         check_t1, ties, twin=False):
+    """One run of :func:`simulate_distributed` from ``x0`` (checked), without the check.
+
+    ``twin``: a decision-horizon twin; return its :class:`TwinRun` only."""
     graph, rule, A, resolved, K, be = (setup.graph, setup.rule, setup.A, setup.resolved,
                                        setup.K, setup.be)
     simultaneous = ties == "simultaneous"
@@ -717,6 +735,8 @@ def _run(setup, x0, *, t_end, tol, max_events, max_wall_time, zeno_patience, zen
         t_fin = float(t_end)
     else:
         t_fin = tnow
+    if twin:
+        return TwinRun(log_a[:nlog], log_t[:nlog], T1, t_fin, status)
     S = st["S"]
     y_fin = S[:, 0] + S[:, 1] * (t_fin - S[:, 2])
     zeno_agent = int(out_i[1]) if status == "zeno" else None

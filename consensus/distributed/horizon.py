@@ -114,7 +114,10 @@ def _twin(run, simulate, ulps, signs, **kw):
 
 def measure_horizon(run, simulate, seed=0) -> dict:
     """The decision horizon of the per-agent ``run``; ``simulate(x0, **kw)`` re-runs it
-    from another ``x(0)`` (the same graph, rule, ties and stops, no check).
+    from another ``x(0)`` (the same graph, rule, ties and stops, no check) and returns
+    what is read of a twin: ``broadcast_agents``, ``broadcast_times``, ``T1``,
+    ``t_final`` and ``status`` (a :class:`~consensus.distributed.engine.DistributedResult`,
+    or the leaner :class:`~consensus.distributed.engine.TwinRun` the engine's twins are).
 
     Returns ``{"instant", "time", "tolerance", "source", "kind", "T1_decided",
     "ulps", "linearity"}``; ``instant`` and ``time`` are None when the run is decided

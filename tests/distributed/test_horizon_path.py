@@ -51,11 +51,16 @@ def test_the_twins_share_the_runs_set_up_and_kernel(monkeypatch, graph, x0, rule
     assert len(kernels_used) == n_runs and all(c is kernels_used[0] for c in kernels_used)
 
 
-def test_a_twin_is_the_run_simulate_distributed_makes_from_its_x0():
-    """Sharing the set-up changes nothing: a twin's log is that of a fresh call."""
+@pytest.mark.parametrize("graph, x0, rule, t_end", [
+    (example1(), EXAMPLE1_X0, "seyboth", 200.0),
+    (example2(), EXAMPLE2_X0, "seyboth-dyn", 50.0)])
+def test_a_twin_is_the_run_simulate_distributed_makes_from_its_x0(graph, x0, rule, t_end):
+    """Sharing the set-up changes nothing: a twin's log is that of a fresh call. A twin
+    is an :class:`engine.TwinRun` (its log, ``T1``, final time and status, no
+    :class:`DistributedResult` built), and each of its fields is the fresh call's."""
     from consensus.distributed.horizon import TWIN_ULPS
 
-    g, x0 = example1(), np.asarray(EXAMPLE1_X0)
+    g, x0 = graph, np.asarray(x0)
     twins = []
     real = engine._run
 
@@ -67,14 +72,20 @@ def test_a_twin_is_the_run_simulate_distributed_makes_from_its_x0():
     import unittest.mock as mock
 
     with mock.patch.object(engine, "_run", spy):
-        res = simulate_distributed(g, "seyboth", x0, t_end=200.0, tol=1e-10)
+        res = simulate_distributed(g, rule, x0, t_end=t_end, tol=1e-10)
     assert res.horizon["kind"] == "x0" and len(twins) == 3
+    assert isinstance(twins[0][2], engine.DistributedResult)
     for x, kw, out in twins[1:]:
-        fresh = simulate_distributed(g, "seyboth", x, check_roundoff=False, check=False,
-                                     **{k: v for k, v in kw.items() if k != "max_wall_time"})
+        assert isinstance(out, engine.TwinRun)
+        fresh = simulate_distributed(g, rule, x, check_roundoff=False, check=False,
+                                     **{k: v for k, v in kw.items()
+                                        if k not in ("max_wall_time", "twin")})
         assert np.array_equal(out.broadcast_times, fresh.broadcast_times)
         assert np.array_equal(out.broadcast_agents, fresh.broadcast_agents)
-        assert out.status == fresh.status and (out.T1 == fresh.T1 or out.T1 != out.T1)
+        assert out.status == fresh.status and out.t_final == fresh.t_final
+        assert out.T1 == fresh.T1 or (out.T1 != out.T1 and fresh.T1 != fresh.T1)
+    # the second twin stops after the flagged instant's broadcasts and one more round
+    assert twins[2][1]["max_events"] < len(twins[1][2].broadcast_times)
     moved = np.abs(twins[1][0] - x0) / np.spacing(np.abs(x0))
     assert np.allclose(moved, TWIN_ULPS[0])
 
