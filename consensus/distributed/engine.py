@@ -619,8 +619,9 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
         # makes; x is finite (x(0) moved by some ulps). A twin returns a TwinRun: what the
         # comparison reads, without the DistributedResult (values, final state, message)
         left = None if max_wall_time is None else max(1e-3, max_wall_time - (time.perf_counter() - t0))
-        return _run(setup, x, **{**run, "max_wall_time": left, **more}, twin=True)
+        return _run(setup, x, **{**run, "max_wall_time": left, **more}, twin=n_log)
 
+    n_log = len(res.broadcast_times) + 2 * m + 1
     start = time.perf_counter()
     horizon = measure_horizon(res, again)
     return replace(res, horizon=horizon,
@@ -655,10 +656,12 @@ class TwinRun(NamedTuple):
 
 
 def _run(setup, x0, *, t_end, tol, max_events, max_wall_time, zeno_patience, zeno_ratio,
-         check_t1, ties, twin=False):
+         check_t1, ties, twin=None):
     """One run of :func:`simulate_distributed` from ``x0`` (checked), without the check.
 
-    ``twin``: a decision-horizon twin; return its :class:`TwinRun` only."""
+    ``twin``: a decision-horizon twin, the length its log is expected to reach (the
+    run's): its log is reserved to that length (grown as any log is) rather than to
+    ``2^24`` broadcasts, and only its :class:`TwinRun` is returned."""
     graph, rule, A, resolved, K, be = (setup.graph, setup.rule, setup.A, setup.resolved,
                                        setup.K, setup.be)
     simultaneous = ties == "simultaneous"
@@ -684,7 +687,7 @@ def _run(setup, x0, *, t_end, tol, max_events, max_wall_time, zeno_patience, zen
     # (simultaneous: with room for one more step, at most m broadcasts, past a chunk's end)
     chunk = max(1000, min(1_000_000, 20 * m)) if be == "numba" else 2000
     room = m if simultaneous else 0
-    cap = min(max_events, max(1 << 24, chunk + room))
+    cap = min(max_events, max(1 << 24 if twin is None else int(twin), chunk + room))
     log_a = np.empty(cap, dtype=np.int64)
     log_t = np.empty(cap)
     log_v = np.empty(cap)
@@ -735,7 +738,7 @@ def _run(setup, x0, *, t_end, tol, max_events, max_wall_time, zeno_patience, zen
         t_fin = float(t_end)
     else:
         t_fin = tnow
-    if twin:
+    if twin is not None:
         return TwinRun(log_a[:nlog], log_t[:nlog], T1, t_fin, status)
     S = st["S"]
     y_fin = S[:, 0] + S[:, 1] * (t_fin - S[:, 2])

@@ -112,3 +112,25 @@ def test_the_per_instant_maxima_are_those_of_a_plain_maximum_at():
         np.maximum.at(plain, res.broadcast_instants, r)
         assert np.array_equal(horizon._per_instant(log, r), plain)
     assert res.n_shared > 0      # the symmetric x(0): broadcasts that share their instant
+
+
+def test_a_twin_whose_log_outgrows_its_reservation_is_the_same_run():
+    """A twin's log is reserved to about the run's length (``_run(..., twin=n)``) and
+    grown like any log: a twin reserved for one broadcast that makes thousands (more
+    than a chunk of the kernel) is the run the plain call makes, to the bit."""
+    from consensus.network.presets import path_graph
+
+    g = path_graph(20)
+    rule = rules.make_distributed_rule("seyboth")
+    A = engine.adjacency_csr(g)
+    setup = engine._Setup(g, rule, A, rule.resolve(g, A, check=True), engine.kernels("auto"))
+    x = np.random.default_rng(1).uniform(-5, 5, g.n_agents)
+    kw = dict(t_end=400.0, tol=1e-8, max_events=100_000, max_wall_time=None, zeno_patience=40,
+              zeno_ratio=0.9, check_t1=True, ties="simultaneous")
+    full = engine._run(setup, x, **kw)
+    twin = engine._run(setup, x, **kw, twin=1)
+    assert isinstance(twin, engine.TwinRun) and len(twin.broadcast_times) > 2000
+    assert np.array_equal(twin.broadcast_times, full.broadcast_times)
+    assert np.array_equal(twin.broadcast_agents, full.broadcast_agents)
+    assert (twin.T1, twin.t_final, twin.status) == (full.T1, full.t_final, full.status) or (
+        twin.T1 != twin.T1 and full.T1 != full.T1 and twin.status == full.status)
