@@ -34,6 +34,8 @@ one more run of the kernel (the twins share the run's set-up: the rule's paramet
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 __all__ = ["HORIZON_TOL", "TWIN_ULPS", "measure_horizon", "matched_distances"]
@@ -55,20 +57,29 @@ class _Log:
 
     def __init__(self, run):
         self.a = np.asarray(run.broadcast_agents)
-        self.t = np.asarray(run.broadcast_times)
+        self.t = t = np.asarray(run.broadcast_times)
         self.m = m = run.n_agents
-        self.times, inv = np.unique(self.t, return_inverse=True)
-        self.inst = inv.astype(np.int64)
-        n = len(self.t)
+        n = len(t)
+        # the log is in time order, so each instant's broadcasts are one run of the log:
+        # the instants are where the time changes (what np.unique finds by sorting), and
+        # an instant's maximum is one reduceat (np.maximum.at where the order says otherwise)
+        ordered = n > 0 and bool((t[1:] >= t[:-1]).all())
+        if ordered:
+            new = np.empty(n, dtype=bool)
+            new[0] = True
+            np.not_equal(t[1:], t[:-1], out=new[1:])
+            self.starts = np.flatnonzero(new)
+            self.times = t[self.starts]
+            self.inst = np.cumsum(new, dtype=np.int64) - 1
+        else:
+            self.times, inv = np.unique(t, return_inverse=True)
+            self.inst = inv.astype(np.int64)
+            self.starts = None
         self.rank = np.empty(n, dtype=np.int64)
         if n:
             ca = np.bincount(self.a, minlength=m)
             sa = np.concatenate(([0], np.cumsum(ca)[:-1]))
             self.rank[np.argsort(self.a, kind="stable")] = np.arange(n) - np.repeat(sa, ca)
-        # the log is in time order, so each instant's broadcasts are one run of the log:
-        # their maximum is one reduceat (np.maximum.at where the order says otherwise)
-        self.starts = (np.flatnonzero(np.r_[True, self.inst[1:] != self.inst[:-1]])
-                       if n and np.all(self.inst[1:] >= self.inst[:-1]) else None)
 
 
 def matched_distances(run, twin, log=None) -> np.ndarray:
@@ -107,6 +118,24 @@ def _per_instant(log, r, upto=None):
     return out
 
 
+@functools.lru_cache(maxsize=64)
+def _signs(seed, m):
+    """The twins' random signs, one per agent (``default_rng(seed)``): drawn once per
+    ``(seed, m)``, read-only (a generator's construction took longer than the comparison)."""
+    out = np.random.default_rng(seed).choice([-1.0, 1.0], size=m)
+    out.setflags(write=False)
+    return out
+
+
+def _median(v) -> float:
+    """``np.median`` of a few NaN-free values (at most :data:`_WINDOW`), by sorting them
+    in Python: the middle one, or the mean ``(a + b) / 2`` of the two middle ones, as
+    numpy computes it."""
+    q = sorted(v.tolist())
+    k = len(q)
+    return float(q[k // 2] if k % 2 else (q[k // 2 - 1] + q[k // 2]) / 2)
+
+
 def _twin(run, simulate, ulps, signs, **kw):
     x = np.asarray(run.x0, dtype=float)
     return simulate(x + signs * ulps * np.spacing(np.abs(x)), **kw)
@@ -125,8 +154,7 @@ def measure_horizon(run, simulate, seed=0) -> dict:
     part without scaling with their perturbation: float64 round-off), ``"unchecked"``
     (a twin was stopped by the wall-time budget before it parted).
     """
-    rng = np.random.default_rng(seed)
-    signs = rng.choice([-1.0, 1.0], size=run.n_agents)
+    signs = _signs(seed, run.n_agents)
     n1, n2 = TWIN_ULPS
     t1 = _twin(run, simulate, n1, signs)
     cut = t1.status == "budget" and run.status != "budget"
@@ -161,7 +189,7 @@ def measure_horizon(run, simulate, seed=0) -> dict:
     win = np.arange(lo, k0 + 1)
     good = win[np.isfinite(r1[win]) & (r1[win] > _FLOOR) & ~np.isnan(r2[win])]
     good = good[-_WINDOW:]
-    ratio = float(np.median(r2[good] / r1[good])) if len(good) else None
+    ratio = _median(r2[good] / r1[good]) if len(good) else None
     linear = ratio is None or ratio >= 4.0
     kind = "x0" if linear else "float64"
     source = (f"x(0) twins ({n1} and {n2} ulps, scaling {ratio:.3g})" if ratio is not None else

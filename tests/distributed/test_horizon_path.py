@@ -134,3 +134,31 @@ def test_a_twin_whose_log_outgrows_its_reservation_is_the_same_run():
     assert np.array_equal(twin.broadcast_agents, full.broadcast_agents)
     assert (twin.T1, twin.t_final, twin.status) == (full.T1, full.t_final, full.status) or (
         twin.T1 != twin.T1 and full.T1 != full.T1 and twin.status == full.status)
+
+
+def test_the_comparisons_helpers_are_numpys():
+    """The linearity test's median (:func:`horizon._median`) is ``np.median`` to the bit
+    (odd and even counts, ties, infinite ratios); the twins' signs (:func:`horizon._signs`,
+    drawn once per seed and size) are ``default_rng(seed)``'s and read-only; a log out of
+    time order (no engine's) falls back to ``np.unique`` and ``np.maximum.at``."""
+    from types import SimpleNamespace
+
+    from consensus.distributed import horizon
+
+    rng = np.random.default_rng(7)
+    for k in range(1, 21):
+        for _ in range(20):
+            v = rng.choice([rng.exponential(), 16.0, 0.5, np.inf], size=k) * (rng.random(k) + 0.01) ** 3
+            assert horizon._median(v) == float(np.median(v))
+    for seed, m in ((0, 8), (0, 7), (3, 20)):
+        s = horizon._signs(seed, m)
+        assert np.array_equal(s, np.random.default_rng(seed).choice([-1.0, 1.0], size=m))
+        assert not s.flags.writeable and horizon._signs(seed, m) is s
+    t = np.array([0.5, 0.25, 0.5, 1.0, 0.25])
+    log = horizon._Log(SimpleNamespace(broadcast_agents=np.array([0, 1, 1, 0, 0]),
+                                       broadcast_times=t, n_agents=2))
+    times, inv = np.unique(t, return_inverse=True)
+    assert log.starts is None and np.array_equal(log.times, times)
+    assert np.array_equal(log.inst, inv) and list(log.rank) == [0, 0, 1, 1, 2]
+    r = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
+    assert list(horizon._per_instant(log, r)) == [5.0, 3.0, 4.0]
