@@ -1,7 +1,8 @@
 """Round-off of the float64 engine against the oracle on random reducible graphs (issue 24).
 
 ``python -m benchmarks.roundoff --cost`` measures the check's cost instead (CPU time with
-the check over without, Examples 1-2: docs/PERFORMANCE.md section 12).
+the check over without, Examples 1-2: docs/PERFORMANCE.md section 12); ``--cost --phases``
+where that time goes (the twins and their kernels).
 
 ``python -m benchmarks.roundoff [--cases N] [--start S] [--digits D]`` runs ``N``
 cases of :func:`random_case` (the protocol of issue 24: 2-3 SCCs of 2-3 agents,
@@ -159,6 +160,99 @@ def cost(repeats=31):
     return ratios, per
 
 
+def phases(repeats=31):
+    """Where the check's time goes (docs/PERFORMANCE.md section 12), on the cases of
+    :func:`cost`: medians over ``repeats`` calls with the check, CPU time.
+
+    Centralised: the call, the noise twin (:func:`consensus.centralised.simulate.
+    roundoff_amplification`) and the twin's kernel (``run_runs`` of the loop it takes).
+    Per agent: the call without the check, and the kernels (``run_chunk``) of the run and
+    of each twin, the twins' whole runs and the rest of the check (the comparison)."""
+    import os
+
+    from consensus import EXAMPLE1_X0, EXAMPLE2_X0, example1, example2, simulate_distributed
+    from consensus.centralised import compiled
+    from consensus.centralised import simulate as csim
+    from consensus.distributed import engine
+
+    print(f"load average {os.getloadavg()[0]:.2f} at the start")
+    acc = {}
+
+    def timed(name, fn):
+        def wrapped(*a, **kw):
+            c = time.process_time()
+            try:
+                return fn(*a, **kw)
+            finally:
+                acc.setdefault(name, []).append(time.process_time() - c)
+        return wrapped
+
+    cases = [(example1(), EXAMPLE1_X0, r) for r in ("thm1", "thm5", "cor3", "thm6", "thm9")]
+    cases += [(example2(), EXAMPLE2_X0, r) for r in ("thm4", "thm7", "cor6", "thm8", "thm9")]
+    K = compiled.kernels("python")
+    real_rr, real_ra = K.run_runs, csim.roundoff_amplification
+
+    def rr(*a):
+        if acc.get("in_twin"):
+            return timed("twin kernel", real_rr)(*a)
+        return real_rr(*a)
+
+    def ra(*a, **kw):
+        acc["in_twin"] = True
+        try:
+            return timed("twin", real_ra)(*a, **kw)
+        finally:
+            acc["in_twin"] = False
+
+    K.run_runs, csim.roundoff_amplification = rr, ra
+    try:
+        for g, x0, rid in cases:
+            simulate(g, rid, x0, gamma=0.9)
+            rows = []
+            for _ in range(repeats):
+                acc.clear()
+                c = time.process_time()
+                simulate(g, rid, x0, gamma=0.9)
+                on = time.process_time() - c
+                c = time.process_time()
+                simulate(g, rid, x0, gamma=0.9, check_roundoff=False)
+                off = time.process_time() - c
+                rows.append((on, off, acc["twin"][0], sum(acc["twin kernel"])))
+            on, off, tw, tk = np.median(rows, axis=0) * 1e3
+            print(f"{g.name} {rid:5s} on {on:6.2f} off {off:6.2f} ms; twin {tw:6.2f} ms "
+                  f"({tw / off:.2f} of off), its kernel {tk:6.2f} ms ({tk / tw:.0%} of the twin)")
+    finally:
+        K.run_runs, csim.roundoff_amplification = real_rr, real_ra
+    KD = engine.kernels("auto")
+    real_chunk, real_run = KD.run_chunk, engine._run
+    KD.run_chunk, engine._run = timed("kernel", real_chunk), timed("run", real_run)
+    try:
+        simulate_distributed(example1(), "seyboth", EXAMPLE1_X0)
+        for g, x0 in ((example1(), EXAMPLE1_X0), (example2(), EXAMPLE2_X0)):
+            for rid in ("seyboth", "seyboth-dyn"):
+                for tol in (1e-4, 1e-10):
+                    rows = []
+                    for _ in range(repeats):
+                        acc.clear()
+                        c = time.process_time()
+                        simulate_distributed(g, rid, x0, tol=tol)
+                        on = time.process_time() - c
+                        k, r = list(acc["kernel"]), list(acc["run"])   # the run, the twins
+                        c = time.process_time()
+                        simulate_distributed(g, rid, x0, tol=tol, check_roundoff=False)
+                        off = time.process_time() - c
+                        ks = (k + [0.0, 0.0])[:3] if len(k) == len(r) else [np.nan] * 3
+                        rows.append([on, off] + ks + [sum(r[1:])])
+                    on, off, k0, k1, k2, twins = np.median(rows, axis=0) * 1e3
+                    print(f"{g.name} {rid:11s} tol {tol:g}: on {on:6.2f} off {off:6.2f} ms; "
+                          f"kernels: run {k0:.2f}, twins {k1:.2f} + {k2:.2f} ms "
+                          f"({(k1 + k2) / off:.2f} of off); the twins' runs {twins:.2f} ms, the "
+                          f"rest of the check {on - off - twins:.2f} ms")
+    finally:
+        KD.run_chunk, engine._run = real_chunk, real_run
+    print(f"load average {os.getloadavg()[0]:.2f} at the end")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m benchmarks.roundoff")
     ap.add_argument("--cases", type=int, default=300)
@@ -166,8 +260,12 @@ def main(argv=None):
     ap.add_argument("--digits", type=int, default=60)
     ap.add_argument("--cost", action="store_true",
                     help="measure the check's cost on Examples 1-2 instead (docs/PERFORMANCE.md)")
+    ap.add_argument("--phases", action="store_true",
+                    help="with --cost: where the check's time goes (twins and kernels)")
     ap.add_argument("--repeats", type=int, default=31)
     args = ap.parse_args(argv)
+    if args.cost and args.phases:
+        return phases(args.repeats)
     if args.cost:
         return cost(args.repeats)
     rows = []
