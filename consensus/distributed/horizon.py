@@ -120,8 +120,9 @@ def _per_instant(log, r, upto=None):
 
 @functools.lru_cache(maxsize=64)
 def _signs(seed, m):
-    """The twins' random signs, one per agent (``default_rng(seed)``): drawn once per
-    ``(seed, m)``, read-only (a generator's construction took longer than the comparison)."""
+    """The twins' random signs, one per agent (``default_rng(seed)``, an integer ``seed``):
+    drawn once per ``(seed, m)``, read-only (a generator's construction took longer than
+    the comparison)."""
     out = np.random.default_rng(seed).choice([-1.0, 1.0], size=m)
     out.setflags(write=False)
     return out
@@ -154,7 +155,10 @@ def measure_horizon(run, simulate, seed=0) -> dict:
     part without scaling with their perturbation: float64 round-off), ``"unchecked"``
     (a twin was stopped by the wall-time budget before it parted).
     """
-    signs = _signs(seed, run.n_agents)
+    if isinstance(seed, (int, np.integer)):
+        signs = _signs(int(seed), run.n_agents)
+    else:  # None (fresh entropy every call) or a generator's seed: drawn here, as always
+        signs = np.random.default_rng(seed).choice([-1.0, 1.0], size=run.n_agents)
     n1, n2 = TWIN_ULPS
     t1 = _twin(run, simulate, n1, signs)
     cut = t1.status == "budget" and run.status != "budget"

@@ -162,3 +162,20 @@ def test_the_comparisons_helpers_are_numpys():
     assert np.array_equal(log.inst, inv) and list(log.rank) == [0, 0, 1, 1, 2]
     r = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
     assert list(horizon._per_instant(log, r)) == [5.0, 3.0, 4.0]
+
+
+def test_only_an_integer_seed_reuses_its_signs(monkeypatch):
+    """``seed=None`` means fresh signs at every call: it never takes the cache."""
+    from consensus.distributed import horizon
+
+    g, x0 = example1(), np.asarray(EXAMPLE1_X0)
+    res = simulate_distributed(g, "seyboth", x0, check_roundoff=False)
+
+    def sim(x, **kw):
+        return simulate_distributed(g, "seyboth", x, check_roundoff=False, **kw)
+
+    used = []
+    real = horizon._signs
+    monkeypatch.setattr(horizon, "_signs", lambda s, m: used.append(s) or real(s, m))
+    assert "instant" in horizon.measure_horizon(res, sim, seed=None) and used == []
+    assert "instant" in horizon.measure_horizon(res, sim, seed=np.int64(3)) and used == [3]
