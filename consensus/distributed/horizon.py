@@ -23,10 +23,21 @@ in both): ``N1 = 2^12`` and ``N2 = 2^16``.
   parting is float64 round-off: the horizon is then reported as the float64
   run's limit (``kind`` ``"float64"``), not the model's.
 
-What it cannot see: directions the random signs miss; the model's response to
-changes of less than ``N1`` ulps where it is not linear (a broadcast that a
-4096-ulp change adds or removes is counted as undecided, although one ulp may
-not change it: the horizon errs early). The second twin runs only when the
+* **A discrete change is checked closer in.** Where the flagged instant's distance
+  does not scale with the perturbation (``r2 / r1`` there below 4: a broadcast the
+  4096-ulp twin adds, removes or moves by a jump, as crossing a tangency of the
+  rule's condition does), the whole measurement is repeated with twins of
+  :data:`CLOSE_ULPS` (64 and 1024 ulps). If those make no such change there, the
+  4096-ulp twin had crossed a discontinuity that one ulp does not reach, and the
+  closer twins' horizon is the run's (``ulps`` says which twins decided it).
+  Without this, Example 1 under seyboth (tol 1e-4) was "decided to T1" for seven
+  of ten sign draws and flagged at instant 45 for the other three.
+
+What it cannot see: directions the random signs miss (on Example 2 at tol 1e-10,
+two or three of ten sign draws find no horizon where the others find one near
+instant 265-330); the model's response to changes of less than ``N1`` ulps where
+it is not linear (a broadcast that a 64-ulp change adds or removes is counted as
+undecided, although one ulp may not change it: the horizon errs early). The second twin runs only when the
 first flags an instant, and only as far as that instant, so a decided run costs
 one more run of the kernel (the twins share the run's set-up: the rule's parameters,
 ``xi``, the graph's arrays; docs/PERFORMANCE.md section 12).
@@ -38,12 +49,14 @@ import functools
 
 import numpy as np
 
-__all__ = ["HORIZON_TOL", "TWIN_ULPS", "measure_horizon", "matched_distances"]
+__all__ = ["HORIZON_TOL", "TWIN_ULPS", "CLOSE_ULPS", "measure_horizon", "matched_distances"]
 
 #: Relative change of an instant one ulp of x(0) may cause for it to count as decided.
 HORIZON_TOL = 1e-9
 #: Ulps per agent by which the two twins move x(0).
 TWIN_ULPS = (4096, 65536)
+#: Ulps of the closer twins that re-measure a horizon the first twins flag by a discrete change.
+CLOSE_ULPS = (64, 1024)
 #: Distances below this are the twins' own round-off (about 64 ulps of a time).
 _FLOOR = 64 * 2.0 ** -52
 #: Instants before the horizon used for the linearity check.
@@ -153,13 +166,20 @@ def measure_horizon(run, simulate, seed=0) -> dict:
     "ulps", "linearity"}``; ``instant`` and ``time`` are None when the run is decided
     to its end. ``kind``: ``"x0"`` (the model's horizon), ``"float64"`` (the twins
     part without scaling with their perturbation: float64 round-off), ``"unchecked"``
-    (a twin was stopped by the wall-time budget before it parted).
+    (a twin was stopped by the wall-time budget before it parted). ``ulps``: the two
+    twins' perturbations (:data:`TWIN_ULPS`, or :data:`CLOSE_ULPS` where those re-measured
+    a discrete change).
     """
     if isinstance(seed, (int, np.integer)):
         signs = _signs(int(seed), run.n_agents)
     else:  # None (fresh entropy every call) or a generator's seed: drawn here, as always
         signs = np.random.default_rng(seed).choice([-1.0, 1.0], size=run.n_agents)
-    n1, n2 = TWIN_ULPS
+    return _measure(run, simulate, signs, TWIN_ULPS)
+
+
+def _measure(run, simulate, signs, ulps) -> dict:
+    """:func:`measure_horizon` with twins moved by ``ulps`` along ``signs``."""
+    n1, n2 = ulps
     t1 = _twin(run, simulate, n1, signs)
     cut = t1.status == "budget" and run.status != "budget"
     # the runs stop at their own T1 (or budget): compare where both ran
@@ -173,7 +193,7 @@ def measure_horizon(run, simulate, seed=0) -> dict:
         T1_decided = bool(abs(t1.T1 - run.T1) / run.T1 / n1 <= HORIZON_TOL)
     elif np.isfinite(run.T1):
         T1_decided = False
-    base = {"tolerance": HORIZON_TOL, "T1_decided": T1_decided, "ulps": TWIN_ULPS}
+    base = {"tolerance": HORIZON_TOL, "T1_decided": T1_decided, "ulps": tuple(ulps)}
     times = log.times
     if not len(over):
         if cut:
@@ -200,5 +220,13 @@ def measure_horizon(run, simulate, seed=0) -> dict:
               f"x(0) twins ({n1} and {n2} ulps; the log changes discretely)")
     if not linear:
         source = f"float64 round-off (x(0) twins part without scaling: {ratio:.3g} for 16)"
+    with np.errstate(invalid="ignore", divide="ignore"):
+        discrete = not (r2[k0] / r1[k0] >= 4.0)     # inf / inf, or a jump both twins make
+    if discrete and tuple(ulps) != CLOSE_ULPS:
+        closer = _measure(run, simulate, signs, CLOSE_ULPS)
+        if closer["instant"] is None or closer["instant"] > k0 + 1:
+            note = (f"; a {n1}-ulp twin's discrete change at instant {k0 + 1} is not one a "
+                    f"{CLOSE_ULPS[0]}-ulp change makes")
+            return {**closer, "source": closer["source"] + note}
     return {**base, "instant": k0 + 1, "time": float(times[k0]), "kind": kind, "source": source,
             "linearity": ratio}

@@ -123,3 +123,61 @@ def test_cli_shows_the_per_agent_horizon(capsys, tmp_path):
     assert f"horizon   decided to instant {k} of" in capsys.readouterr().out
     assert main(args + ["--json", "--summary", "--no-roundoff-check"]) == 0
     assert json.loads(capsys.readouterr().out)["horizon"] is None
+
+
+# ------------------------------------------------ stability across the sign draws
+def _measure(graph, x0, rule, tol, seed):
+    from consensus.distributed.horizon import measure_horizon
+
+    res = simulate_distributed(graph(), rule, x0, t_end=50.0, tol=tol, check_roundoff=False)
+
+    def again(x, **kw):
+        return simulate_distributed(graph(), rule, x, t_end=50.0, tol=tol, check_roundoff=False,
+                                    **kw)
+
+    return measure_horizon(res, again, seed=seed)
+
+
+def test_the_horizon_does_not_depend_on_the_methods_sign_draw_on_example1():
+    """Issue 24: "the horizon is stable (within a few instants) across the method's own
+    random choices". Before the closer re-measurement, sign draws 1-3 of these ten flagged
+    instant 45 of Example 1 under seyboth (a broadcast the 4096-ulp twin moves by a
+    jump, which 64 ulps do not), the other seven none (tol 1e-4) or 86-97 (tol 1e-10)."""
+    loose = [_measure(example1, EXAMPLE1_X0, "seyboth", 1e-4, s) for s in range(10)]
+    assert [h["instant"] for h in loose] == [None] * 10
+    tight = [_measure(example1, EXAMPLE1_X0, "seyboth", 1e-10, s)["instant"] for s in range(10)]
+    median = float(np.median(tight))
+    assert all(abs(k - median) <= 0.15 * median for k in tight), tight
+
+
+def test_a_discrete_change_is_re_measured_closer_in_and_says_so():
+    from consensus.distributed.horizon import CLOSE_ULPS
+
+    h = _measure(example1, EXAMPLE1_X0, "seyboth", 1e-4, 1)
+    assert h["instant"] is None and h["ulps"] == CLOSE_ULPS
+    assert "discrete change at instant 45" in h["source"]
+
+
+def test_a_discrete_change_every_twin_makes_stays_the_horizon():
+    """A broadcast any perturbation removes (a fake model, discontinuous at x(0) itself)
+    is undecided for the closer twins too: the first measurement's horizon stands."""
+    from types import SimpleNamespace
+
+    from consensus.distributed.horizon import TWIN_ULPS, measure_horizon
+
+    times = np.repeat(np.arange(1.0, 11.0), 2)
+    agents = np.tile([0, 1], 10)
+    run = SimpleNamespace(broadcast_agents=agents, broadcast_times=times, n_agents=2,
+                          x0=np.array([1.0, -1.0]), T1=10.0, t_final=10.0, status="converged")
+    seen = []
+
+    def twin(x, max_events=None):
+        seen.append(x.copy())
+        keep = np.ones(len(times), dtype=bool)
+        keep[9] = False                    # agent 1's broadcast at t = 5 is gone
+        return SimpleNamespace(broadcast_agents=agents[keep], broadcast_times=times[keep],
+                               T1=10.0, t_final=10.0, status="converged")
+
+    h = measure_horizon(run, twin, seed=0)
+    assert h["instant"] == 5 and h["ulps"] == TWIN_ULPS
+    assert len(seen) == 4                  # two twins, then the two closer ones
