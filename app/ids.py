@@ -11,6 +11,7 @@ SWEEP_PENDING = "sweep-pending"    # the placeholder, at Start
 SWEEP_LIVE = "sweep-live"          # the background job's progress
 SWEEP_RESULT = "sweep-result"      # the background job's result ...
 SWEEP_FINAL = "sweep-final"        # ... relayed, or the Cancel
+SWEEP_HANDOFF = "sweep-handoff"    # Start hands a sweep too large to answer at once to the job
 
 CYTO = "cyto"
 PRESET, PRESET_N, PRESET_SEED, PRESET_LOAD, PRESET_MSG = (

@@ -1,8 +1,14 @@
-"""Sweep mode: a gamma sweep with Monte Carlo runs, as a Dash background callback.
+"""Sweep mode: a gamma sweep with Monte Carlo runs, answered at once or as a background job.
 
-The sweep runs in a background job (``background=True``, with the manager of
-:mod:`app.jobs.background`), so no web worker is held while it computes. Versions
-of the job reach the browser by four routes, each into its own store:
+Start's callback (``started``) checks the fields, then answers a small sweep itself
+(:func:`app.compute.sweep.inline_fits`, :func:`~app.compute.sweep.run_inline`: one batch of
+the engine within :data:`~app.compute.sweep.INLINE_SECONDS`, one web process's
+:func:`~app.jobs.inline.inline_slot`): the table, the plot, the bar and the message come
+in that one answer, with no job, no poll and no relay. Any other sweep it hands to the
+background job through ``sweep-handoff`` (``{"id": the Start click}``), which runs
+``background=True`` with the manager of :mod:`app.jobs.background`, so no web worker is
+held while it computes. Versions of the job reach the browser by four routes, each into
+its own store:
 
 * ``sweep-pending``: the placeholder that ``started`` writes at once on Start;
 * ``sweep-live``: what the job publishes after each chunk (Dash's ``progress=``,
@@ -18,10 +24,11 @@ The job runs the package's batch engine on chunks of consecutive (γ, run)
 pairs (:func:`app.compute.sweep.step_job`, :func:`~consensus.analysis.experiments.sweep_pairs`):
 its rows are :func:`~consensus.analysis.experiments.gamma_sweep`'s for the same
 seed, run for run, at about the package's speed (docs/PERFORMANCE.md, section
-10); the first chunk is small, so the first progress comes soon.
+10); the first chunk is small, so the first progress comes soon. The answer at once
+runs the same pairs as one batch, as ``gamma_sweep`` does: the same rows.
 A per-agent rule (no γ) sweeps one of its own parameters instead, chosen in
-the parameter dropdown (:mod:`app.compute.sweep_per_agent`): the same job, budgets and
-progress, its runs those of :func:`~consensus.analysis.parameter_sweep.parameter_sweep`.
+the parameter dropdown (:mod:`app.compute.sweep_per_agent`): always the job, with the same
+budgets and progress, its runs those of :func:`~consensus.analysis.parameter_sweep.parameter_sweep`.
 A job stops at :data:`SWEEP_SECONDS`, or when nobody has read its progress
 for :data:`ABANDON_SECONDS` (the page is gone), and at most
 :func:`app.jobs.background.max_jobs` run at once per machine.
@@ -40,10 +47,13 @@ from consensus.distributed.rules import is_distributed
 from consensus.drawing import sweep_figures
 
 from .. import ids
+from ..compute import sweep as compute_sweep
 from ..compute import sweep_per_agent as per_agent
-from ..compute.sweep import (SWEEP_SECONDS, axis_symbol, axis_values, current_job, is_job,
-                             new_job, progress, published, run_job, sweep_title)
+from ..compute.sweep import (SWEEP_SECONDS, axis_symbol, axis_values, current_job, inline_fits,
+                             is_job, new_job, progress, published, run_inline, run_job,
+                             sweep_title)
 from ..jobs.background import job_slot, progress_unread
+from ..jobs.inline import inline_slot
 from ..messages import describe, error, info, ok
 from ..compute.paper_markers import (REPRODUCTION_PATH, REPRODUCTION_ROUTE, paper_frame,
                              paper_note, section_link)
@@ -51,7 +61,7 @@ from ..state import graph_from_store
 from ..limits.validation import callback
 
 __all__ = ["register", "job_frame", "job_figure", "paper_aside", "final_message", "axis_fields",
-           "table_columns", "POLL_MS"]
+           "table_columns", "answer_at_once", "handoff_id", "POLL_MS"]
 
 logger = logging.getLogger(__name__)
 
@@ -170,8 +180,46 @@ def axis_fields(graph, rule_id, parameter, axis, vmin, vmax) -> tuple:
             f"{per_agent.SYMBOLS[p]} ∈ {rng}" if rng else "", lo, hi, p)
 
 
+def answer_at_once(job) -> dict | None:
+    """``job`` done in the Start request, or None (it is the background job's): when it is
+    small (:func:`app.compute.sweep.inline_fits`), this web process's inline slot is free
+    (:func:`app.jobs.inline.inline_slot`) and the engine finished every run within its
+    budget (:func:`app.compute.sweep.run_inline`)."""
+    from ..compute.simulation import check_size
+
+    graph = check_size(graph_from_store(job["graph"]))
+    if not inline_fits(job, graph):
+        return None
+    with inline_slot() as free:
+        return run_inline(job, compute_sweep.INLINE_SECONDS, graph) if free else None
+
+
+def handoff_id(handoff):
+    """The Start click a ``sweep-handoff`` store names, or None (a store the server did
+    not write)."""
+    if isinstance(handoff, dict) and isinstance(handoff.get("id"), int) \
+            and not isinstance(handoff.get("id"), bool):
+        return handoff["id"]
+    return None
+
+
+def _failed(n_start, rule_id, exc) -> dict:
+    """A job that could not start (its fields changed between Start and the hand-off)."""
+    return {"id": n_start, "rule": rule_id if isinstance(rule_id, str) else "", "gammas": [],
+            "runs": 1, "rows": [], "stopped": 0, "state": "failed", "error": describe(exc),
+            "name": "", "paper": None, "done_runs": 0}
+
+
 #: The stores that versions of a sweep reach the browser in (module docstring).
 _VERSIONS = (ids.SWEEP_PENDING, ids.SWEEP_LIVE, ids.SWEEP_FINAL)
+#: What a drawn sweep sets besides its message: what ``draw`` sets, and the Start
+#: request's answer for a sweep done at once.
+_VIEW_OUTPUTS = (Output(ids.FIG_SWEEP, "figure", allow_duplicate=True),
+                 Output(ids.SWEEP_TABLE, "data", allow_duplicate=True),
+                 Output(ids.SWEEP_PROGRESS, "value", allow_duplicate=True),
+                 Output(ids.SWEEP_PROGRESS, "max", allow_duplicate=True),
+                 Output(ids.SWEEP_LABEL, "children", allow_duplicate=True),
+                 Output(ids.SWEEP_STORE, "data", allow_duplicate=True))
 _PARAMS = (State(ids.GRAPH_STORE, "data"), State(ids.SWEEP_RULE, "value"),
            State(ids.SWEEP_GMIN, "value"), State(ids.SWEEP_GMAX, "value"),
            State(ids.SWEEP_STEPS, "value"), State(ids.SWEEP_RUNS, "value"),
@@ -188,7 +236,7 @@ def register(app) -> None:
     @callback(
         app,
         Output(ids.SWEEP_RESULT, "data"),
-        Input(ids.SWEEP_START, "n_clicks"),
+        Input(ids.SWEEP_HANDOFF, "data"),
         *_PARAMS,
         background=True,
         progress=[Output(ids.SWEEP_LIVE, "data")],
@@ -198,13 +246,16 @@ def register(app) -> None:
         interval=POLL_MS,
         prevent_initial_call=True,
     )
-    def sweep(set_progress, n_start, store, rule_id, gmin, gmax, steps, runs, seed,
+    def sweep(set_progress, handoff, store, rule_id, gmin, gmax, steps, runs, seed,
               parameter=None, ties=None):
         """The background job: run the whole sweep, publishing as it goes."""
+        n_start = handoff_id(handoff)
+        if n_start is None:
+            return no_update
         try:
             job = new_job(store, rule_id, gmin, gmax, steps, runs, seed, n_start, parameter, ties)
-        except ConsensusError:
-            return no_update                      # `started` shows the message
+        except ConsensusError as exc:             # `started` checked them: a field changed since
+            return _failed(n_start, rule_id, exc)
         last = [published(job)]
 
         def publish(p):
@@ -237,19 +288,29 @@ def register(app) -> None:
         app,
         Output(ids.SWEEP_PENDING, "data"),
         Output(ids.SWEEP_MSG, "children", allow_duplicate=True),
+        Output(ids.SWEEP_HANDOFF, "data"),
+        *_VIEW_OUTPUTS,
         Input(ids.SWEEP_START, "n_clicks"),
         *_PARAMS,
+        running=[(Output(ids.SWEEP_START, "disabled"), True, False)],
         prevent_initial_call=True,
         message=(ids.SWEEP_MSG, "children"),
     )
     def started(n_start, store, rule_id, gmin, gmax, steps, runs, seed, parameter=None,
                 ties=None):
-        """At once, beside the background job: validate, and clear the plot."""
+        """Check the fields; answer a small sweep at once (the view, in this one answer),
+        or clear the plot and hand the sweep to the background job."""
         try:
-            return published(new_job(store, rule_id, gmin, gmax, steps, runs, seed, n_start,
-                                     parameter, ties)), no_update
+            job = new_job(store, rule_id, gmin, gmax, steps, runs, seed, n_start, parameter, ties)
         except ConsensusError as exc:
-            return no_update, error(exc)
+            return (no_update, error(exc), no_update, *(no_update,) * len(_VIEW_OUTPUTS))
+        done = answer_at_once(job)
+        if done is not None:
+            shown = published(done)
+            fig, records, value, top, label = _drawn(shown)
+            return (no_update, final_message(shown), no_update, fig, records, value, top,
+                    label, shown)
+        return (published(job), no_update, {"id": n_start}, *(no_update,) * len(_VIEW_OUTPUTS))
 
     @callback(
         app,

@@ -53,6 +53,8 @@ def sweep_panel(rule_opts, rule="thm5"):
         dcc.Graph(id=ids.FIG_SWEEP, figure={}, config=graph_config(), className="plot",
                   style={"height": "380px"}),
         dcc.Store(id=ids.SWEEP_AXIS, data="gamma"),
+        # {"id": the Start click}: the sweep the Start request did not answer, for the job
+        dcc.Store(id=ids.SWEEP_HANDOFF, data=None),
         # why the paper's markers differ from ours (app/compute/paper_markers.py), beside the plot
         html.Div(id=ids.SWEEP_PAPER_NOTE, className="sweep-paper-note",
                  style={"fontSize": "14px", "margin": "4px 0 10px", "maxWidth": "70em"}),

@@ -10,6 +10,13 @@ are :func:`~consensus.analysis.experiments.gamma_sweep`'s for the same seed, run
 :data:`CHUNK_SECONDS`; the first one is small, so the first progress comes soon
 (docs/PERFORMANCE.md, section 10). A job stops at :data:`SWEEP_SECONDS`, or when nobody
 has read its progress for :data:`ABANDON_SECONDS` (the page is gone).
+
+A small sweep needs no job: :func:`run_inline` answers it in the Start request itself,
+as *one* batch of the engine (so its rows are ``gamma_sweep``'s, which runs one batch too)
+under a wall-clock budget the engine keeps (:data:`INLINE_SECONDS`). Which sweeps try:
+:func:`inline_fits`, an estimate of the work from one run of the engine
+(:data:`INLINE_WORK`); a sweep that does not fit, or whose batch the budget cut, is
+the background job's, from its start (docs/PERFORMANCE.md, section 11).
 """
 
 from __future__ import annotations
@@ -32,6 +39,8 @@ from .simulation import MAX_EVENTS, check_size
 
 __all__ = ["new_job", "sweep_fields", "count_fields", "first_chunk", "next_chunk", "step_job", "run_job",
            "published", "progress", "axis_values", "axis_symbol", "sweep_title", "current_job", "is_job",
+           "inline_fits", "run_inline", "INLINE_SECONDS", "INLINE_WORK", "INLINE_PAIR_AGENTS",
+           "INLINE_PROBE_SECONDS",
            "CHUNK_SECONDS", "SWEEP_SECONDS", "ABANDON_SECONDS", "FINAL_STATES", "MAX_STEPS", "MAX_RUNS"]
 
 
@@ -89,6 +98,30 @@ SWEEP_SECONDS = 120.0
 #: A sweep whose progress nobody has read for this long stops (its page was
 #: closed or reloaded; Dash polls every POLL_MS).
 ABANDON_SECONDS = 15.0
+
+
+#: Wall-clock budget (s) of the engine's batch when a sweep is answered in the Start
+#: request (:func:`run_inline`): the engine stops every run still going at this time, and
+#: the sweep then goes to the background job instead. A web worker is never held longer
+#: by a sweep than this (plus the request's own ~40 ms: checks, the figure).
+INLINE_SECONDS = 0.25
+
+
+#: Work (pairs x agents x the probe run's events) up to which a sweep is tried in the
+#: Start request. The probe runs at the smallest γ, so its events overestimate a run's
+#: mean 2-3 times. Measured for 9 γ x 50 runs (seed 7, one batch, machine loaded, load
+#: average 5): Example 1 thm5 0.27 M, 40-130 ms; Example 1 thm9 0.42 M, 58 ms; Example 2
+#: thm8 0.96 M, 79 ms, thm7 0.60 M, 137 ms; a ring of 6, 0.80 M, 212 ms; a ring of 10,
+#: 4.7 M, 600 ms (the job's). Beyond the engine's budget the sweep goes to the job anyway.
+INLINE_WORK = 1_000_000
+
+
+#: Pairs x agents beyond which no probe is run: the sweep is the job's at once.
+INLINE_PAIR_AGENTS = 8192
+
+
+#: Wall-clock budget (s) of the probe run of :func:`inline_fits`.
+INLINE_PROBE_SECONDS = 0.02
 
 
 #: The states a job can end in.
@@ -236,6 +269,53 @@ def step_job(job: dict, budget: float = CHUNK_SECONDS, graph=None, deadline: flo
     finished = len(rows) >= len(gammas)
     return {**job, "rows": rows, "partial": partial, "stopped": stopped, "chunk": size,
             "cost": before, "state": "done" if finished else "running"}
+
+
+def inline_fits(job: dict, graph=None) -> bool:
+    """Whether ``job`` is small enough to try in the Start request (:func:`run_inline`).
+
+    A γ sweep of ``P`` (γ, run) pairs on ``n`` agents fits when ``P n`` is at most
+    :data:`INLINE_PAIR_AGENTS` and ``P n e`` at most :data:`INLINE_WORK`, ``e`` the
+    events of one run of the engine at the first γ and the first x(0) (the smallest
+    γ, the most events for the error-norm rules of Theorems 5-9), within
+    :data:`INLINE_PROBE_SECONDS`. A per-agent rule's sweep never does (its runs are
+    the asynchronous engine's, one by one).
+    """
+    if job.get("parameter"):
+        return False
+    graph = graph if graph is not None else check_size(graph_from_store(job["graph"]))
+    pairs = len(job["gammas"]) * job["runs"]
+    if pairs * graph.n_agents > INLINE_PAIR_AGENTS:
+        return False
+    x0s = initial_states(graph.n_agents, 1, job["seed"])
+    (probe,) = sweep_pairs(graph, job["rule"], job["gammas"][:1], x0s, 0, 1,
+                           max_wall_time=INLINE_PROBE_SECONDS, max_events=MAX_EVENTS)
+    if probe["status"] in ("budget", "max_events"):
+        return False
+    return pairs * graph.n_agents * max(1, int(probe["n_events"])) <= INLINE_WORK
+
+
+def run_inline(job: dict, seconds: float = INLINE_SECONDS, graph=None) -> dict | None:
+    """``job`` done in one batch of the engine within ``seconds``, or None.
+
+    All (γ, run) pairs advance as one batch, as :func:`~consensus.analysis.experiments.gamma_sweep`
+    runs them (:func:`~consensus.analysis.experiments.sweep_pairs` from 0 to the end), so the
+    rows are ``gamma_sweep``'s for the same seed, and those of the background job
+    (:func:`run_job`, the same pairs in chunks). ``seconds`` is the batch's wall-clock budget,
+    kept by the engine: when it stopped any run, the partial runs are dropped and the
+    answer is None (the caller hands the sweep to the background job, which starts over).
+    """
+    graph = graph if graph is not None else check_size(graph_from_store(job["graph"]))
+    runs, gammas = job["runs"], job["gammas"]
+    x0s = initial_states(graph.n_agents, runs, job["seed"])
+    metrics = sweep_pairs(graph, job["rule"], gammas, x0s, 0, len(gammas) * runs,
+                          max_wall_time=seconds, max_events=MAX_EVENTS)
+    if any(m["status"] == "budget" for m in metrics):
+        return None
+    kept = [{k: m[k] for k in _RUN_KEYS} for m in metrics]
+    rows = [_row(graph, job, g, kept[i * runs:(i + 1) * runs]) for i, g in enumerate(gammas)]
+    return {**job, "rows": rows, "partial": [], "state": "done",
+            "stopped": sum(m["status"] == "max_events" for m in metrics)}
 
 
 def run_job(job: dict, set_progress=None, chunk: float = CHUNK_SECONDS,

@@ -355,7 +355,7 @@ def test_sweep_job_starts_even_while_another_thread_holds_a_lock(dash_app, monke
     held.wait(5)
     key = uuid.uuid4().hex
     try:
-        pid = _start_job(mgr, key, [1, graph_to_store(example1()), "thm6", 0.3, 0.9, 2, 2, 0])
+        pid = _start_job(mgr, key, [{"id": 1}, graph_to_store(example1()), "thm6", 0.3, 0.9, 2, 2, 0])
         end = time.monotonic() + 30
         while not mgr.result_ready(key) and time.monotonic() < end:
             time.sleep(0.05)
@@ -442,11 +442,11 @@ def test_sweep_beyond_the_job_limit_says_the_server_is_busy(dash_app, tmp_path, 
     sweep_fn = dash_app.callback_map[_background_key(dash_app)]["callback"].__wrapped__
     seen = []
     with background.job_slot():                     # the one slot, taken
-        result = sweep_fn(seen.append, 4, graph_to_store(example1()), "thm6", 0.3, 0.9, 3, 2, 0)
+        result = sweep_fn(seen.append, {"id": 4}, graph_to_store(example1()), "thm6", 0.3, 0.9, 3, 2, 0)
     assert result["state"] == "failed" and result["id"] == 4 and result["rows"] == []
     assert "already running 1 sweep, its limit" in result["error"] and seen == []
     assert "already running" in sweep_cb.final_message(result).children
-    result = sweep_fn(seen.append, 5, graph_to_store(example1()), "thm6", 0.3, 0.9, 3, 2, 0)
+    result = sweep_fn(seen.append, {"id": 5}, graph_to_store(example1()), "thm6", 0.3, 0.9, 3, 2, 0)
     assert result["state"] == "done" and len(result["rows"]) == 3 and seen
 
 
@@ -469,13 +469,27 @@ def test_sweep_job_answers_every_failure(dash_app, tmp_path, monkeypatch):
     store = graph_to_store(example1())
     with pytest.raises(ConsensusError, match="seed"):          # refused up front
         new_job(store, "thm6", 0.3, 0.9, 3, 2, -1)
-    assert sweep_fn(lambda p: None, 1, store, "thm6", 0.3, 0.9, 3, 2, -1) is no_update
+    # `started` refuses it and hands nothing over; a field changed between the hand-off
+    # and the job is answered as a failed job (never a sweep stuck at "running")
+    refused = sweep_fn(lambda p: None, {"id": 1}, store, "thm6", 0.3, 0.9, 3, 2, -1)
+    assert refused["state"] == "failed" and refused["id"] == 1 and "seed" in refused["error"]
+    assert "seed: must be" in sweep_cb.final_message(refused).children
+    assert sweep_cb.current_job(1, refused) == refused                  # drawn as such
+    # a hand-off the server did not write starts nothing (refused by its schema, or ignored)
+    from dash.exceptions import PreventUpdate
+
+    for forged in (None, 1, {"id": "1"}, {"id": True}, {}):
+        try:
+            out = sweep_fn(lambda p: None, forged, store, "thm6", 0.3, 0.9, 3, 2, 0)
+        except PreventUpdate:
+            out = no_update
+        assert out is no_update
 
     def broken(*args, **kwargs):
         raise RuntimeError("boom")
 
     monkeypatch.setattr(sweep_cb, "run_job", broken)
-    result = sweep_fn(lambda p: None, 2, store, "thm6", 0.3, 0.9, 3, 2, 0)
+    result = sweep_fn(lambda p: None, {"id": 2}, store, "thm6", 0.3, 0.9, 3, 2, 0)
     assert result["state"] == "failed" and result["id"] == 2
     assert "internal error (RuntimeError)" in sweep_cb.final_message(result).children
 
@@ -495,7 +509,7 @@ def test_real_sweep_job_nobody_polls_stops_by_itself(dash_app):
     from consensus.network.presets import GENERATORS
 
     ring = GENERATORS["ring"](40)
-    pid = _start_job(mgr, key, [1, graph_to_store(ring), "thm5", 0.1, 0.9, 99, 500, 0])
+    pid = _start_job(mgr, key, [{"id": 1}, graph_to_store(ring), "thm5", 0.1, 0.9, 99, 500, 0])
     try:
         while not mgr.result_ready(key) and time.monotonic() - t0 < sweep_job.ABANDON_SECONDS + 20:
             time.sleep(0.2)

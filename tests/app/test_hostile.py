@@ -145,7 +145,7 @@ def test_concurrent_starts_beyond_the_limit_spawn_nothing_and_answer_busy(tmp_pa
                "outputs_list": [], "input_values": {}, "state_values": {},
                "triggered_inputs": [], "ignore_register_page": True}
     # the longest sweep the UI allows: 99 gammas x 500 runs (it runs to its 120 s budget)
-    args = [1, graph_to_store(example1()), "thm6", 0.1, 0.9, 99, 500, 0]
+    args = [{"id": 1}, graph_to_store(example1()), "thm6", 0.1, 0.9, 99, 500, 0]
     before = _forkserver_children()
     keys = [uuid.uuid4().hex for _ in range(12)]
     answers, lock = {}, threading.Lock()
@@ -196,15 +196,15 @@ def test_sweep_with_infinite_steps_answers_a_message_and_the_job_never_crashes(d
     # the message names the field and its range (app/limits/field_ranges.py)
     with pytest.raises(Exception, match=r"steps: must be a whole number from 1 to 99, got inf"):
         sweep_job.new_job(store, "thm6", 0.3, 0.9, float("inf"), 2, 0)
-    pending, msg = call("sweep-pending.data", "sweep-start.n_clicks", 1, store, "thm6", 0.3, 0.9,
-                        float("inf"), 2, 0)
+    pending, msg, *_ = call("sweep-pending.data", "sweep-start.n_clicks", 1, store, "thm6", 0.3,
+                            0.9, float("inf"), 2, 0)
     assert "sweep-steps: value must be a finite number" in msg.children   # app/limits/validation.py
     key = [k for k in dash_app.callback_map if k.startswith(f"{ids.SWEEP_RESULT}.data")][0]
     job = dash_app.callback_map[key]["callback"].__wrapped__
     from dash.exceptions import PreventUpdate
 
     try:
-        out = job(lambda *a: None, 1, store, "thm6", 0.3, 0.9, float("inf"), 2, 0)
+        out = job(lambda *a: None, {"id": 1}, store, "thm6", 0.3, 0.9, float("inf"), 2, 0)
     except PreventUpdate:
         out = None
     assert out is None or not isinstance(out, dict) or out.get("state") != "running"

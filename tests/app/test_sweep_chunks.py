@@ -160,8 +160,9 @@ def test_the_start_callback_shows_the_field_message(dash_app):
     (key,) = [k for k, v in dash_app.callback_map.items()
               if k.startswith(f"..{ids.SWEEP_PENDING}.data")]
     started = dash_app.callback_map[key]["callback"].__wrapped__
-    pending, msg = started(1, graph_to_store(example1()), "thm5", 0.1, 0.9, 9, 10, -1)
-    assert pending is no_update and "msg-error" in msg.className
+    pending, msg, handoff, *view = started(1, graph_to_store(example1()), "thm5", 0.1, 0.9, 9, 10, -1)
+    assert pending is no_update and handoff is no_update and "msg-error" in msg.className
+    assert all(v is no_update for v in view)
     assert msg.children.startswith("seed: must be a whole number from 0 to 2^63 - 1, got -1")
 
 

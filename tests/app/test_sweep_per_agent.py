@@ -108,12 +108,13 @@ def test_a_parameter_the_rule_lacks_falls_back_to_its_default():
 
 def test_the_start_callback_puts_the_message_beside_the_controls(call):
     store = graph_to_store(example2())
-    pending, msg = call("sweep-pending.data", "sweep-start.n_clicks", 1, store, "seyboth",
-                        0.5, 9.0, 3, 2, 0, "alpha")
+    pending, msg, *_ = call("sweep-pending.data", "sweep-start.n_clicks", 1, store, "seyboth",
+                            0.5, 9.0, 3, 2, 0, "alpha")
     assert pending is no_update and "α to: alpha must lie in (0, 4.15279)" in msg.children
-    pending, msg = call("sweep-pending.data", "sweep-start.n_clicks", 1, store, "seyboth",
-                        0.5, 3.0, 3, 2, 0, "alpha")
+    pending, msg, handoff, *_ = call("sweep-pending.data", "sweep-start.n_clicks", 1, store,
+                                     "seyboth", 0.5, 3.0, 3, 2, 0, "alpha")
     assert pending["parameter"] == "alpha" and pending["values"] == [0.5, 1.75, 3.0]
+    assert handoff == {"id": 1}            # a per-agent rule's sweep is always the job's
 
 
 def test_draw_shows_the_job_rows_under_the_parameter_columns(dash_app):

@@ -88,8 +88,8 @@ class Classroom(dashload.Payloads):
         return self.body("simulate", ["gamma-slider.value"], **{"gamma-slider__value": gamma})
 
     def sweep(self, n):
-        return self.body("sweep", ["sweep-start.n_clicks"], **{
-            "sweep-start__n_clicks": n, "graph-store__data": self.ring, "sweep-rule__value": "thm5",
+        return self.body("sweep", ["sweep-handoff.data"], **{
+            "sweep-handoff__data": {"id": n}, "graph-store__data": self.ring, "sweep-rule__value": "thm5",
             "sweep-gmin__value": 0.01, "sweep-gmax__value": 0.99, "sweep-steps__value": 99,
             "sweep-runs__value": 500, "sweep-seed__value": 0})
 

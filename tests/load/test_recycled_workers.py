@@ -29,8 +29,8 @@ def server():
 
 
 def _start_sweep(base, room, token, steps=9, runs=100):
-    body = room.body("sweep", ["sweep-start.n_clicks"], **{
-        "sweep-start__n_clicks": 1, "graph-store__data": room.ring, "sweep-rule__value": "thm5",
+    body = room.body("sweep", ["sweep-handoff.data"], **{
+        "sweep-handoff__data": {"id": 1}, "graph-store__data": room.ring, "sweep-rule__value": "thm5",
         "sweep-gmin__value": 0.01, "sweep-gmax__value": 0.99, "sweep-steps__value": steps,
         "sweep-runs__value": runs, "sweep-seed__value": 0})
     status, raw = classroom._post(base, body, f"?endId={token}")
