@@ -53,9 +53,13 @@ def _background(dash_app):
 
 @pytest.mark.parametrize("graph, rule", [(example1, "thm5"), (example2, "thm8"),
                                          (example1, "thm9")])
-def test_a_small_sweep_is_answered_at_once_with_the_jobs_rows(dash_app, graph, rule):
+def test_a_small_sweep_is_answered_at_once_with_the_jobs_rows(dash_app, graph, rule, monkeypatch):
     """9 γ × 50 runs: one answer with the view; its rows are the background job's (the
-    same pairs in chunks) and gamma_sweep's, bit for bit."""
+    same pairs in chunks) and gamma_sweep's, bit for bit. (The engine's budget is lifted
+    here, so that a loaded machine does not hand the sweep to the job: the budget has its
+    own tests below.)"""
+    monkeypatch.setattr(sweep_job, "INLINE_SECONDS", 60.0)
+    monkeypatch.setattr(sweep_job, "INLINE_PROBE_SECONDS", 10.0)
     store = graph_to_store(graph())
     started = _started(dash_app)
     started(1, store, rule, 0.1, 0.9, 9, 50, 7)          # warm (the engine, the figure)
@@ -109,9 +113,10 @@ def test_the_background_job_runs_a_handed_off_sweep(dash_app, tmp_path, monkeypa
         sweep_job.new_job(store, "thm6", 0.3, 0.9, 3, 2, 0, 4)))["rows"] == out["rows"]
 
 
-def test_what_does_not_fit_is_not_tried():
+def test_what_does_not_fit_is_not_tried(monkeypatch):
     """Sweeps estimated too large by the probe run (a ring of 10: 546 events a run) or by
     their size alone, and per-agent sweeps, are the job's."""
+    monkeypatch.setattr(sweep_job, "INLINE_PROBE_SECONDS", 10.0)     # not the clock's
     small = sweep_job.new_job(graph_to_store(example1()), "thm5", 0.1, 0.9, 9, 50, 0)
     assert sweep_job.inline_fits(small)
     ring = sweep_job.new_job(graph_to_store(presets.directed_ring(10)), "thm5", 0.1, 0.9, 9, 50, 0)
@@ -157,8 +162,9 @@ def test_a_sweep_the_budget_cut_goes_to_the_job(dash_app, monkeypatch):
     assert handoff == {"id": 5} and pending["rows"] == [] and all(v is no_update for v in view)
 
 
-def test_one_sweep_at_once_per_web_process(dash_app):
+def test_one_sweep_at_once_per_web_process(dash_app, monkeypatch):
     """While a request of this process holds the inline slot, a Start is handed to the job."""
+    monkeypatch.setattr(sweep_job, "INLINE_SECONDS", 60.0)
     with dash_app.server.app_context():
         with inline_slot() as first:
             with inline_slot() as second:
@@ -168,3 +174,83 @@ def test_one_sweep_at_once_per_web_process(dash_app):
                 assert handoff == {"id": 6} and all(v is no_update for v in view)
         with inline_slot() as again:
             assert again                                  # released
+
+
+def _patched(figure: dict, patch) -> dict:
+    """``figure`` (plotly JSON) with a Patch's operations applied, as Dash's renderer does
+    (only the Assign operations figure_update sends)."""
+    import copy
+
+    out = copy.deepcopy(figure)
+    for op in patch.to_plotly_json()["operations"]:
+        assert op["operation"] == "Assign", op
+        *path, last = op["location"]
+        node = out
+        for key in path:
+            node = node[key]
+        node[last] = op["params"]["value"]
+    return out
+
+
+def _plain(fig) -> dict:
+    """A figure as plain JSON, the browser's view of it: arrays (plotly's base64 typed
+    arrays, ``{"dtype", "bdata"}``, as plotly.js decodes them) as lists of floats, NaN as
+    None (both a gap in plotly.js)."""
+    import base64
+    import json
+
+    import plotly.io as pio
+
+    def plain(v):
+        if isinstance(v, dict) and set(v) >= {"dtype", "bdata"}:
+            v = np.frombuffer(base64.b64decode(v["bdata"]), dtype=v["dtype"]).tolist()
+        if isinstance(v, dict):
+            return {k: plain(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [plain(x) for x in v]
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            return None if v != v else float(v)
+        return v
+
+    return plain(json.loads(pio.to_json(fig, engine="json")))
+
+
+@pytest.mark.parametrize("graph, rule, seeds", [
+    (example1, "thm5", (1, 2)),          # τ0 drawn, the paper's Table 1 beside it
+    (example1, "thm9", (1, 2)),          # no τ0 (not an error-norm rule), Table 4
+    (example2, "thm8", (3, 4)),
+    (lambda: presets.directed_ring(4), "thm5", (5, 6)),     # no paper markers
+])
+def test_the_plot_patch_gives_the_whole_figure(graph, rule, seeds):
+    """Patched onto the plot on screen, the update is the new sweep's whole figure: the
+    same traces, values, legend, layout and title."""
+    store = graph_to_store(graph())
+    a, b = (sweep_job.published(sweep_job.run_inline(
+        sweep_job.new_job(store, rule, 0.2, 0.8, 4, 6 + k, s, k), seconds=None))
+        for k, s in enumerate(seeds))
+    patch = sweep_cb.figure_update(b, a)
+    assert type(patch).__name__ == "Patch"
+    shown = _plain(sweep_cb.figure_update(a))
+    assert _patched(shown, patch) == _plain(sweep_cb.job_figure(b, sweep_job.sweep_title(b)))
+    # only the values change hands: no layout but the title, no paper markers
+    places = {tuple(op["location"]) for op in patch.to_plotly_json()["operations"]}
+    values = [i for i, t in enumerate(shown["data"]) if t.get("legendgroup") != "paper"]
+    assert places == {("layout", "title", "text")} | {("data", i, xy) for i in values
+                                                      for xy in ("x", "y")}
+
+
+def test_the_whole_figure_where_a_patch_would_not_do():
+    """A plot with other traces (no rows yet, another rule, a per-agent sweep, a forged
+    store) gets the whole figure."""
+    store = graph_to_store(example1())
+    done = sweep_job.published(sweep_job.run_inline(
+        sweep_job.new_job(store, "thm5", 0.2, 0.8, 3, 4, 0), seconds=None))
+    placeholder = sweep_job.published(sweep_job.new_job(store, "thm5", 0.2, 0.8, 3, 4, 0))
+    other = sweep_job.published(sweep_job.run_inline(
+        sweep_job.new_job(store, "thm9", 0.2, 0.8, 3, 4, 0), seconds=None))
+    alpha = sweep_job.published(sweep_job.run_job(sweep_job.new_job(
+        graph_to_store(example2()), "seyboth", 0.5, 3.0, 2, 2, 0, parameter="alpha"), chunk=0.0))
+    for before in (None, placeholder, other, alpha, {**done, "rows": [{"gamma": "x"}]}, [1]):
+        assert type(sweep_cb.figure_update(done, before)).__name__ == "Figure", before
+    assert type(sweep_cb.figure_update(placeholder, done)).__name__ == "Figure"
+    assert type(sweep_cb.figure_update(alpha, alpha)).__name__ == "Figure"
