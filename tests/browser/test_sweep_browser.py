@@ -132,3 +132,55 @@ def test_out_of_range_sweep_fields_are_named_and_nothing_runs(dash_duo):
         assert _table(dash_duo) == []
         assert dash_duo.find_element(f"#{cid}").get_attribute("value") == value    # kept as typed
         _type(dash_duo, cid, good[cid])
+
+
+_REQUESTS = """
+window.__upd = [];
+new PerformanceObserver(list => { for (const e of list.getEntries())
+  if (e.name.includes('_dash-update-component')) window.__upd.push(e.name); })
+  .observe({entryTypes: ['resource']});
+"""
+
+_PLOT = """
+const gd = document.querySelector('#fig-sweep .js-plotly-plot');
+return {title: gd.layout.title.text, traces: gd.data.map(t => ({name: t.name,
+        x: Array.from(t.x), y: Array.from(t.y, v => (v === null ? NaN : v))}))};
+"""
+
+
+def test_a_small_sweep_is_one_answer_and_the_next_patches_the_plot(dash_duo):
+    """9 γ × 50 runs (issue 17): no background job, no poll; the second sweep's plot (a
+    Patch of the first one's values) shows gamma_sweep's means for its own seed, beside
+    the paper's markers still there."""
+    _open_sweep(dash_duo)
+    for cid, v in ((ids.SWEEP_STEPS, 9), (ids.SWEEP_RUNS, 50), (ids.SWEEP_SEED, 11)):
+        _type(dash_duo, cid, v)
+    dash_duo.driver.execute_script(_REQUESTS)
+    dash_duo.find_element(f"#{ids.SWEEP_START}").click()
+    dash_duo.wait_for_contains_text(f"#{ids.SWEEP_MSG}", "done", timeout=60)
+    _type(dash_duo, ids.SWEEP_SEED, 12)
+    dash_duo.find_element(f"#{ids.SWEEP_START}").click()
+    dash_duo.wait_for_text_to_equal(f"#{ids.SWEEP_LABEL}", "9 / 9 γ", timeout=60)
+    dash_duo.wait_for_contains_text(f"#{ids.SWEEP_MSG}", "done", timeout=60)
+    gammas = np.linspace(0.1, 0.9, 9).round(6)
+    ref = gamma_sweep(example1(), "thm5", gammas, runs=50, seed=12, max_events=MAX_EVENTS)
+    import time
+
+    end = time.time() + 10
+    while True:                                # the plot follows the table within a frame
+        plot = dash_duo.driver.execute_script(_PLOT)
+        if "(50 runs per γ)" in plot["title"] and plot["traces"] and \
+                np.allclose(plot["traces"][0]["y"], ref["n_events"]) or time.time() > end:
+            break
+        time.sleep(0.1)
+    names = [t["name"] for t in plot["traces"]]
+    assert names[:4] == ["events", "min interval", "<i>τ</i><sub>0</sub> (Thm 2)", "T1"]
+    assert names[4:] == ["paper (Table 1)"] * 3
+    for trace, key in zip(plot["traces"], ("n_events", "min_interval", "tau0", "T1")):
+        np.testing.assert_array_equal(trace["x"], gammas)
+        np.testing.assert_array_equal(trace["y"], ref[key].to_numpy(float), err_msg=key)
+    polls = [u for u in dash_duo.driver.execute_script("return window.__upd") if "cacheKey" in u]
+    assert polls == []                         # no background job was polled
+    np.testing.assert_allclose(np.array([[float(v) for v in row] for row in _table(dash_duo)]),
+                               ref[["gamma", "tau0", "min_interval", "n_events", "T1"]].round(4),
+                               atol=1e-12)
