@@ -111,6 +111,13 @@ def test_the_background_job_runs_a_handed_off_sweep(dash_app, tmp_path, monkeypa
     assert out["state"] == "done" and out["id"] == 4 and len(out["rows"]) == 3 and seen
     assert sweep_job.published(sweep_job.run_inline(
         sweep_job.new_job(store, "thm6", 0.3, 0.9, 3, 2, 0, 4)))["rows"] == out["rows"]
+    # a field that changed between Start and the hand-off: a failed sweep, drawn with its
+    # message (never a placeholder left "running")
+    failed = bg["callback"].__wrapped__(seen.append, {"id": 5}, store, "thm6", 0.3, 0.9, 3, 2, -1)
+    draw = [v["callback"].__wrapped__ for k, v in dash_app.callback_map.items()
+            if v["inputs"][0]["id"] == ids.SWEEP_PENDING][0]
+    *_, label, msg, shown = draw(None, None, failed, 5)
+    assert shown["state"] == "failed" and "seed: must be" in msg.children and "failed" in label
 
 
 def test_what_does_not_fit_is_not_tried(monkeypatch):
