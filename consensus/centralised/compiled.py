@@ -38,16 +38,21 @@ from ..errors import ParameterError
 
 __all__ = ["kernels", "numba_available", "rule_kind", "run_compiled", "warm", "warm_in_background",
            "is_ready", "warming", "cache_is_warm", "BACKENDS", "default_backend", "SMALL_AGENTS",
-           "plain_python_suffices"]
+           "plain_python_suffices", "SMALL_RUNS"]
 
 #: The event loop's backends: the compiled kernel, its plain-Python twin, the numpy loop.
 BACKENDS = ("auto", "numba", "python", "numpy")
-#: Up to this many agents a single run takes the kernel's plain-Python form when the
-#: compiled one is not loaded yet: the same source, so the same bits, at 24-60 us an
-#: event on the paper's examples (the numpy loop: 57-112 us; loading the compiled loop
-#: from numba's cache: 0.43 s, numba's import included). At 30 agents the plain form
-#: takes 118 us an event, the numpy loop 58 (this machine, thm5, 2,000 events).
+#: Up to this many agents a run takes the kernel's plain-Python form when the compiled
+#: one is not loaded yet: the same source, so the same bits, at 24-60 us an event on the
+#: paper's examples (the numpy loop: 57-112 us; loading the compiled loop from numba's
+#: cache: 0.3-0.45 CPU s, numba's import included). At 30 agents the plain form takes
+#: 118 us an event, the numpy loop 58 (this machine, thm5, 2,000 events).
 SMALL_AGENTS = 12
+#: ... and up to this many runs in one batch: a row of Tables 4 and 5 (50 runs, 700-3,800
+#: events, 15-50 us each in the plain form: 0.02-0.15 CPU s against 0.001-0.03 s compiled
+#: plus its 0.3-0.45 s of loading). At 64 runs of ~100 events the plain form costs about
+#: what the loading does; a gamma table (450 runs in one batch, ~25,000 events) is worth it.
+SMALL_RUNS = 64
 
 #: The kernel's status codes 1..7 name (consensus.centralised.event_loop.STOPS, in order).
 _STOPS = np.array(("converged", "t_end", "settled", "zeno", "max_events", "budget", "overflow"))
@@ -77,9 +82,10 @@ def numba_available() -> bool:
 
 def plain_python_suffices(n_agents: int, n_runs: int = 1) -> bool:
     """Whether ``"auto"`` may run the kernel's plain-Python form rather than load the
-    compiled one: one run of at most :data:`SMALL_AGENTS` agents (a batch, or a larger
-    graph, is worth the compiled loop's loading)."""
-    return int(n_runs) == 1 and int(n_agents) <= SMALL_AGENTS
+    compiled one: a batch of at most :data:`SMALL_RUNS` runs (one run, a row of Tables 4
+    and 5) of at most :data:`SMALL_AGENTS` agents. A larger batch, or a larger graph, is
+    worth the compiled loop's loading."""
+    return int(n_runs) <= SMALL_RUNS and int(n_agents) <= SMALL_AGENTS
 
 
 def default_backend() -> str:

@@ -668,7 +668,7 @@ def _simulate_continuous(graph, rule, x0, state, t_end, tol, margin, agents, n_s
     """Continuous control (mg4): ``x(t) = expm(L t) x0`` (scipy's expm_multiply).
 
     ``T1`` is bracketed on uniform samples of doubling windows (:func:`continuous_T1`)
-    and refined with Brent's method; ``max_wall_time`` bounds the search (status
+    and refined on the exact exponential (:func:`_entries`); ``max_wall_time`` bounds the search (status
     ``"budget"``, the trajectory shown up to where it got).
     """
     lap = graph.laplacian
@@ -710,15 +710,17 @@ def _continuous_search(lap, X0, nu, tol, t_end, samples=4001, deadline=None):
     window with one exact propagator ``expm(L dt)``: first ``[0, min(t_end, 50)]``,
     then windows of doubling length until ``t_end``, each continuing from the
     exact state where the last one ended. The first sample inside the
-    tolerance ball brackets ``T1``, which Brent's method pins down on the exact
-    ``||expm(L s) x(t_{j-1}) - nu 1|| - tol``, propagated from the bracket's
-    left end (a short, well-conditioned exponential). NaN where ``nu`` is
+    tolerance ball brackets ``T1``, the root of the exact
+    ``||expm(L s) (x(t_{j-1}) - nu 1)|| - tol``, propagated from the bracket's
+    left end (:func:`_entries`: every run of the window at once, from the eigen
+    decomposition of ``L`` when it is well conditioned; no scipy.optimize). NaN where ``nu`` is
     undefined or the ball is not reached by ``t_end``; a ``deadline``
     (``time.perf_counter()`` value) stops the search, leaving NaN too (the
     callers then report the wall-time budget).
     """
     from scipy.linalg import expm       # continuous control only: not at start-up
-    from scipy.optimize import brentq
+
+    from .ball_entry import deviation_propagator
 
     X0 = np.atleast_2d(np.asarray(X0, dtype=float))
     nu = np.broadcast_to(np.asarray(nu, dtype=float), (len(X0),))
@@ -730,6 +732,7 @@ def _continuous_search(lap, X0, nu, tol, t_end, samples=4001, deadline=None):
     span = min(float(t_end), _FIRST_WINDOW)
     first_window = True
     step, h_prev = None, None  # dense L: expm(L h) of the current window's sample spacing h
+    apply = None               # expm(L s) z for the runs' own s (built at the first entry)
     while len(todo) and t0 < t_end:
         if deadline is not None and time.perf_counter() > deadline:
             break
@@ -752,25 +755,44 @@ def _continuous_search(lap, X0, nu, tol, t_end, samples=4001, deadline=None):
             inside[0] = False  # checked at the end of the previous window
         hit = inside.any(axis=0)
         first = inside.argmax(axis=0)
-        for c in np.flatnonzero(hit):
-            j, r = int(first[c]), int(todo[c])
-            if j == 0:
-                out[r] = t0
-                continue
-            xl, target = xs[j - 1][:, c], nu[r]
-            left = grid[j - 1]
-
-            def gap(t, xl=xl, left=left, target=target):
-                return float(np.linalg.norm(_expm_apply(lap, t - left, xl) - target)) - tol
-
-            try:
-                out[r] = brentq(gap, left, grid[j], xtol=1e-14, rtol=4 * np.finfo(float).eps)
-            except ValueError:  # the sample sits on the tolerance to round-off: take it
-                out[r] = grid[j]
+        hits = np.flatnonzero(hit)
+        at_start = hits[first[hits] == 0]
+        out[todo[at_start]] = t0
+        hits = hits[first[hits] > 0]
+        if len(hits):
+            if apply is None:
+                apply = deviation_propagator(lap)
+            out[todo[hits]] = _entries(apply, xs, grid, first[hits], hits, nu[todo[hits]], tol)
         keep = ~hit
         todo, X = todo[keep], xs[-1][:, keep]
         t0, span, first_window = t1, 2 * span, False
     return out, (t0 if len(todo) else float(t_end))
+
+
+def _entries(apply, xs, grid, first, cols, nu, tol):
+    """The entries into the ball of the runs ``cols`` of a window, each bracketed by its
+    samples ``first - 1`` (outside) and ``first`` (inside): the roots of
+    ``||expm(L s) z(left)|| - tol`` (:func:`~consensus.centralised.ball_entry.bracketed_roots`,
+    all runs at once), ``z = x - nu 1`` propagated from the bracket's left end (a short,
+    well-conditioned exponential). Where the propagated distance does not change sign
+    over the bracket (the sample sits on the tolerance to round-off) the sample is taken."""
+    from .ball_entry import bracketed_roots
+
+    left, right = grid[first - 1], grid[first]
+    Z = xs[first - 1, :, cols].T - nu[None, :]            # (m, n): deviations at the left ends
+
+    def gap(T, idx):
+        return np.linalg.norm(apply(T - left[idx], Z[:, idx]), axis=0) - tol
+
+    idx = np.arange(len(cols))
+    fa, fb = gap(left, idx), gap(right, idx)
+    out = right.copy()
+    ok = (fa > 0) & (fb < 0)
+    out[fa == 0] = left[fa == 0]
+    if ok.any():
+        k = np.flatnonzero(ok)
+        out[k] = bracketed_roots(lambda T, i: gap(T, k[i]), left[k], right[k], fa[k], fb[k])
+    return out
 
 
 def _expm_apply(lap, t, x0):

@@ -114,18 +114,19 @@ def check_output(path, flag: str) -> None:
         raise ParameterError(f"{flag}: cannot write {p} (folder {folder} is not writable)")
 
 
-def warm_event_loop(n_agents: int | None = None) -> None:
+def warm_event_loop(n_agents: int | None = None, n_runs: int = 1) -> None:
     """Compile (or load from numba's cache) the compiled event loop now, outside a
     budget's clock (before it starts, or in :meth:`_Clock.paused`): its one-time compile
     (17-35 s on a cold cache) is not the budgeted work, and a hard stop inside it would
     leave nothing in the cache. For the commands that run the event-based rules in
-    float64 (not ``--digits``, not continuous control only); not for a single run of a
-    small graph (``n_agents``, the CLI's simulate; the batches of reproduce and
-    sweep always warm it), which takes the kernel's plain-Python form
+    float64 (not ``--digits``, not continuous control only); not when the batches of the
+    command are small (``n_agents`` agents, ``n_runs`` runs in its largest batch: the
+    CLI's simulate, a row of reproduce's Tables 4 and 5; ``n_agents`` None: always warm),
+    which take the kernel's plain-Python form
     (:func:`consensus.centralised.compiled.plain_python_suffices`)."""
     from ..centralised import compiled
 
-    if n_agents is not None and compiled.plain_python_suffices(n_agents):
+    if n_agents is not None and compiled.plain_python_suffices(n_agents, n_runs):
         return
     compiled.warm()
 

@@ -474,7 +474,12 @@ def _cmd_reproduce(args):
             df = compare_table(int(args.table), runs=args.runs, seed=args.seed, tol=tol)
         print(format_compare(df, int(args.table), args.runs, args.seed, tol, args.format))
         return 0
-    budget.warm_event_loop()
+    # the largest batch: a gamma table's every (gamma, run) pair, a rule table's runs of
+    # one rule (Tables 4 and 5: small enough for the kernel's plain form, no numba)
+    from ..network.presets import preset
+
+    batch = args.runs * (len(spec["rows"]) if spec["kind"] == "gamma" else 1)
+    budget.warm_event_loop(preset(spec["graph"]).n_agents, batch)
     with budget.hard_stop(budget.max_wall(args), f"reproduce --table {args.table}"):
         rows = reproduce_rows(int(args.table), runs=args.runs, seed=args.seed, tol=tol)
     # the rows, not reproduce_table's DataFrame: pandas is imported for --format csv only

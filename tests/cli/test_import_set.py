@@ -42,23 +42,29 @@ CASES = [
     # what a run needs, it loads: the paper's examples run the event loop's plain-Python
     # form (the compiled loop's source, the same bits: numba's loading would be most of
     # their time), a larger graph or a batch the compiled loop (numba, issue 23), the
-    # per-agent engine its kernels, continuous control its root search, the oracle its
-    # multiprecision; a table is printed without pandas (only its CSV is pandas')
+    # per-agent engine its kernels, the oracle its
+    # multiprecision; a table is printed without pandas (only its CSV is pandas'); a row of
+    # Tables 4 and 5 (up to compiled.SMALL_RUNS runs of a small graph) takes the kernel's
+    # plain form too, and continuous control's T1 needs no scipy.optimize (the entry into
+    # the ball is found on the eigen decomposition, or expm for a defective path graph)
     (["simulate", "--graph", "example1", "--rule", "thm5", "--json"], ()),
     (["simulate", "--graph", "example2", "--rule", "thm9", "--json"], ()),
     (["simulate", "--graph", "example1", "--rule", "cor3"], ()),
     (["simulate", "--graph", "ring:40", "--rule", "thm6", "--json"], ("numba",)),
     (["simulate", "--graph", "ring:12", "--rule", "seyboth", "--seed", "1", "--json",
       "--summary"], ("numba",)),
-    (["simulate", "--graph", "example1", "--rule", "continuous", "--json"], ("scipy.optimize",)),
+    (["simulate", "--graph", "example1", "--rule", "continuous", "--json"], ()),
+    (["simulate", "--graph", "ring:9", "--rule", "continuous", "--json"], ()),
     (["simulate", "--graph", "example1", "--rule", "thm5", "--digits", "30", "--json"],
      ("mpmath",)),
-    (["reproduce", "--table", "1", "--runs", "2"], ("numba",)),
-    (["reproduce", "--table", "2", "--runs", "2", "--format", "json"], ("numba",)),
-    (["reproduce", "--table", "4", "--runs", "2"], ("scipy.optimize", "numba")),
-    (["reproduce", "--table", "4", "--runs", "2", "--format", "latex"], ("scipy.optimize", "numba")),
-    (["reproduce", "--table", "4", "--runs", "2", "--format", "csv"],
-     ("pandas", "scipy.optimize", "numba")),
+    # a gamma table is one batch of 9 x runs: above SMALL_RUNS at 8 runs, not at 7
+    (["reproduce", "--table", "1", "--runs", "8"], ("numba",)),
+    (["reproduce", "--table", "2", "--runs", "7", "--format", "json"], ()),
+    (["reproduce", "--table", "4"], ()),
+    (["reproduce", "--table", "4", "--runs", "2", "--format", "latex"], ()),
+    (["reproduce", "--table", "4", "--runs", "2", "--format", "csv"], ("pandas",)),
+    (["reproduce", "--table", "5", "--runs", "64", "--format", "json"], ()),
+    (["reproduce", "--table", "4", "--runs", "65"], ("numba",)),
 ]
 
 _RULE_MODULES = tuple(f"consensus.centralised.rules.{m}" for m in (
