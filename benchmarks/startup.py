@@ -1,15 +1,20 @@
 """Start-up of the command line against a bare ``import numpy, scipy.sparse`` (issues 10, 20).
 
-Each command is a fresh interpreter, timed from outside (wall clock, start to
-exit), the three in turn so that a drift of the machine's speed hits them
-alike; the ratio is taken run by run and its median reported. The code timed
-is this checkout's (``PYTHONPATH`` = the repository root), run as the
-installed script runs it (``python -m app.entry``, the ``etc-consensus``
-target). A missed target is reported, loudly, as a REGRESSION; no test
-asserts on these times (tests/cli/test_import_set.py asserts what each command imports).
-Issue 20 set ``info`` and ``simulate`` on Example 1 at 1.5x. The report says whether the
-package's modules had their ``.pyc`` files (``PYTHONDONTWRITEBYTECODE`` set and none
-written: every start compiles them).
+Each command is a fresh interpreter, timed from outside, paired with the baseline: A B A B
+..., so that a drift of the machine's speed hits both of a pair alike. CPU is the child's
+user + system seconds as the kernel accounts them (``os.wait4``: its BLAS threads'
+spinning included), wall the time from start to exit; the ratio is taken pair by pair and
+its median reported. The code timed is this checkout's (``PYTHONPATH`` = the repository
+root), run as the installed script runs it (``python -m app.entry``, the ``etc-consensus``
+target), with the BLAS libraries' default threads (the harness's one-thread setting is
+taken out of the children's environment). A missed target is reported, loudly, as a
+REGRESSION; no test asserts on these times (tests/cli/test_import_set.py asserts what
+each command imports). Issue 20 set ``info`` and ``simulate`` on Example 1 at 1.5x, and
+``reproduce --table 4`` at 1.5x plus its computation (the CPU of
+:func:`~consensus.analysis.experiments.reproduce_rows` in a process that has imported
+what it needs, measured here too). The report says whether the package's modules had
+their ``.pyc`` files (``PYTHONDONTWRITEBYTECODE`` set and none written: every start
+compiles them; ``python -m compileall consensus app`` writes them, as pip does).
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 
 BASELINE = ("bare import", [sys.executable, "-c", "import numpy, scipy.sparse"])
-#: (label, argv, target: at most this many times the baseline)
+#: (label, argv, target: at most this many times the baseline; None: 1.5 + computation)
 COMMANDS = (
     ("etc-consensus --help", [sys.executable, "-m", "app.entry", "--help"], 1.5),
     ("etc-consensus info --graph example1",
@@ -33,7 +38,20 @@ COMMANDS = (
     ("etc-consensus simulate --graph example1 --rule thm5 --json",
      [sys.executable, "-m", "app.entry", "simulate", "--graph", "example1", "--rule", "thm5",
       "--json"], 1.5),
+    ("etc-consensus reproduce --table 4",
+     [sys.executable, "-m", "app.entry", "reproduce", "--table", "4"], None),
 )
+#: The table's computation alone: its imports first, then the CPU of the call.
+_COMPUTE = """
+import time
+from consensus.analysis.experiments import reproduce_rows
+from consensus.cli import commands
+from consensus.readwrite import report
+t = time.process_time()
+reproduce_rows(4)
+print(time.process_time() - t)
+"""
+_BLAS_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def _bytecode() -> str:
@@ -46,72 +64,112 @@ def _bytecode() -> str:
 
 
 def _env():
-    env = dict(os.environ)
+    env = {k: v for k, v in os.environ.items() if k not in _BLAS_VARS}
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + [p for p in [env.get("PYTHONPATH")] if p])
     return env
 
 
-def _wall(argv, env) -> float:
+def _run(argv, env) -> float:
+    """Wall seconds of one run of ``argv``, start to exit."""
     t = time.perf_counter()
     proc = subprocess.run(argv, cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
-                          stderr=subprocess.PIPE, text=True, timeout=120)
+                          stderr=subprocess.PIPE, timeout=300)
     dt = time.perf_counter() - t
     if proc.returncode != 0:
-        raise RuntimeError(f"{' '.join(argv[1:])} exited {proc.returncode}: {proc.stderr[-500:]}")
+        raise RuntimeError(f"{' '.join(argv[1:])} exited {proc.returncode}: {proc.stderr[-500:]!r}")
     return dt
 
 
-def measure(reps: int = 11, warmup: int = 1) -> dict:
-    """Median wall seconds of the baseline and each command, and the paired ratios.
+def _timed(argv, env) -> tuple[float, float]:
+    """``(cpu, wall)`` of one run: the child's user + system seconds (``os.times``' reaped
+    children), and its wall seconds."""
+    before = os.times()
+    wall = _run(argv, env)
+    after = os.times()
+    cpu = (after.children_user - before.children_user) + (after.children_system
+                                                          - before.children_system)
+    return cpu, wall
+
+
+def computation(env, reps: int = 3) -> float:
+    """Median CPU seconds of ``reproduce_rows(4)`` in a fresh process (its imports done)."""
+    out = []
+    for _ in range(reps):
+        proc = subprocess.run([sys.executable, "-c", _COMPUTE], cwd=ROOT, env=env,
+                              capture_output=True, text=True, timeout=300)
+        if proc.returncode != 0:
+            raise RuntimeError(proc.stderr[-500:])
+        out.append(float(proc.stdout.split()[-1]))
+    return float(np.median(out))
+
+
+def measure(reps: int = 21, warmup: int = 1) -> dict:
+    """Paired runs of each command against the baseline; medians of the paired ratios.
 
     Returns
     -------
     dict
-        ``{"baseline": s, "rows": [{"label", "seconds", "ratio", "target", "ok"}, ...], "reps"}``.
+        ``{"baseline": cpu s, "baseline_wall": s, "rows": [{"label", "cpu", "wall",
+        "ratio", "ratio_wall", "target", "ok"}, ...], "reps", "bytecode", "load",
+        "computation"}``.
     """
     env = _env()
-    everything = [BASELINE] + [(label, argv) for label, argv, _ in COMMANDS]
-    for _ in range(warmup):  # page cache and .pyc files, not counted
-        for _, argv in everything:
-            _wall(argv, env)
-    times = {label: [] for label, _ in everything}
-    for _ in range(reps):
-        for label, argv in everything:
-            times[label].append(_wall(argv, env))
-    base = np.array(times[BASELINE[0]])
-    rows = []
-    for label, _, target in COMMANDS:
-        t = np.array(times[label])
-        ratio = float(np.median(t / base))
-        rows.append({"label": label, "seconds": float(np.median(t)), "ratio": ratio,
-                     "target": target, "ok": ratio <= target})
-    return {"baseline": float(np.median(base)), "rows": rows, "reps": reps,
-            "bytecode": _bytecode(), "load": os.getloadavg()[0]}
+    load = [os.getloadavg()[0]]
+    comp = computation(env)
+    rows, base_all, base_wall = [], [], []
+    for label, argv, target in COMMANDS:
+        for _ in range(warmup):  # page cache (and .pyc files where they may be written)
+            _timed(argv, env), _timed(BASELINE[1], env)
+        a, b = [], []
+        for _ in range(reps):
+            a.append(_timed(argv, env))
+            b.append(_timed(BASELINE[1], env))
+        a, b = np.array(a), np.array(b)
+        base_all += list(b[:, 0])
+        base_wall += list(b[:, 1])
+        ratio = float(np.median(a[:, 0] / b[:, 0]))
+        limit = target if target is not None else 1.5 + comp / float(np.median(b[:, 0]))
+        rows.append({"label": label, "cpu": float(np.median(a[:, 0])),
+                     "wall": float(np.median(a[:, 1])), "ratio": ratio,
+                     "ratio_wall": float(np.median(a[:, 1] / b[:, 1])),
+                     "spread": (float(np.min(a[:, 0] / b[:, 0])), float(np.max(a[:, 0] / b[:, 0]))),
+                     "target": limit, "plus_computation": target is None, "ok": ratio <= limit})
+        load.append(os.getloadavg()[0])
+    return {"baseline": float(np.median(base_all)), "baseline_wall": float(np.median(base_wall)),
+            "rows": rows, "reps": reps, "bytecode": _bytecode(), "load": (min(load), max(load)),
+            "computation": comp}
 
 
 def render(result: dict) -> list[str]:
     """The report's lines (markdown) for :func:`measure`'s result."""
-    L = [f"Each command in a fresh interpreter, wall clock from outside, the baseline "
-         f"`python -c \"import numpy, scipy.sparse\"` and the commands in turn, {result['reps']} "
-         "rounds after one warm-up; *ratio* = median over rounds of command / baseline "
+    lo, hi = result["load"] if isinstance(result.get("load"), tuple) else (result["load"],) * 2
+    L = [f"Each command in a fresh interpreter, paired with the baseline "
+         f"`python -c \"import numpy, scipy.sparse\"` (A B A B ..., {result['reps']} pairs "
+         "after one warm-up pair); CPU = the child's user + system seconds, wall = start to "
+         "exit; *ratio* = median of the paired CPU ratios (wall beside it; min-max of the "
+         "CPU ratios in brackets); the BLAS libraries' default threads "
          "(`benchmarks/startup.py`)"
          + (f"; {result['bytecode']}" if result.get("bytecode") else "")
-         + (f"; 1-minute load average {result['load']:.1f} at the end" if "load" in result else "")
-         + ".\n"]
-    rows = [["bare `import numpy, scipy.sparse`", f"{result['baseline'] * 1e3:.0f}", "1", "—", "—"]]
+         + f"; 1-minute load average {lo:.1f}-{hi:.1f}. The table's computation "
+         f"(`reproduce_rows(4)` alone, its imports done) took {result['computation']:.3f} CPU s.\n"]
+    rows = [["bare `import numpy, scipy.sparse`", f"{result['baseline']:.3f}",
+             f"{result['baseline_wall']:.3f}", "1", "—", "—"]]
     for r in result["rows"]:
-        rows.append([f"`{r['label']}`", f"{r['seconds'] * 1e3:.0f}", f"{r['ratio']:.2f}",
-                     f"≤ {r['target']:g}", "met" if r["ok"] else "**REGRESSION**"])
-    L.append("| command | wall [ms] | ratio | target | verdict |")
-    L.append("|---|---|---|---|---|")
+        lim = (f"≤ 1.5 + computation = {r['target']:.2f}" if r["plus_computation"]
+               else f"≤ {r['target']:g}")
+        rows.append([f"`{r['label']}`", f"{r['cpu']:.3f}", f"{r['wall']:.3f}",
+                     f"{r['ratio']:.2f} (wall {r['ratio_wall']:.2f}; {r['spread'][0]:.2f}-"
+                     f"{r['spread'][1]:.2f})", lim, "met" if r["ok"] else "**REGRESSION**"])
+    L.append("| command | CPU [s] | wall [s] | ratio | target | verdict |")
+    L.append("|---|---|---|---|---|---|")
     L += ["| " + " | ".join(r) + " |" for r in rows]
     missed = [r for r in result["rows"] if not r["ok"]]
     L.append("")
     if missed:
         L.append("**REGRESSION: start-up target missed: " + "; ".join(
-            f"`{r['label']}` {r['ratio']:.2f}x the bare import (target {r['target']:g}x)"
+            f"`{r['label']}` {r['ratio']:.2f}x the bare import (target {r['target']:.2f}x)"
             for r in missed) + ".** Find the new import with `python -X importtime -m app.entry "
-            "--help`.\n")
+            "...`.\n")
     else:
         L.append("All start-up targets met.\n")
     return L
