@@ -84,8 +84,13 @@ def plain_python_suffices(n_agents: int, n_runs: int = 1) -> bool:
     """Whether ``"auto"`` may run the kernel's plain-Python form rather than load the
     compiled one: a batch of at most :data:`SMALL_RUNS` runs (one run, a row of Tables 4
     and 5) of at most :data:`SMALL_AGENTS` agents. A larger batch, or a larger graph, is
-    worth the compiled loop's loading."""
-    return int(n_runs) <= SMALL_RUNS and int(n_agents) <= SMALL_AGENTS
+    worth the compiled loop's loading. While the dashboard warms the compiled loop in the
+    background (:func:`warm_in_background`, seconds at most), a batch of several runs
+    takes the numpy loop as before (vectorised over the runs, it answers sooner than the
+    plain form's run after run); a single run still takes the plain form."""
+    if int(n_agents) > SMALL_AGENTS:
+        return False
+    return int(n_runs) <= 1 or (int(n_runs) <= SMALL_RUNS and not _STATE["warming"])
 
 
 def default_backend() -> str:
