@@ -8,7 +8,10 @@ ratios are in docs/PERFORMANCE.md, section 13). The package's own modules are he
 it too: ``info`` and ``simulate`` declare only their own flags and load only the rules
 they run (the parser built every command's flags, importing the per-agent rules and the
 sweep; the registry imported all sixteen rules), and ``reproduce`` prints its rows
-without pandas, which only ``--format csv`` loads (``DataFrame.to_csv``).
+without pandas, which only ``--format csv`` loads (``DataFrame.to_csv``). ``reproduce
+--table 4`` loads neither numba (a batch of at most ``compiled.SMALL_RUNS`` runs on a small
+graph takes the event loop's plain-Python form) nor scipy.optimize (continuous control's
+``T1`` is the root of the exact exponential, :mod:`consensus.centralised.ball_entry`).
 """
 
 from __future__ import annotations
