@@ -668,8 +668,8 @@ def _simulate_continuous(graph, rule, x0, state, t_end, tol, margin, agents, n_s
     """Continuous control (mg4): ``x(t) = expm(L t) x0`` (scipy's expm_multiply).
 
     ``T1`` is bracketed on uniform samples of doubling windows (:func:`continuous_T1`)
-    and refined on the exact exponential (:func:`_entries`); ``max_wall_time`` bounds the search (status
-    ``"budget"``, the trajectory shown up to where it got).
+    and refined on the exact exponential (:func:`_entries`); ``max_wall_time`` bounds the
+    search (status ``"budget"``, the trajectory shown up to where it got).
     """
     lap = graph.laplacian
     nu = state.nu
@@ -713,8 +713,8 @@ def _continuous_search(lap, X0, nu, tol, t_end, samples=4001, deadline=None):
     tolerance ball brackets ``T1``, the root of the exact
     ``||expm(L s) (x(t_{j-1}) - nu 1)|| - tol``, propagated from the bracket's
     left end (:func:`_entries`: every run of the window at once, from the eigen
-    decomposition of ``L`` when it is well conditioned; no scipy.optimize). NaN where ``nu`` is
-    undefined or the ball is not reached by ``t_end``; a ``deadline``
+    decomposition of ``L`` when it is well conditioned; no scipy.optimize). NaN where
+    ``nu`` is undefined or the ball is not reached by ``t_end``; a ``deadline``
     (``time.perf_counter()`` value) stops the search, leaving NaN too (the
     callers then report the wall-time budget).
     """
