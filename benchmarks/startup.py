@@ -22,6 +22,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -69,26 +70,21 @@ def _env():
     return env
 
 
-def _run(argv, env) -> float:
-    """Wall seconds of one run of ``argv``, start to exit."""
-    t = time.perf_counter()
-    proc = subprocess.run(argv, cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
-                          stderr=subprocess.PIPE, timeout=300)
-    dt = time.perf_counter() - t
-    if proc.returncode != 0:
-        raise RuntimeError(f"{' '.join(argv[1:])} exited {proc.returncode}: {proc.stderr[-500:]!r}")
-    return dt
-
-
 def _timed(argv, env) -> tuple[float, float]:
-    """``(cpu, wall)`` of one run: the child's user + system seconds (``os.times``' reaped
-    children), and its wall seconds."""
-    before = os.times()
-    wall = _run(argv, env)
-    after = os.times()
-    cpu = (after.children_user - before.children_user) + (after.children_system
-                                                          - before.children_system)
-    return cpu, wall
+    """``(cpu, wall)`` of one run of ``argv``: the child's user + system seconds as
+    ``os.wait4`` reports them (microseconds; ``os.times`` counts clock ticks of 10 ms),
+    and its wall seconds from start to exit."""
+    with tempfile.TemporaryFile() as err:
+        t = time.perf_counter()
+        proc = subprocess.Popen(argv, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=err)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - t
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        if proc.returncode != 0:
+            err.seek(0)
+            raise RuntimeError(f"{' '.join(argv[1:])} exited {proc.returncode}: "
+                               f"{err.read()[-500:]!r}")
+    return usage.ru_utime + usage.ru_stime, wall
 
 
 def computation(env, reps: int = 3) -> float:
@@ -145,7 +141,7 @@ def render(result: dict) -> list[str]:
     lo, hi = result["load"] if isinstance(result.get("load"), tuple) else (result["load"],) * 2
     L = [f"Each command in a fresh interpreter, paired with the baseline "
          f"`python -c \"import numpy, scipy.sparse\"` (A B A B ..., {result['reps']} pairs "
-         "after one warm-up pair); CPU = the child's user + system seconds, wall = start to "
+         "after one warm-up pair); CPU = the child's user + system seconds (`os.wait4`), wall = start to "
          "exit; *ratio* = median of the paired CPU ratios (wall beside it; min-max of the "
          "CPU ratios in brackets); the BLAS libraries' default threads "
          "(`benchmarks/startup.py`)"
