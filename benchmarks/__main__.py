@@ -306,7 +306,8 @@ def render(info, peer_rows, mc, sparse_rows, diag, dash_rows, dash_why, quick, r
                  f"({target:.2f} s). The event-based rows take {ev_batch:.2f} s; the 100 continuous-control "
                  f"runs take {cont:.2f} s: they have no events, so the batch propagates all of them "
                  "together on one 4,001-sample grid with a single propagator `expm(L dt)` and refines "
-                 "each run's T1 with Brent's method (`consensus.centralised.simulate.continuous_T1`).\n")
+                 "each run's T1 as the root of its exact exponential, all runs at once "
+                 "(`consensus.centralised.ball_entry`, from `consensus.centralised.simulate.continuous_T1`).\n")
         dk = mc.get("dask", {})
         L.append("## 4. Beyond one machine: dask.distributed\n")
         if "error" in dk:
