@@ -72,9 +72,11 @@ EXPIRE_SECONDS = 600
 #: How ``multiprocess`` (the library Dash's manager starts jobs with) starts ours.
 START_METHOD = "forkserver"
 #: Imported once by the fork server, so that each job starts warm (app.jobs.job_env first: one
-#: BLAS thread per job, set before numpy is imported; app.jobs.warm_loop last: the compiled
-#: event loop, loaded once here instead of by every job).
-PRELOAD = ("app.jobs.job_env", "app.callbacks.sweep", "app.jobs.warm_loop")
+#: BLAS thread per job, set before numpy is imported; app.jobs.warm_loop: the compiled
+#: event loop, loaded once here instead of by every job; app.compute.sweep_warm last: one
+#: tiny sweep through the job's code, for what its first chunk imports lazily).
+PRELOAD = ("app.jobs.job_env", "app.callbacks.sweep", "app.jobs.warm_loop",
+           "app.compute.sweep_warm")
 #: A slot whose job is older than this is free whatever its process does (a
 #: sweep's own budget is 120 s); guards against a recycled process id.
 LEASE_SECONDS = 180
