@@ -10,8 +10,10 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
   /* At 18 px a legend beside the plot took half a States plot's width (the 40-agent ring's
      band entries) and one inside the axes covered V(t)'s start: presenting, every legend
      lies below its plot, horizontal, at the figure's bottom edge (plotly makes room for
-     it); the figure's own placement comes back on leaving. */
-  var BELOW = {"legend.orientation": "h", "legend.xref": "paper", "legend.x": 0,
+     it), across the figure's whole width (a row holds three of the States plot's entries
+     where the plot area's width held two); the figure's own placement comes back on
+     leaving. */
+  var BELOW = {"legend.orientation": "h", "legend.xref": "container", "legend.x": 0,
                "legend.xanchor": "left", "legend.yref": "container", "legend.y": 0,
                "legend.yanchor": "bottom"};
   var PLACE = ["orientation", "xref", "x", "xanchor", "yref", "y", "yanchor"];
@@ -38,13 +40,16 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
   }
 
   /* The Sweep figure's annotations in big type: panel titles (make_subplots': above the plots, anchored at
-     their bottom) 22 px, any other with a smaller size of its own 18 px. */
-  function bigAnnotations(el) {
+     their bottom) 22 px, any other with a smaller size of its own 18 px. The Compare
+     figure's panel titles are 18 px: three panels share its width, "Theorem 5, γ = 0.9"
+     at 22 px was wider than its panel. */
+  function bigAnnotations(el, panelPx) {
     var out = {};
     (el.layout.annotations || []).forEach(function (a, i) {
       var size = a.font && a.font.size;
-      var panel = a.yref === "paper" && a.yanchor === "bottom" && a.y >= 0.99 && !a.showarrow;
-      if (panel) { out["annotations[" + i + "].font.size"] = 22; }
+      var panel = a.yref === "paper" && a.yanchor === "bottom" && !a.showarrow &&
+                  (a.y >= 0.99 || !!panelPx);     /* the Compare grid's lower rows too */
+      if (panel) { out["annotations[" + i + "].font.size"] = panelPx || 22; }
       else if (size && size < 18) { out["annotations[" + i + "].font.size"] = 18; }
     });
     return out;
@@ -72,9 +77,22 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
         back["annotations[" + i + "].font.size"] = (a.font && a.font.size) || null;
       });
       el.__etcBack = back;
+      el.__etcOwnHeight = el.layout.height;     /* a new figure: its own height */
+      var ch = compareHeight(el);
+      if (ch) { back.height = el.layout.height; }
+      var cmpFig = !!el.closest("#fig-compare");
       window.Plotly.relayout(el, Object.assign({}, BIG, atTop(el) ? topLegend(el) : BELOW,
-                                               atTop(el) ? bigAnnotations(el) : {}));
+                                               atTop(el) ? bigAnnotations(el) : {},
+                                               cmpFig ? bigAnnotations(el, 18) : {},
+                                               ch ? {height: ch} : {}));
       return;
+    }
+    if (on) {                        /* the room left changed (a message, the viewport) */
+      var h = compareHeight(el);
+      if (h && Math.abs((el.layout.height || 0) - h) > 2) {
+        if (el.__etcBack && !("height" in el.__etcBack)) { el.__etcBack.height = el.__etcOwnHeight; }
+        window.Plotly.relayout(el, {height: h});
+      }
     }
     if (on && atTop(el)) {          /* the legend's height at 18 px, once it is drawn */
       var want = topLegend(el), t = el.layout.margin && el.layout.margin.t;
@@ -126,6 +144,62 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
   }
   window.setInterval(function () { if (presenting()) { sizeDrawing(false); } }, 700);
 
+  /* The plots as large as the screen allows (issue 17): presenting, each tab's figure ends
+     FIT_GAP px above the viewport's bottom edge (measured from where it starts on the page,
+     unscrolled), never below FIT_MIN px; the CSS (.presenting rules in style.css) reads the
+     three heights. A Compare figure of one row of panels takes the same height (its own is
+     a fixed 430-520 px); one of several rows keeps its own and scrolls. */
+  var FIT_GAP = 10, FIT_MIN = 300, GRID_PAD = 9;
+  var FIT_VARS = ["--plot-h-fit", "--sweep-h", "--compare-h"];
+
+  function shownTop(el) {
+    if (!el || !el.getClientRects().length) { return null; }
+    return el.getBoundingClientRect().top + window.scrollY;
+  }
+
+  function fitHeights() {
+    var page = document.getElementById("page");
+    if (!page) { return false; }
+    var before = FIT_VARS.map(function (v) { return page.style.getPropertyValue(v); }).join();
+    if (!presenting()) {
+      FIT_VARS.forEach(function (v) { page.style.removeProperty(v); });
+    } else {
+      var H = window.innerHeight, room = function (top, pad) {
+        return Math.max(FIT_MIN, Math.floor(H - top - pad - FIT_GAP)) + "px"; };
+      var grid = document.querySelector(".plots-grid"), gt = shownTop(grid);
+      if (gt !== null) { page.style.setProperty("--plot-h-fit", room(gt, GRID_PAD)); }
+      var sweep = document.getElementById("fig-sweep"), st = shownTop(sweep);
+      if (st !== null) { page.style.setProperty("--sweep-h", room(st, 0)); }
+      var cmp = document.getElementById("fig-compare"), ct = shownTop(cmp);
+      if (ct !== null) { page.style.setProperty("--compare-h", room(ct, 0)); }
+    }
+    var after = FIT_VARS.map(function (v) { return page.style.getPropertyValue(v); }).join();
+    return before !== after;
+  }
+
+  /* A one-row Compare figure (small multiples of up to 3 rules, or the overlay) presenting:
+     its height is the room left (--compare-h); leaving, its own comes back. */
+  function compareHeight(el) {
+    if (!el.closest("#fig-compare")) { return null; }
+    var page = document.getElementById("page");
+    var want = parseFloat(page && page.style.getPropertyValue("--compare-h"));
+    var own = el.__etcOwnHeight !== undefined ? el.__etcOwnHeight : el.layout.height;
+    return presenting() && want && own && own <= 620 ? want : null;
+  }
+
+  var resizing = null;
+  function refit() {
+    if (fitHeights()) {
+      if (resizing) { window.clearTimeout(resizing); }
+      resizing = window.setTimeout(function () {
+        resizing = null;
+        window.dispatchEvent(new Event("resize"));
+        document.querySelectorAll("#fig-compare .js-plotly-plot").forEach(apply);
+      }, 60);
+    }
+  }
+  window.addEventListener("resize", function () { window.requestAnimationFrame(refit); });
+
   function watch(el) {
     if (el.__etcPresent) { return; }
     el.__etcPresent = true;
@@ -133,8 +207,48 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
     apply(el);
   }
 
+  /* The per-agent parameter boxes are as wide as what they hold: the admissible range and
+     default of their placeholder ("(0, 4.152) · 2.076", written by the server for the graph)
+     or the typed value, whichever is longer, at the box's own font (normal or presenting).
+     At a fixed 8.5em they cut "[0, inf) · 0" (issue 17). */
+  var BOX_MIN_EM = 4, BOX_MAX_EM = 22, measure = null;
+
+  function textPx(text, font) {
+    measure = measure || document.createElement("canvas").getContext("2d");
+    measure.font = font;
+    return measure.measureText(text).width;
+  }
+
+  function fitBoxes() {
+    document.querySelectorAll("#dist-row input").forEach(function (inp) {
+      var box = inp.closest(".dash-input-container") || inp;
+      if (!inp.getClientRects().length) { return; }
+      var cs = getComputedStyle(inp), em = parseFloat(cs.fontSize) || 14;
+      var font = cs.fontStyle + " " + cs.fontWeight + " " + cs.fontSize + " " + cs.fontFamily;
+      var text = Math.max(textPx(inp.placeholder || "", font), textPx(inp.value || "", font));
+      var pad = parseFloat(cs.paddingLeft) + parseFloat(cs.paddingRight) +
+                parseFloat(cs.borderLeftWidth) + parseFloat(cs.borderRightWidth);
+      var w = Math.ceil(Math.min(BOX_MAX_EM * em, Math.max(BOX_MIN_EM * em, text + pad + 6)));
+      if (box.style.width !== w + "px") { box.style.width = w + "px"; }
+    });
+  }
+  document.addEventListener("input", function (ev) {
+    if (ev.target && ev.target.closest && ev.target.closest("#dist-row")) { fitBoxes(); }
+  });
+  var boxesSeen = null;
+  function watchBoxes() {          /* placeholders and shown fields change with the rule */
+    var row = document.getElementById("dist-row");
+    if (!row || row === boxesSeen) { return; }
+    boxesSeen = row;
+    new MutationObserver(function () { window.requestAnimationFrame(fitBoxes); })
+      .observe(row, {attributes: true, subtree: true, attributeFilter: ["placeholder", "style"]});
+  }
+
   function scan() {
+    watchBoxes();
+    fitBoxes();
     document.querySelectorAll(".js-plotly-plot").forEach(watch);
+    refit();
   }
 
   var pending = false;
@@ -152,6 +266,8 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
     showPresentation: function (on) {
       var page = document.getElementById("page");
       if (page) { page.classList.toggle("presenting", !!on); }
+      fitHeights();
+      fitBoxes();
       document.querySelectorAll(".js-plotly-plot").forEach(apply);
       window.setTimeout(function () { sizeDrawing(true); if (!on) { var cy = cyOf(); if (cy) { cy.fit(undefined, 20); } } }, 120);
       // plots re-measure their containers: the columns change width with the mode
