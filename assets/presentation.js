@@ -105,18 +105,114 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
 
   /* The drawing: fitted to its canvas, node labels and weights >= 18 px on screen
      (font-size x zoom; the stylesheet's 15 / 12 px at zoom 0.6 were 9-10 px) where the
-     room between the agents allows: a node never grows past its data "size" of a
-     crowded drawing (app/editor/elements.py shrinks it with the gap to its neighbour,
-     a 40-agent ring's nodes are about 15 px), and its label fills at most 55 % of it.
-     The stylesheet the server sends (playback colours) replaces these rules: re-applied. */
-  var LABEL_PX = 18, NODE_PX = 44;
+     room between the agents allows it. A crowded drawing (nodes shrunk below 38 px by
+     app/editor/elements.py: a 40-agent ring's are about 15 px, its centres 20 px apart on
+     the circle) cannot hold 18 px labels inside its nodes: presenting, its labels go
+     outside the nodes, away from the drawing's centre, at 18 px, and only every s-th of
+     them (s the smallest of 1, 2, 5, 10, 20, 50 whose labels meet no other label, no node
+     and stay in the canvas; a 40-ring gets 2, 4, ..., 40); the others show while the
+     pointer is on their node. The stylesheet the server sends (playback colours) replaces
+     these rules: re-applied. */
+  var LABEL_PX = 18, NODE_PX = 44, CROWDED = 38, STRIDES = [1, 2, 5, 10, 20, 50];
   var BASE = {node: {"font-size": "data(fs)", width: "data(size)", height: "data(size)"},
               edge: {"font-size": "data(efs)"}};
+  var OUTSIDE = "label text-opacity font-size font-family text-margin-x text-margin-y min-zoomed-font-size " +
+                "text-background-color text-background-opacity text-background-padding z-index";
 
   function cyOf() {
     var c = document.getElementById("cyto");
     var reg = c && (c._cyreg || (c.firstElementChild && c.firstElementChild._cyreg));
     return reg && reg.cy;
+  }
+
+  function overlaps(a, b) { return a[0] < b[2] && b[0] < a[2] && a[1] < b[3] && b[1] < a[3]; }
+
+  /* Where each crowded node's label goes (screen px) and which are drawn. */
+  function placeLabels(cy, px) {
+    var W = cy.width(), H = cy.height(), nodes = cy.nodes();
+    var ps = nodes.map(function (n) { return n.renderedPosition(); });
+    var cx = 0, cyy = 0;
+    ps.forEach(function (p) { cx += p.x; cyy += p.y; });
+    cx /= ps.length; cyy /= ps.length;
+    var font = "600 " + px + "px " + (getComputedStyle(cy.container()).fontFamily || "sans-serif");
+    var circles = nodes.map(function (n, i) {
+      var r = n.renderedOuterWidth() / 2;
+      return [ps[i].x - r, ps[i].y - r, ps[i].x + r, ps[i].y + r];
+    });
+    var spots = nodes.map(function (n, i) {
+      var dx = ps[i].x - cx, dy = ps[i].y - cyy, len = Math.sqrt(dx * dx + dy * dy);
+      var ux = len > 1e-6 ? dx / len : 0, uy = len > 1e-6 ? dy / len : -1;
+      var w = textPx(String(n.data("label")), font) + 2, h = px * 1.05;
+      var d = n.renderedOuterWidth() / 2 + 3 + (Math.abs(ux) * w + Math.abs(uy) * h) / 2;
+      var x = ps[i].x + ux * d, y = ps[i].y + uy * d;
+      return {dx: ux * d, dy: uy * d, box: [x - w / 2, y - h / 2, x + w / 2, y + h / 2]};
+    });
+    function fits(i, kept) {
+      var b = spots[i].box;
+      if (b[0] < 1 || b[1] < 1 || b[2] > W - 1 || b[3] > H - 1) { return false; }
+      for (var j = 0; j < circles.length; j++) { if (overlaps(b, circles[j])) { return false; } }
+      return kept.every(function (k) { return !overlaps(b, spots[k].box); });
+    }
+    var best = [];
+    for (var s = 0; s < STRIDES.length; s++) {
+      var want = [], kept = [];
+      for (var i = 0; i < spots.length; i++) { if ((i + 1) % STRIDES[s] === 0) { want.push(i); } }
+      want.forEach(function (i) { if (fits(i, kept)) { kept.push(i); } });
+      if (kept.length > best.length) { best = kept; }
+      if (want.length && kept.length === want.length) { best = kept; break; }
+    }
+    return {spots: spots, shown: best};
+  }
+
+  function labelsOutside(cy, z) {
+    var px = Math.ceil(10 * (LABEL_PX + 0.5)) / 10;
+    var nodes = cy.nodes().removeStyle(OUTSIDE);
+    var bb = nodes.boundingBox({includeLabels: false, includeOverlays: false});
+    var font = "600 " + px + "px " + (getComputedStyle(cy.container()).fontFamily || "sans-serif");
+    var widest = Math.max.apply(null, nodes.map(function (n) { return textPx(String(n.data("label")), font); }));
+    var pad = Math.ceil(Math.max(widest, px * 1.05)) + 10;   /* the labels' ring round the nodes */
+    var W = cy.width(), H = cy.height();
+    z = Math.min((W - 2 * pad) / Math.max(bb.w, 1), (H - 2 * pad) / Math.max(bb.h, 1), 3);
+    cy.zoom(z);
+    cy.pan({x: W / 2 - z * (bb.x1 + bb.w / 2), y: H / 2 - z * (bb.y1 + bb.h / 2)});
+    var got = placeLabels(cy, px), on = {};
+    got.shown.forEach(function (i) { on[i] = true; });
+    /* a hidden label is transparent and on its node (cytoscape takes a label of "" as "no
+       bypass": the stylesheet's would come back), its place kept for the pointer */
+    nodes.forEach(function (n, i) {
+      var sp = got.spots[i], m = {"text-margin-x": sp.dx / z, "text-margin-y": sp.dy / z};
+      n.scratch("_etcLabel", !!on[i]);
+      n.scratch("_etcMargin", m);
+      n.style(Object.assign({"font-size": px / z, "min-zoomed-font-size": 0, "z-index": 10},
+                            {label: String(n.data("label")), "text-opacity": on[i] ? 1 : 0},
+                            on[i] ? m : {"text-margin-x": 0, "text-margin-y": 0}));
+    });
+    return {shown: got.shown.length, z: z};
+  }
+
+  function hoverLabels(cy) {
+    if (cy.__etcHover) { return; }
+    cy.__etcHover = true;
+    cy.on("mouseover", "node", function (ev) {
+      var n = ev.target;
+      if (!cy.__etcCrowded || n.scratch("_etcLabel")) { return; }
+      n.style(Object.assign({"text-opacity": 1, "text-background-color": "#ffffff",
+                             "text-background-opacity": 0.92, "text-background-padding": 2,
+                             "z-index": 20}, n.scratch("_etcMargin") || {}));
+    });
+    cy.on("mouseout", "node", function (ev) {
+      var n = ev.target;
+      if (!cy.__etcCrowded || n.scratch("_etcLabel")) { return; }
+      n.style({"text-opacity": 0, "text-background-opacity": 0, "z-index": 10, "text-margin-x": 0,
+               "text-margin-y": 0});
+    });
+  }
+
+  function signature(cy) {
+    var ns = cy.nodes();
+    return [ns.length, ns.length && ns[0].id(), ns.length && ns[ns.length - 1].id(), cy.width(),
+            cy.height(), cy.zoom().toFixed(4), cy.pan().x.toFixed(1), cy.pan().y.toFixed(1),
+            ns.length && ns[0].style("text-margin-x")].join("|");
   }
 
   function sizeDrawing(force) {
@@ -126,21 +222,34 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
     if (!on) {
       if (cy.__etcBig) {
         cy.__etcBig = false;
+        if (cy.__etcCrowded) { cy.nodes().removeStyle(OUTSIDE); cy.__etcCrowded = false; }
+        cy.__etcSig = null;
         cy.style().selector("node").style(BASE.node).selector("edge").style(BASE.edge).update();
       }
       return;
     }
     var n = cy.nodes()[0];
+    var room = parseFloat(n.data("size")) || CROWDED;
+    if (room < CROWDED) {
+      if (!force && cy.__etcBig && cy.__etcCrowded && cy.__etcSig === signature(cy)) { return; }
+      cy.__etcBig = true;
+      cy.__etcCrowded = true;
+      hoverLabels(cy);
+      cy.style().selector("node").style(BASE.node).selector("edge").style(BASE.edge).update();
+      labelsOutside(cy);
+      cy.__etcSig = signature(cy);
+      return;
+    }
+    if (cy.__etcCrowded) { cy.nodes().removeStyle(OUTSIDE); cy.__etcCrowded = false; }
     if (!force && cy.__etcBig && Math.abs(parseFloat(n.style("font-size")) - cy.__etcPx) < 0.01) { return; }
     cy.__etcBig = true;
     cy.fit(undefined, 28);
     var z = cy.zoom() || 1;
-    var room = parseFloat(n.data("size")) || 38;
-    var size = room < 38 ? room : Math.max(38, NODE_PX / z);
-    var px = Math.min(Math.ceil(10 * (LABEL_PX + 0.5) / z) / 10, room < 38 ? parseFloat(n.data("fs")) : Infinity);
+    var size = Math.max(38, NODE_PX / z);
+    var px = Math.ceil(10 * (LABEL_PX + 0.5) / z) / 10;
     cy.__etcPx = px;
     cy.style().selector("node").style({"font-size": px, width: size, height: size})
-      .selector("edge").style({"font-size": room < 38 ? "data(efs)" : px}).update();
+      .selector("edge").style({"font-size": px}).update();
   }
   window.setInterval(function () { if (presenting()) { sizeDrawing(false); } }, 700);
 
