@@ -10,7 +10,7 @@ from consensus import ConsensusError, ParameterError
 
 from ..editor import editing, history
 from .. import ids
-from ..components.graph_editor import MATRIX_BASE_STYLE
+from ..components.graph_editor import MATRIX_BASE_STYLE, PRESET_WHY, preset_fields
 from ..compute.simulation import check_size, preset_graph, relayout
 from ..editor.elements import elements
 from ..editor.editing import matrix_rows
@@ -71,10 +71,18 @@ def _pairs(selected_edges):
         raise ConsensusError("selection: a selected link has no source or target") from None
 
 
+#: Generated presets without randomness: a graph is one of them if it equals it at its size.
+_PLAIN_PRESETS = ("ring", "star")
+
+
 def shown_preset(graph, preset, n, seed):
     """What the preset box says for ``graph``: ``no_update`` while it is the preset named
-    there (with its size and seed), a paper example by its name, else ``"custom"``."""
+    there (at the graph's size, with the seed box's seed), a paper example by its name, a
+    ring or star of its size by theirs (a ``?graph=ring:40`` link), else ``"custom"``.
+    ``n`` is not used: the size box shows the loaded graph's size (:func:`preset_size`)."""
     from ..compute.scenarios import same_graph
+
+    size = graph.n_agents
 
     def same(name, *args):
         try:
@@ -82,10 +90,13 @@ def shown_preset(graph, preset, n, seed):
         except (ConsensusError, TypeError, ValueError):
             return False
 
-    if preset not in (None, "custom") and same(preset, n, seed):
+    if preset not in (None, "custom") and same(preset, size, seed):
         return no_update
     for name in sorted(_PAPER_PRESETS):
         if same(name):
+            return name
+    for name in _PLAIN_PRESETS:
+        if same(name, size, 0):
             return name
     return "custom"
 
@@ -242,15 +253,28 @@ def register(app) -> None:
     @callback(
         app,
         Output(ids.PRESET, "value", allow_duplicate=True),
+        Output(ids.PRESET_N, "value"),     # the loaded graph's size (it said 6 on any graph)
         Input(ids.GRAPH_STORE, "data"),
         State(ids.PRESET, "value"), State(ids.PRESET_N, "value"), State(ids.PRESET_SEED, "value"),
         prevent_initial_call=True,
     )
     def preset_box(store, preset, n, seed):
         try:
-            return shown_preset(graph_from_store(store), preset, n, seed)
+            graph = graph_from_store(store)
+            return shown_preset(graph, preset, n, seed), graph.n_agents
         except ConsensusError:
-            return no_update
+            return no_update, no_update
+
+    @callback(
+        app,
+        Output(ids.PRESET_N, "disabled"),
+        Output(ids.PRESET_SEED, "disabled"),
+        Output(PRESET_WHY, "children"),
+        Output(PRESET_WHY, "title"),
+        Input(ids.PRESET, "value"),
+    )
+    def preset_inputs(preset):
+        return preset_fields(preset)
 
     @callback(
         app,

@@ -15,7 +15,14 @@ from ..editor.editing import matrix_rows
 from .common import card, field, msg_slot
 from .playback import playback_row
 
-__all__ = ["graph_card", "PRESET_OPTIONS", "LAYOUT_OPTIONS", "MATRIX_BASE_STYLE", "FORMAT_LABELS"]
+__all__ = ["graph_card", "PRESET_OPTIONS", "LAYOUT_OPTIONS", "MATRIX_BASE_STYLE", "FORMAT_LABELS",
+           "PRESET_WHY", "preset_fields"]
+
+#: The note beside the preset's size n and seed when the chosen preset does not use them.
+PRESET_WHY = "preset-why"
+#: Presets that take a size n, and those that also take a seed.
+_SIZED = frozenset({"ring", "star", "tree", "scc", "sym"})
+_SEEDED = frozenset({"tree", "scc", "sym"})
 
 PRESET_OPTIONS = (
     {"label": "Example 1 (paper, 4 agents, strongly connected)", "value": "example1"},
@@ -59,6 +66,26 @@ def _matrix(graph):
         style_header={"fontWeight": 600, "backgroundColor": "#f5f7fa"},
         style_data_conditional=[dict(s) for s in MATRIX_BASE_STYLE],
     )
+
+
+def preset_fields(preset) -> tuple[bool, bool, str, str]:
+    """``(size n disabled, seed disabled, note, its hover text)`` for the preset ``preset``
+    chosen in the box: the paper's examples and a custom graph have their own size (the
+    size box shows it, disabled), a ring or a star no randomness (issue 17, trap 6: the box
+    said 6 whatever graph was loaded and did nothing for them)."""
+    names = {"example1": "the paper's Example 1 has its own 4 agents",
+             "example2": "the paper's Example 2 has its own 7 agents",
+             "ring": "a directed ring has no randomness", "star": "a star has no randomness"}
+    sized, seeded = preset in _SIZED, preset in _SEEDED
+    if sized and seeded:
+        return False, False, "", ""
+    if sized:
+        return (False, True, "seed: not used",
+                f"{names[preset]}: the seed applies to the random presets")
+    why = names.get(preset, "a custom graph is what is drawn (edit it, or choose a generated "
+                            "preset to load one of size n)")
+    return (True, True, "n, seed: not used",
+            f"{why}: size n (it shows the drawn graph's) and seed apply to the generated presets")
 
 
 def _labelled(text, control_id, control, title=None):
@@ -117,16 +144,20 @@ def graph_card(graph):
     from ..state import graph_to_store
 
     labels = [{"label": v, "value": v} for v in graph.labels]
+    n_off, seed_off, note, why = preset_fields("example1")
     presets = html.Div([
         dcc.Dropdown(id=ids.PRESET, options=[dict(o) for o in PRESET_OPTIONS], value="example1", clearable=False,
                      searchable=False, className="grow"),
         _labelled("size n", ids.PRESET_N,
-                  dcc.Input(id=ids.PRESET_N, type="number", value=6, step="any", className="num"),
+                  dcc.Input(id=ids.PRESET_N, type="number", value=graph.n_agents, step="any",
+                            className="num", disabled=n_off),
                   title="agents of a generated preset: a whole number from 2 to 60"),
         _labelled("seed", ids.PRESET_SEED,
-                  dcc.Input(id=ids.PRESET_SEED, type="number", value=0, step="any", className="num"),
+                  dcc.Input(id=ids.PRESET_SEED, type="number", value=0, step="any", className="num",
+                            disabled=seed_off),
                   title="seed of a random preset: a whole number >= 0"),
         html.Button("Load", id=ids.PRESET_LOAD, className="btn btn-primary"),
+        html.Span(note, id=PRESET_WHY, className="field-why preset-why", title=why),
     ], className="row tight presets")
     drawing = cyto.Cytoscape(
         id=ids.CYTO, elements=elements(graph), stylesheet=stylesheet(),

@@ -103,7 +103,9 @@ def test_the_preset_box_says_custom_on_an_edited_or_uploaded_graph():
     assert shown_preset(example2(), "example1", 6, 0) == "example2"     # an upload of Example 2
     ring = preset_graph("ring", 6, 0)
     assert shown_preset(ring, "ring", 6, 0) is no_update
-    assert shown_preset(ring, "ring", 7, 0) == "custom"
+    # the size box follows the loaded graph: what it held before does not make a ring custom
+    assert shown_preset(ring, "ring", 7, 0) is no_update
+    assert shown_preset(editing.add_node(ring)[0], "ring", 7, 0) == "custom"
     from app.components.graph_editor import PRESET_OPTIONS
 
     custom = [o for o in PRESET_OPTIONS if o["value"] == "custom"]
@@ -113,3 +115,35 @@ def test_the_preset_box_says_custom_on_an_edited_or_uploaded_graph():
 def test_load_with_custom_in_the_box_asks_for_a_preset():
     with pytest.raises(ConsensusError, match="choose a graph to load"):
         apply_edit(ids.PRESET_LOAD, example1(), preset="custom", n=6, seed=0)
+
+
+@pytest.mark.parametrize("graph, shown", [("ring:40", "ring"), ("star:9", "star"),
+                                          ("ring:200", "custom")])
+def test_a_generated_graph_from_a_link_is_named_with_its_size(graph, shown):
+    """A ``?graph=ring:40`` link said "Custom graph" with 6 in the size box; the box now
+    names the ring (a ring or star of any size the presets draw, up to 60) and the size box
+    shows its 40 agents (the callback returns the graph's size beside the name)."""
+    from consensus.readwrite.spec import parse_graph_spec
+
+    g = parse_graph_spec(graph)        # what a share link's graph= builds
+    for before in ("example1", "custom", "tree"):
+        assert shown_preset(g, before, 6, 0) == shown, (graph, before)
+
+
+@pytest.mark.parametrize("preset, n_off, seed_off", [
+    ("example1", True, True), ("example2", True, True), ("custom", True, True),
+    ("ring", False, True), ("star", False, True), ("tree", False, False), ("scc", False, False),
+    ("sym", False, False)])
+def test_size_and_seed_are_disabled_with_a_reason_where_the_preset_has_none(preset, n_off, seed_off):
+    """The size box said 6 and stayed enabled on Example 1, Example 2 and a custom graph,
+    which have their own size; the seed, on a ring or star, which draw nothing at random.
+    Each disabled field is named in the note beside them, the reason on hover."""
+    from app.components.graph_editor import preset_fields
+
+    n_dis, seed_dis, note, why = preset_fields(preset)
+    assert (n_dis, seed_dis) == (n_off, seed_off)
+    if n_off or seed_off:
+        assert "not used" in note and ("n," in note) == n_off and "seed" in note
+        assert why and "appl" in why
+    else:
+        assert note == "" and why == ""
