@@ -72,8 +72,8 @@ def _circle_overlaps(circles):
 def test_a_crowded_ring_has_nodes_that_do_not_overlap(dash_duo, n):
     """The 40-agent ring's 38 px nodes overlapped (their centres are 20 px apart on the
     circle) and their labels could not be read, in both modes. The nodes now shrink with
-    the room between agents: no two overlap, in normal and in presentation mode; the
-    40-ring keeps its labels (about 8 px), the 200-ring is drawn as dots without labels,
+    the room between agents: no two overlap, in normal and in presentation mode; in normal
+    mode the 40-ring keeps its labels (about 8 px), the 200-ring is drawn as dots without labels,
     and neither writes the links' weights over its nodes."""
     br = dash_duo
     _open(br, f"rule=thm5&gamma=0.9&graph=ring%3A{n}", cyto=True)
@@ -93,7 +93,9 @@ def test_a_crowded_ring_has_nodes_that_do_not_overlap(dash_duo, n):
                      for b in boxes)
         assert inside, (mode, got["w"], got["h"])
         shown = [px >= got["minLabel"] for px in got["label"]]
-        assert all(shown) if n == 40 else not any(shown), (mode, got["label"][:3], got["minLabel"])
+        if mode == "normal":   # presenting: 18 px labels outside the nodes where they fit
+            # (tests/browser/test_presentation_room_browser.py)
+            assert all(shown) if n == 40 else not any(shown), (mode, got["label"][:3], got["minLabel"])
         assert set(got["edgeLabel"]) == {""}, (mode, got["edgeLabel"][:3])
 
 
