@@ -94,9 +94,12 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
         window.Plotly.relayout(el, {height: h});
       }
     }
-    if (on && atTop(el)) {          /* the legend's height at 18 px, once it is drawn */
-      var want = topLegend(el), t = el.layout.margin && el.layout.margin.t;
-      if (Math.abs((t || 0) - want["margin.t"]) > 2) { window.Plotly.relayout(el, want); }
+    if (on && atTop(el)) {          /* the legend's height at 18 px, once it is drawn, and */
+      var want = topLegend(el), t = el.layout.margin && el.layout.margin.t;   /* the figure's */
+      var ly = el.layout.legend && el.layout.legend.y;   /* height (--sweep-h): its place */
+      if (Math.abs((t || 0) - want["margin.t"]) > 2 || Math.abs((ly || 0) - want["legend.y"]) > 0.002) {
+        window.Plotly.relayout(el, want);
+      }
     }
     if (!on && size === BIG["font.size"]) {
       window.Plotly.relayout(el, Object.assign({}, NORMAL, el.__etcBack || {}));

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 from dash import ClientsideFunction, Input, Output, State, ctx, no_update
@@ -10,7 +11,7 @@ from consensus import ConsensusError, ParameterError
 
 from ..editor import editing, history
 from .. import ids
-from ..components.graph_editor import MATRIX_BASE_STYLE, PRESET_WHY, preset_fields
+from ..components.graph_editor import MATRIX_BASE_STYLE, PRESET_OPTIONS, PRESET_WHY, SEEDED_PRESETS, preset_fields
 from ..compute.simulation import check_size, preset_graph, relayout
 from ..editor.elements import elements
 from ..editor.editing import matrix_rows
@@ -105,7 +106,9 @@ def _preset(preset, n, seed):
     if preset in (None, "custom"):
         raise ParameterError("preset: choose a graph to load (the one drawn is a custom graph)")
     if preset not in _PAPER_PRESETS:      # nothing typed is ever replaced by a default
-        n, seed = editing.parse_preset_size(n), editing.parse_preset_seed(seed)
+        n = editing.parse_preset_size(n)
+        # a ring or star has no seed: its box is disabled, and what it holds is not checked
+        seed = editing.parse_preset_seed(seed) if preset in SEEDED_PRESETS else 0
     g = preset_graph(preset, n, seed)
     return g, f"loaded {g.name or preset}: {g.n_agents} agents, {g.n_edges} links"
 
@@ -265,16 +268,17 @@ def register(app) -> None:
         except ConsensusError:
             return no_update, no_update
 
-    @callback(
-        app,
+    # in the browser (no round trip: a size typed right after choosing a ring lands in an
+    # enabled box); the table is :func:`preset_fields`' for every preset of the box
+    table = {o["value"]: list(preset_fields(o["value"])) for o in PRESET_OPTIONS}
+    app.clientside_callback(
+        "function (preset) { var t = %s; return t[preset] || t.custom; }" % json.dumps(table),
         Output(ids.PRESET_N, "disabled"),
         Output(ids.PRESET_SEED, "disabled"),
         Output(PRESET_WHY, "children"),
         Output(PRESET_WHY, "title"),
         Input(ids.PRESET, "value"),
     )
-    def preset_inputs(preset):
-        return preset_fields(preset)
 
     @callback(
         app,

@@ -16,13 +16,13 @@ from .common import card, field, msg_slot
 from .playback import playback_row
 
 __all__ = ["graph_card", "PRESET_OPTIONS", "LAYOUT_OPTIONS", "MATRIX_BASE_STYLE", "FORMAT_LABELS",
-           "PRESET_WHY", "preset_fields"]
+           "PRESET_WHY", "SEEDED_PRESETS", "preset_fields"]
 
 #: The note beside the preset's size n and seed when the chosen preset does not use them.
 PRESET_WHY = "preset-why"
 #: Presets that take a size n, and those that also take a seed.
 _SIZED = frozenset({"ring", "star", "tree", "scc", "sym"})
-_SEEDED = frozenset({"tree", "scc", "sym"})
+SEEDED_PRESETS = _SEEDED = frozenset({"tree", "scc", "sym"})
 
 PRESET_OPTIONS = (
     {"label": "Example 1 (paper, 4 agents, strongly connected)", "value": "example1"},

@@ -147,3 +147,12 @@ def test_size_and_seed_are_disabled_with_a_reason_where_the_preset_has_none(pres
         assert why and "appl" in why
     else:
         assert note == "" and why == ""
+
+
+def test_a_ring_loads_whatever_its_disabled_seed_box_holds():
+    """The seed box is disabled on a ring (it has no randomness); a bad seed left in it from
+    a random preset ("1.5") refused the ring's Load ("seed: must be ..."). It is not read."""
+    g, text = apply_edit(ids.PRESET_LOAD, example1(), preset="ring", n=5, seed=1.5)[:2]
+    assert g.n_agents == 5 and "5 agents" in text
+    with pytest.raises(ConsensusError, match="seed"):
+        apply_edit(ids.PRESET_LOAD, example1(), preset="tree", n=5, seed=1.5)

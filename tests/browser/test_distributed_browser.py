@@ -12,6 +12,7 @@ from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
 
 from app import create_app, ids
+from browser_page import set_input
 from app.compute.simulation import MAX_EVENTS, make_x0
 from consensus.network import presets
 from consensus.distributed.engine import simulate_distributed
@@ -41,6 +42,8 @@ def test_dfj_dist_raster_and_sigma_message(dash_duo):
     br.start_server(create_app())
     br.wait_for_element(f"#{ids.FIG_TRAJ} .main-svg", timeout=20)
     br.select_dcc_dropdown(f"#{ids.PRESET}", index=6)          # Random symmetric (undirected)
+    # six agents (the size box shows the loaded graph's size, Example 1's 4, not a default 6)
+    set_input(br, f"#{ids.PRESET_N}", 6, enter=False)
     br.find_element(f"#{ids.PRESET_LOAD}").click()
     br.wait_for_contains_text(f"#{ids.X0_MSG}", "random", timeout=20)
     br.select_dcc_dropdown(f"#{ids.RULE}", index=_dist_index("dfj-dist"))

@@ -206,11 +206,16 @@ def _type(dash_duo, cid, value):
 
 def test_out_of_range_fields_get_a_message_and_change_nothing(dash_duo):
     start_dashboard(dash_duo, cyto=True)
-    dash_duo.select_dcc_dropdown(f"#{ids.PRESET}", index=2)          # directed ring
-    for n, seed, word, allowed in ((1, 0, "size n", "from 2 to 60"), (100, 0, "size n", "from 2 to 60"),
-                                   (6, -1, "seed", "from 0 to"), (6, 1.5, "seed", "from 0 to")):
+    # a ring has no seed (its box is disabled): the seed's range is tried on a random preset
+    for preset, n, seed, word, allowed in ((2, 1, 0, "size n", "from 2 to 60"),
+                                           (2, 100, 0, "size n", "from 2 to 60"),
+                                           (4, 6, -1, "seed", "from 0 to"),
+                                           (4, 6, 1.5, "seed", "from 0 to")):
+        dash_duo.select_dcc_dropdown(f"#{ids.PRESET}", index=preset)   # directed ring, random tree
+        wait_until(lambda: dash_duo.find_element(f"#{ids.PRESET_N}").is_enabled(), what="size n enabled")
         _type(dash_duo, ids.PRESET_N, n)
-        _type(dash_duo, ids.PRESET_SEED, seed)
+        if preset == 4:
+            _type(dash_duo, ids.PRESET_SEED, seed)
         dash_duo.find_element(f"#{ids.PRESET_LOAD}").click()
         dash_duo.wait_for_contains_text(f"#{ids.PRESET_MSG}", f"got {n if word == 'size n' else seed}",
                                         timeout=10)
@@ -218,8 +223,8 @@ def test_out_of_range_fields_get_a_message_and_change_nothing(dash_duo):
         assert text.startswith(word) and allowed in text
         assert set(_nodes(dash_duo)) == {"1", "2", "3", "4"}        # Example 1 stays
     # a good size loads
+    dash_duo.select_dcc_dropdown(f"#{ids.PRESET}", index=2)          # directed ring
     _type(dash_duo, ids.PRESET_N, 5)
-    _type(dash_duo, ids.PRESET_SEED, 0)
     dash_duo.find_element(f"#{ids.PRESET_LOAD}").click()
     wait_until(lambda: len(_nodes(dash_duo)) == 5, what="the 5-ring")
     edges = _edges(dash_duo)

@@ -16,6 +16,7 @@ from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
 
 from app import create_app, ids
+from browser_page import set_input
 from app.compute.simulation import MAX_EVENTS
 from consensus.analysis.parameter_sweep import parameter_sweep
 from consensus.network.presets import example2
@@ -103,6 +104,8 @@ def test_dfj_sigma_sweep_on_an_undirected_preset(dash_duo):
     br.start_server(create_app())
     br.wait_for_element(f"#{ids.FIG_TRAJ} .main-svg", timeout=20)
     br.select_dcc_dropdown(f"#{ids.PRESET}", index=6)          # Random symmetric (undirected)
+    # six agents (the size box shows the loaded graph's size, Example 1's 4, not a default 6)
+    set_input(br, f"#{ids.PRESET_N}", 6, enter=False)
     br.find_element(f"#{ids.PRESET_LOAD}").click()
     br.wait_for_contains_text(f"#{ids.X0_MSG}", "random", timeout=20)
     br.driver.find_element(
