@@ -46,8 +46,12 @@ def start_dashboard(dash_duo, path: str = "/", *, first_run: bool = True, cyto: 
 
 
 def set_input(dash_duo, selector: str, value, enter: bool = True) -> None:
-    """Select all in the field ``selector``, delete it, type ``value`` (and Enter)."""
+    """Select all in the field ``selector``, delete it, type ``value`` (and Enter).
+
+    Waits (5 s at most) for the field to be enabled: the preset's size box is enabled by
+    the browser once a generated preset is chosen."""
     el = dash_duo.find_element(selector)
+    wait_until(el.is_enabled, timeout=5, what=f"{selector} enabled")
     el.send_keys(Keys.CONTROL, "a")
     el.send_keys(Keys.DELETE)
     el.send_keys(str(value), *([Keys.ENTER] if enter else []))
