@@ -276,7 +276,10 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
     if (!presenting()) {
       FIT_VARS.forEach(function (v) { page.style.removeProperty(v); });
     } else {
-      var H = window.innerHeight, room = function (top, pad) {
+      /* the stepped instant's bar at the foot of the screen (style.css) is room taken */
+      var bar = document.querySelector("#event-panel .event-head");
+      var H = window.innerHeight - (bar && bar.getClientRects().length ? bar.offsetHeight : 0);
+      var room = function (top, pad) {
         return Math.max(FIT_MIN, Math.floor(H - top - pad - FIT_GAP)) + "px"; };
       var grid = document.querySelector(".plots-grid"), gt = shownTop(grid);
       if (gt !== null) { page.style.setProperty("--plot-h-fit", room(gt, GRID_PAD)); }
@@ -311,6 +314,14 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
     }
   }
   window.addEventListener("resize", function () { window.requestAnimationFrame(refit); });
+  /* a step shows (or a new run clears) the instant's bar: the plots make room for it */
+  new MutationObserver(function (records) {
+    var step = records.some(function (r) {
+      var t = r.target;
+      return t.nodeType === 1 && (t.id === "event-panel" || (t.closest && t.closest("#event-panel")));
+    });
+    if (step && presenting()) { window.requestAnimationFrame(refit); }
+  }).observe(document.documentElement, {childList: true, subtree: true});
 
   function watch(el) {
     if (el.__etcPresent) { return; }

@@ -242,3 +242,38 @@ def test_the_per_agent_boxes_show_their_whole_placeholder(dash_duo, size):
     got = wait_until(lambda: [b for b in br.driver.execute_script(_BOXES) if b["id"] == "dist-c0"
                               and b["scroll"] <= b["client"]], timeout=5, what="the box widened")
     assert got[0]["scroll"] <= got[0]["client"], got
+
+
+# ------------------------------------------------------------------ the stepped instant
+_STEP = """function box(e) { if (!e) { return null; } var r = e.getBoundingClientRect();
+      return [r.left, r.top, r.right, r.bottom]; }
+    var head = document.querySelector('#event-panel .event-head');
+    return {vh: innerHeight, scroll: scrollY, head: box(head), text: head && head.innerText,
+            font: head && parseFloat(getComputedStyle(head).fontSize),
+            figs: ['fig-traj', 'fig-lyap'].map(function (id) {
+              return box(document.querySelector('#' + id + ' .main-svg')); })};"""
+
+
+@pytest.mark.parametrize("size", SIZES, ids=["1366x768", "1920x1080"])
+@pytest.mark.parametrize("graph", ["example1", "example2-seyboth"])
+def test_presenting_the_stepped_instant_is_in_view_in_projector_type(dash_duo, graph, size):
+    """Issue 17, trap 7: "the event-step panel sits below the fold in small type" (its
+    headline was 12 px, 646 px down a 625 px viewport). Presenting, a step's headline (which
+    instant of how many, its time, the equation) is a bar at the foot of the screen, at 18 px,
+    and the plots end above it, unscrolled."""
+    from selenium.webdriver.common.by import By
+
+    br = dash_duo
+    _open(br, LINKS[graph], size=size)
+    _present(br)
+    _settled(br, _SIMULATE, lambda g: all(g[f] and g[f]["font"] == 18 for f in ("fig-traj", "fig-lyap")))
+    br.driver.find_element(By.ID, ids.EVENT_NEXT).click()
+    word = "broadcast " if "seyboth" in graph else "instant "
+    got = _settled(br, _STEP, lambda g: bool(g["head"]) and (g["text"] or "").startswith(word)
+                   and all(g["figs"]))
+    vh, head = got["vh"], got["head"]
+    assert got["scroll"] == 0, got
+    assert head[1] >= 0 and head[3] <= vh + 0.5, ("the step's headline in view", head, vh)
+    assert got["font"] >= 18, got
+    for fig in got["figs"]:
+        assert fig[3] <= head[1] + 0.5, ("a plot under the step's bar", fig, head)
