@@ -64,9 +64,10 @@ def distributed_row_props(graph, rule_ids):
             ("none" if r.default is None else f"{r.default:.4g}")
         where = f" = ({r.low:g}, {r.bound})" if r.bound else ""
         whose = f" ({', '.join(q for q in rules if p in rule_parameters(q))})" if len(rules) > 1 else ""
-        title = (f"{p}{whose}: admissible {r.text()}{where} on this graph; blank = {default}"
+        span = r.text().replace("inf", "∞")     # the box's width: the row stays one line
+        title = (f"{p}{whose}: admissible {span}{where} on this graph; blank = {default}"
                  + (f" ({r.note})" if r.note else ""))
-        props.append((_shown(), f"{r.text()} · {default}", title))
+        props.append((_shown(), f"{span} · {default}", title))
     return _shown(), props
 
 
