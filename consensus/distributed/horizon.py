@@ -35,10 +35,10 @@ in both): ``N1 = 2^12`` and ``N2 = 2^16``.
 
 What it cannot see: directions the random signs miss (on Example 2 at tol 1e-10,
 two or three of ten sign draws find no horizon where the others find one near
-instant 265-330); the model's response to changes of less than ``N1`` ulps where
-it is not linear (a broadcast that a 64-ulp change adds or removes is counted as
-undecided, although one ulp may not change it: the horizon errs early). The second twin runs only when the
-first flags an instant, and only as far as that instant, so a decided run costs
+instant 265-330); the model's response to changes of less than 64 ulps (the
+closer twins) where it is not linear (a broadcast that a 64-ulp change adds or
+removes is counted as undecided, although one ulp may not change it: the horizon
+errs early). The second twin runs only when the first flags an instant, and only as far as that instant, so a decided run costs
 one more run of the kernel (the twins share the run's set-up: the rule's parameters,
 ``xi``, the graph's arrays; docs/PERFORMANCE.md section 12).
 """
