@@ -20,6 +20,24 @@ def _viewport(br, w=1366, h=768):
         "width": w, "height": h, "deviceScaleFactor": 1, "mobile": False})
 
 
+def small_sweep_done(br):
+    """On the open page: the Sweep tab, a 3 γ (0.3-0.9) × 5 runs sweep started, and its
+    message saying "done" (the presentation tests measure the Sweep tab after it)."""
+    from selenium.webdriver.common.by import By
+
+    from test_sweep_browser import _type
+
+    br.driver.find_element(
+        By.XPATH, "//*[contains(concat(' ', normalize-space(@class), ' '), ' tab ')"
+                  " and normalize-space(.)='Sweep']").click()
+    br.wait_for_element(f"#{ids.SWEEP_START}", timeout=10)
+    for cid, v in ((ids.SWEEP_GMIN, 0.3), (ids.SWEEP_GMAX, 0.9), (ids.SWEEP_STEPS, 3),
+                   (ids.SWEEP_RUNS, 5)):
+        _type(br, cid, v)
+    br.find_element(f"#{ids.SWEEP_START}").click()
+    br.wait_for_contains_text(f"#{ids.SWEEP_MSG}", "done", timeout=60)
+
+
 def _open(br, query, *, cyto=False, size=(1366, 768)):
     """The page at ``/?query`` (a share link) with its first run drawn."""
     _viewport(br, *size)
@@ -277,21 +295,9 @@ def test_the_sweep_tab_in_presentation_mode(dash_duo, size):
     18 px ticks and legends), and its legend, at the figure's bottom, was below the fold at
     1366x768. Measured after a 3 γ x 5 runs sweep: the sizes, and the legend inside the
     viewport (unscrolled), clear of the titles, panel titles and plots."""
-    from selenium.webdriver.common.by import By
-
-    from test_sweep_browser import _type
-
     br = dash_duo
     _open(br, "rule=thm5&gamma=0.9&graph=example1", size=size)
-    br.driver.find_element(
-        By.XPATH, "//*[contains(concat(' ', normalize-space(@class), ' '), ' tab ')"
-                  " and normalize-space(.)='Sweep']").click()
-    br.wait_for_element(f"#{ids.SWEEP_START}", timeout=10)
-    for cid, v in ((ids.SWEEP_GMIN, 0.3), (ids.SWEEP_GMAX, 0.9), (ids.SWEEP_STEPS, 3),
-                   (ids.SWEEP_RUNS, 5)):
-        _type(br, cid, v)
-    br.find_element(f"#{ids.SWEEP_START}").click()
-    br.wait_for_contains_text(f"#{ids.SWEEP_MSG}", "done", timeout=60)
+    small_sweep_done(br)
     br.find_element(f"#{ids.PRESENT_BTN}").click()
     br.wait_for_class_to_equal(f"#{ids.PAGE}", "page presenting", timeout=5)
     br.driver.execute_script("window.scrollTo(0, 0)")

@@ -24,7 +24,7 @@ import pytest
 
 from app import ids
 from browser_page import set_input, wait_until
-from test_lesson_rest_browser import _circle_overlaps, _open, _overlap
+from test_lesson_rest_browser import _circle_overlaps, _open, _overlap, small_sweep_done
 
 pytestmark = pytest.mark.browser
 
@@ -116,18 +116,9 @@ def test_presenting_the_sweep_plots_are_in_view(dash_duo, size):
     figure now takes the height left under its form: all three plot areas, their γ tick
     labels and axis titles lie inside the viewport, unscrolled, each plot area at least
     a quarter of the viewport high."""
-    from test_sweep_browser import _type
-
     br = dash_duo
     _open(br, LINKS["example1"], size=size)
-    _tab(br, "Sweep")
-    br.wait_for_element(f"#{ids.SWEEP_START}", timeout=10)
-    for cid, v in ((ids.SWEEP_GMIN, 0.3), (ids.SWEEP_GMAX, 0.9), (ids.SWEEP_STEPS, 3),
-                   (ids.SWEEP_RUNS, 5)):
-        _type(br, cid, v)
-    br.find_element(f"#{ids.SWEEP_START}").click()
-    # (before presenting: presentation mode hides the "done" of a good run)
-    br.wait_for_contains_text(f"#{ids.SWEEP_MSG}", "done", timeout=60)
+    small_sweep_done(br)   # before presenting: presentation mode hides the "done" of a good run
     _present(br)
     got = _settled(br, _SWEEP, lambda g: g["font"] == 18 and len(g["plots"]) == 3)
     vh = got["vh"]
