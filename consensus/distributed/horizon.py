@@ -3,8 +3,9 @@
 The centralised engine measures its horizon with one-ulp twins in the
 multiprecision oracle (:mod:`consensus.centralised.simulate`); the per-agent
 engine has no oracle. Its horizon is measured with two float64 twins of the run
-whose ``x(0)`` moves by ``N`` ulps per agent, with random signs (the same signs
-in both): ``N1 = 2^12`` and ``N2 = 2^16``.
+whose ``x(0)`` moves by ``N`` ulps per agent, with random signs, half of them
+negative (:func:`balanced_signs`; the same signs in both): ``N1 = 2^12`` and
+``N2 = 2^16``.
 
 * Each broadcast of the run is matched with the same agent's broadcast of the
   same rank in the twin (a reordering of two nearly simultaneous broadcasts is
@@ -31,11 +32,14 @@ in both): ``N1 = 2^12`` and ``N2 = 2^16``.
   4096-ulp twin had crossed a discontinuity that one ulp does not reach, and the
   closer twins' horizon is the run's (``ulps`` says which twins decided it).
   Without this, Example 1 under seyboth (tol 1e-4) was "decided to T1" for seven
-  of ten sign draws and flagged at instant 45 for the other three.
+  of ten draws of independent signs and flagged at instant 45 for the other three.
 
-What it cannot see: directions the random signs miss (on Example 2 at tol 1e-10,
-two or three of ten sign draws find no horizon where the others find one near
-instant 265-330); the model's response to changes of less than 64 ulps (the
+What it cannot see: directions the random signs miss. One twin measures the
+response along one direction, and where the model is near the tolerance the
+direction decides: on Example 2 under seyboth-dyn at tol 1e-10, one-ulp changes of
+single agents move instant 265 by 5e-12 to 1e-9 each (2e-9 summed), and thirty sign
+draws find the horizon at instants 265-304 in 29 and none in one (under seyboth,
+309-330 in 28). Nor the model's response to changes of less than 64 ulps (the
 closer twins) where it is not linear (a broadcast that a 64-ulp change adds or
 removes is counted as undecided, although one ulp may not change it: the horizon
 errs early). The second twin runs only when the first flags an instant, and only as far as that instant, so a decided run costs
@@ -49,7 +53,8 @@ import functools
 
 import numpy as np
 
-__all__ = ["HORIZON_TOL", "TWIN_ULPS", "CLOSE_ULPS", "measure_horizon", "matched_distances"]
+__all__ = ["HORIZON_TOL", "TWIN_ULPS", "CLOSE_ULPS", "measure_horizon", "matched_distances",
+           "balanced_signs"]
 
 #: Relative change of an instant one ulp of x(0) may cause for it to count as decided.
 HORIZON_TOL = 1e-9
@@ -131,12 +136,29 @@ def _per_instant(log, r, upto=None):
     return out
 
 
+def balanced_signs(rng, m) -> np.ndarray:
+    """Random twin signs with (almost) no component along ``1``: ``m // 2`` of them -1
+    and the rest +1, in a random order drawn from ``rng`` (a :class:`numpy.random.Generator`).
+
+    Every rule's event times are unchanged when all of x(0) moves by the same amount
+    (``L 1 = 0``, and every triggering condition reads differences of states), so the
+    share of a perturbation along ``1`` moves no instant and only dilutes the twin's
+    response. Independent signs put most of it there now and then (all seven +1 in 2
+    of 128 draws on Example 2): on Example 2 under seyboth-dyn (tol 1e-10, thirty
+    draws) they found no horizon in 4 draws where the others found one at instants
+    265-304, and under seyboth in 7; balanced signs missed it in 1 and 2.
+    """
+    s = np.ones(m)
+    s[: m // 2] = -1.0
+    return rng.permutation(s)
+
+
 @functools.lru_cache(maxsize=64)
 def _signs(seed, m):
-    """The twins' random signs, one per agent (``default_rng(seed)``, an integer ``seed``):
-    drawn once per ``(seed, m)``, read-only (a generator's construction took longer than
-    the comparison)."""
-    out = np.random.default_rng(seed).choice([-1.0, 1.0], size=m)
+    """The twins' signs for an integer ``seed`` (:func:`balanced_signs` of
+    ``default_rng(seed)``): drawn once per ``(seed, m)``, read-only (a generator's
+    construction took longer than the comparison)."""
+    out = balanced_signs(np.random.default_rng(seed), m)
     out.setflags(write=False)
     return out
 
@@ -173,7 +195,7 @@ def measure_horizon(run, simulate, seed=0) -> dict:
     if isinstance(seed, (int, np.integer)):
         signs = _signs(int(seed), run.n_agents)
     else:  # None (fresh entropy every call) or a generator's seed: drawn here, as always
-        signs = np.random.default_rng(seed).choice([-1.0, 1.0], size=run.n_agents)
+        signs = balanced_signs(np.random.default_rng(seed), run.n_agents)
     return _measure(run, simulate, signs, TWIN_ULPS)
 
 

@@ -18,7 +18,7 @@ import pytest
 
 from consensus import EXAMPLE1_X0, example1, example2, EXAMPLE2_X0, simulate_distributed
 from consensus.distributed import engine
-from consensus.distributed.horizon import HORIZON_TOL, matched_distances
+from consensus.distributed.horizon import HORIZON_TOL, balanced_signs, matched_distances
 
 from tie_oracle import simulate_continuous
 
@@ -50,7 +50,7 @@ def test_sensitive_case_reports_the_models_horizon_as_an_independent_simulator_s
     assert 12 <= h["linearity"] <= 20             # 16 for a linear response
     # the independent simulator, from x(0) and from x(0) moved by 2^16 ulps (the same signs)
     g, x0 = example1(), np.asarray(EXAMPLE1_X0)
-    signs = np.random.default_rng(0).choice([-1.0, 1.0], size=g.n_agents)
+    signs = balanced_signs(np.random.default_rng(0), g.n_agents)
     N = 2 ** 16
     main = _Log(simulate_continuous(g, "seyboth", res.params, x0, res.T1, "simultaneous"), 4)
     twin = _Log(simulate_continuous(g, "seyboth", res.params, x0 + signs * N * np.spacing(np.abs(x0)),
@@ -150,10 +150,32 @@ def test_the_horizon_does_not_depend_on_the_methods_sign_draw_on_example1():
     assert all(abs(k - median) <= 0.15 * median for k in tight), tight
 
 
+def test_balanced_signs_keep_the_twin_off_the_direction_no_rule_sees():
+    """The twins' signs are half -1, half +1: a shift of all of x(0) along 1 moves no
+    event (L 1 = 0), so independent signs that are all equal (2 of 128 draws for seven
+    agents) measured almost nothing."""
+    for m in (1, 2, 7, 8, 1001):
+        for seed in range(5):
+            s = balanced_signs(np.random.default_rng(seed), m)
+            assert set(s.tolist()) <= {-1.0, 1.0} and abs(s.sum()) == m % 2
+
+
+def test_the_horizon_is_found_by_nearly_every_sign_draw_on_example2():
+    """Example 2 under seyboth-dyn at tol 1e-10 is near the tolerance: one-ulp changes of
+    single agents move instant 265 by 5e-12 to 1e-9 each, so the direction decides. With
+    independent signs, 4 of these thirty draws found no horizon (draws 4 and 7 were all
+    +1), with balanced signs 1; where found, it is at instants 265-304 of 391."""
+    found = [_measure(example2, EXAMPLE2_X0, "seyboth-dyn", 1e-10, s)["instant"]
+             for s in range(30)]
+    assert sum(k is None for k in found) <= 1, found
+    assert all(265 <= k <= 304 for k in found if k is not None), found
+
+
 def test_a_discrete_change_is_re_measured_closer_in_and_says_so():
+    """Sign draw 6 is one whose 4096-ulp twin moves a broadcast at instant 45 by a jump."""
     from consensus.distributed.horizon import CLOSE_ULPS
 
-    h = _measure(example1, EXAMPLE1_X0, "seyboth", 1e-4, 1)
+    h = _measure(example1, EXAMPLE1_X0, "seyboth", 1e-4, 6)
     assert h["instant"] is None and h["ulps"] == CLOSE_ULPS
     assert "discrete change at instant 45" in h["source"]
 

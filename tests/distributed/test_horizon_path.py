@@ -139,7 +139,7 @@ def test_a_twin_whose_log_outgrows_its_reservation_is_the_same_run():
 def test_the_comparisons_helpers_are_numpys():
     """The linearity test's median (:func:`horizon._median`) is ``np.median`` to the bit
     (odd and even counts, ties, infinite ratios); the twins' signs (:func:`horizon._signs`,
-    drawn once per seed and size) are ``default_rng(seed)``'s and read-only; a log out of
+    drawn once per seed and size) are ``balanced_signs(default_rng(seed))``'s and read-only; a log out of
     time order (no engine's) falls back to ``np.unique`` and ``np.maximum.at``."""
     from types import SimpleNamespace
 
@@ -152,7 +152,7 @@ def test_the_comparisons_helpers_are_numpys():
             assert horizon._median(v) == float(np.median(v))
     for seed, m in ((0, 8), (0, 7), (3, 20)):
         s = horizon._signs(seed, m)
-        assert np.array_equal(s, np.random.default_rng(seed).choice([-1.0, 1.0], size=m))
+        assert np.array_equal(s, horizon.balanced_signs(np.random.default_rng(seed), m))
         assert not s.flags.writeable and horizon._signs(seed, m) is s
     t = np.array([0.5, 0.25, 0.5, 1.0, 0.25])
     log = horizon._Log(SimpleNamespace(broadcast_agents=np.array([0, 1, 1, 0, 0]),
