@@ -433,7 +433,7 @@ def _sey_descent_root(w, a, b, t0):
     """First root of the Seyboth slack on ``[a, b]`` where it decreases (``S(a) > 0``).
 
     There ``S(s) = c0 + c1 e^{-alpha (t0 + s)} - sg (e0 - u s)`` with a fixed sign
-    ``sg`` of ``e``, so ``S`` is convex: Newton's iterates from ``a`` stay left of the
+    ``sg`` of ``e`` on the piece (taken from the piece's side of the kink), so ``S`` is convex: Newton's iterates from ``a`` stay left of the
     root (no crossing is skipped) and converge quadratically; one ``exp`` per step
     serves ``S`` and ``S'``. Falls back to Brent if round-off stalls the iteration.
     """
@@ -442,6 +442,15 @@ def _sey_descent_root(w, a, b, t0):
     c0 = w[4]
     alpha = w[6]
     c1t = w[10]
+    # e's sign on the piece, from the piece, not from e(a): a piece that starts at the
+    # kink s_v = e0 / u has e(a) = 0 up to round-off, and a wrong sign there (the branch
+    # before the kink, a shallower slope) sent Newton's first step past the root, which
+    # was then returned as the crossing: a broadcast late (agent 2 of Example 1 under
+    # seyboth from x(0) moved by 4096 ulps broadcast at 0.838 instead of 0.727)
+    if u != 0.0 and a >= e0 / u:
+        sg = 1.0 if u < 0.0 else -1.0     # after the kink e = e0 - u s has the sign of -u
+    else:
+        sg = 1.0 if e0 > 0.0 else -1.0    # before it (or u = 0) e0's
     x = a
     for _ in range(60):
         g = c1t * math.exp(-alpha * x)
@@ -449,7 +458,6 @@ def _sey_descent_root(w, a, b, t0):
         f = c0 + g - abs(e)
         if f <= 0.0:
             return x
-        sg = 1.0 if e > 0.0 else (-1.0 if e < 0.0 else (1.0 if u < 0.0 else -1.0))
         d = -alpha * g + sg * u
         if not d < 0.0:
             break
