@@ -31,8 +31,12 @@ negative (:func:`balanced_signs`; the same signs in both): ``N1 = 2^12`` and
   :data:`CLOSE_ULPS` (64 and 1024 ulps). If those make no such change there, the
   4096-ulp twin had crossed a discontinuity that one ulp does not reach, and the
   closer twins' horizon is the run's (``ulps`` says which twins decided it).
-  Without this, Example 1 under seyboth (tol 1e-4) was "decided to T1" for seven
-  of ten draws of independent signs and flagged at instant 45 for the other three.
+  It was added when Example 1 under seyboth (tol 1e-4) was "decided to T1" for seven
+  of ten draws of independent signs and flagged at instant 45 for the other three;
+  that jump was an engine error in the 4096-ulp twin (Newton's first step past the
+  root at the kink of ``|e|``, since fixed), not the model's: with the fixed engine no
+  draw and none of 300 random runs has taken this path. It stays for a broadcast that a
+  larger change adds or removes at a tangency of the condition.
 
 What it cannot see: directions the random signs miss. One twin measures the
 response along one direction, and where the model is near the tolerance the

@@ -171,35 +171,53 @@ def test_the_horizon_is_found_by_nearly_every_sign_draw_on_example2():
     assert all(265 <= k <= 304 for k in found if k is not None), found
 
 
-def test_a_discrete_change_is_re_measured_closer_in_and_says_so():
-    """Sign draw 6 is one whose 4096-ulp twin moves a broadcast at instant 45 by a jump."""
-    from consensus.distributed.horizon import CLOSE_ULPS
+def _fake_model(lost_beyond):
+    """A 2-agent run of ten instants, and twins that lose agent 1's broadcast at t = 5
+    when x(0) moves by more than ``lost_beyond`` ulps (a broadcast near a tangency of
+    the condition, which a large enough change removes), and are otherwise the run."""
+    from types import SimpleNamespace
 
-    h = _measure(example1, EXAMPLE1_X0, "seyboth", 1e-4, 6)
+    times = np.repeat(np.arange(1.0, 11.0), 2)
+    agents = np.tile([0, 1], 10)
+    x0 = np.array([1.0, -1.0])
+    run = SimpleNamespace(broadcast_agents=agents, broadcast_times=times, n_agents=2, x0=x0,
+                          T1=10.0, t_final=10.0, status="converged")
+    seen = []
+
+    def twin(x, max_events=None):
+        ulps = float(np.max(np.abs(x - x0) / np.spacing(np.abs(x0))))
+        seen.append(ulps)
+        keep = np.ones(len(times), dtype=bool)
+        keep[9] = ulps <= lost_beyond
+        return SimpleNamespace(broadcast_agents=agents[keep], broadcast_times=times[keep],
+                               T1=10.0, t_final=10.0, status="converged")
+
+    return run, twin, seen
+
+
+def test_a_discrete_change_is_re_measured_closer_in_and_says_so():
+    """A broadcast that the 4096-ulp twin loses and the 64- and 1024-ulp twins keep is
+    not one an ulp reaches: the closer twins decide (run decided to its end), and the
+    source says why. (The Example 1 case that once took this path, seyboth at tol
+    1e-4 flagged at instant 45 by three of ten sign draws, was an engine error: Newton's
+    first step past the root at the kink of |e|, fixed; the run is now decided to T1
+    for every draw, and tests/distributed/test_random_cases_against_oracle.py checks the
+    engine against the brute force.)"""
+    from consensus.distributed.horizon import CLOSE_ULPS, measure_horizon
+
+    run, twin, seen = _fake_model(lost_beyond=2048)
+    h = measure_horizon(run, twin, seed=0)
     assert h["instant"] is None and h["ulps"] == CLOSE_ULPS
-    assert "discrete change at instant 45" in h["source"]
+    assert "discrete change at instant 5" in h["source"]
+    assert seen == [4096, 65536, 64]     # the 1024-ulp twin runs where the 64-ulp one flags
 
 
 def test_a_discrete_change_every_twin_makes_stays_the_horizon():
     """A broadcast any perturbation removes (a fake model, discontinuous at x(0) itself)
     is undecided for the closer twins too: the first measurement's horizon stands."""
-    from types import SimpleNamespace
-
     from consensus.distributed.horizon import TWIN_ULPS, measure_horizon
 
-    times = np.repeat(np.arange(1.0, 11.0), 2)
-    agents = np.tile([0, 1], 10)
-    run = SimpleNamespace(broadcast_agents=agents, broadcast_times=times, n_agents=2,
-                          x0=np.array([1.0, -1.0]), T1=10.0, t_final=10.0, status="converged")
-    seen = []
-
-    def twin(x, max_events=None):
-        seen.append(x.copy())
-        keep = np.ones(len(times), dtype=bool)
-        keep[9] = False                    # agent 1's broadcast at t = 5 is gone
-        return SimpleNamespace(broadcast_agents=agents[keep], broadcast_times=times[keep],
-                               T1=10.0, t_final=10.0, status="converged")
-
+    run, twin, seen = _fake_model(lost_beyond=0)
     h = measure_horizon(run, twin, seed=0)
     assert h["instant"] == 5 and h["ulps"] == TWIN_ULPS
     assert len(seen) == 4                  # two twins, then the two closer ones
