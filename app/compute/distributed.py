@@ -133,7 +133,9 @@ def parse_parameters(graph, rule_id, values: dict) -> dict:
 
 
 def run_distributed(graph, rule_id, values, x0, t_end, tol, max_events=None, max_wall_time=None):
-    """One exact asynchronous run of a per-agent rule within the request's budget."""
+    """One exact asynchronous run of a per-agent rule within the request's budget; its
+    round-off check on the request's thread (``roundoff_threads=1``: a web worker does
+    not take a second core)."""
     from .simulation import MAX_EVENTS, WALL_TIME, parse_positive
 
     check_size(graph)
@@ -145,7 +147,7 @@ def run_distributed(graph, rule_id, values, x0, t_end, tol, max_events=None, max
     wall = WALL_TIME if max_wall_time is None else min(float(max_wall_time), WALL_TIME)
     return simulate_distributed(graph, rule_id, x0, t_end=t_end, tol=tol,
                                 max_events=MAX_EVENTS if max_events is None else int(max_events),
-                                max_wall_time=wall, **params)
+                                max_wall_time=wall, roundoff_threads=1, **params)
 
 
 def _labels(res):

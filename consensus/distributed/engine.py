@@ -44,7 +44,8 @@ from .rules import DistributedRule, adjacency_csr, make_distributed_rule
 
 __all__ = ["simulate_distributed", "DistributedResult", "DISTRIBUTED_FIGURE_KINDS", "kernels",
            "numba_available", "kernels_cached", "TIES", "check_ties",
-           "prepare_arrays", "divergence_bound", "DIVERGENCE_FACTOR", "DIVERGENCE_CEILING"]
+           "prepare_arrays", "divergence_bound", "DIVERGENCE_FACTOR", "DIVERGENCE_CEILING",
+           "roundoff_threads_for", "TWIN_THREAD_AGENTS"]
 
 _KERNELS: dict = {}
 
@@ -390,6 +391,10 @@ class DistributedResult:
             "n_shared_instant": self.n_shared,
             "horizon": None if self.horizon is None else {
                 k: self.horizon[k] for k in ("instant", "time", "tolerance")},
+            # where the round-off check's first twin ran: beside the run (2 threads) or after it
+            "roundoff_check": None if self.horizon is None else {
+                "threads": int(self.extras.get("check_threads", 1)),
+                "beside_run": int(self.extras.get("check_threads", 1)) >= 2},
         }
         if not summary:
             out["x0"] = [float(v) for v in self.x0]
@@ -486,6 +491,23 @@ def _heap_array(m):
     return raw[k:k + 2 * m].reshape(m, 2)
 
 
+def csr_arrays(A):
+    """The kernel's CSR arrays of ``A`` and of its transpose, ``(indptr, indices, data,
+    rptr, rind, rdata)`` (the transpose's are ``A``'s own arrays when ``A`` is symmetric);
+    :func:`prepare_arrays`'s ``["csr"]``."""
+    indptr, indices, data = (A.indptr.astype(np.int64), A.indices.astype(np.int64),
+                             A.data.astype(float))
+    AT = A.T.tocsr()
+    AT.sort_indices()
+    if (AT.nnz == A.nnz and np.array_equal(AT.indptr, A.indptr)
+            and np.array_equal(AT.indices, A.indices) and np.array_equal(AT.data, A.data)):
+        rptr, rind, rdata = indptr, indices, data
+    else:
+        rptr, rind, rdata = (AT.indptr.astype(np.int64), AT.indices.astype(np.int64),
+                             AT.data.astype(float))
+    return (indptr, indices, data, rptr, rind, rdata)
+
+
 def prepare_arrays(A, x0, reference, P, eta0, csr=None):
     """The engine's arrays: CSR of ``A`` and of its transpose (the same arrays when
     ``A`` is symmetric), the packed agent state ``S`` (one 64-byte row per agent:
@@ -495,18 +517,7 @@ def prepare_arrays(A, x0, reference, P, eta0, csr=None):
     reads them), so that another ``x(0)`` does not build them again."""
     m = A.shape[0]
     if csr is None:
-        indptr, indices, data = (A.indptr.astype(np.int64), A.indices.astype(np.int64),
-                                 A.data.astype(float))
-        AT = A.T.tocsr()
-        AT.sort_indices()
-        if (AT.nnz == A.nnz and np.array_equal(AT.indptr, A.indptr)
-                and np.array_equal(AT.indices, A.indices) and np.array_equal(AT.data, A.data)):
-            rptr, rind, rdata = indptr, indices, data
-        else:
-            rptr, rind, rdata = (AT.indptr.astype(np.int64), AT.indices.astype(np.int64),
-                                 AT.data.astype(float))
-        del AT
-        csr = (indptr, indices, data, rptr, rind, rdata)
+        csr = csr_arrays(A)
     indptr, indices, data, rptr, rind, rdata = csr
     P = np.ascontiguousarray(P, dtype=float)
     S = np.zeros((m, 8))
@@ -530,7 +541,8 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
                          max_wall_time: float | None = None, zeno_patience: int = 40,
                          zeno_ratio: float = 0.9, backend: str = "auto", check: bool = True,
                          check_t1: bool = True, ties: str = "simultaneous",
-                         check_roundoff: bool = True, **params) -> DistributedResult:
+                         check_roundoff: bool = True, roundoff_threads: int | None = None,
+                         **params) -> DistributedResult:
     """Simulate a per-agent rule exactly and asynchronously.
 
     Parameters
@@ -582,6 +594,19 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
         flags) that tells the model's
         sensitivity from float64 round-off. ``result.horizon`` is None without it; turn
         it off for sweeps.
+    roundoff_threads : int or None
+        Where the first twin runs (with ``check_roundoff``): ``1``, after the run, on the
+        calling thread; ``2``, in a second thread beside the run (the twin does not depend
+        on the run: only on ``x(0)``, the signs and the set-up; the compiled kernel
+        releases the GIL, so on two free cores the check then costs about the run's wall
+        time instead of twice it, for the same CPU time and the same result to the bit;
+        the second twin, where the first flags an instant, still runs after the run).
+        ``None`` (default, the CLI's): 2 when the kernel is the compiled one, the process
+        may use two CPUs (``os.sched_getaffinity``) and the graph has at least
+        :data:`TWIN_THREAD_AGENTS` agents, else 1 (:func:`roundoff_threads_for`). The
+        dashboard passes 1: a web worker must not take a second core.
+        ``result.extras["check_threads"]`` says which ran (``--json``: ``roundoff_check``).
+        ``max_wall_time`` bounds both from the same start.
     """
     from ..centralised.simulate import check_x0, random_x0
 
@@ -603,7 +628,12 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
     run = dict(t_end=t_end, tol=tol, max_events=max_events, max_wall_time=max_wall_time,
                zeno_patience=zeno_patience, zeno_ratio=zeno_ratio, check_t1=check_t1,
                ties=ties)
-    res = _run(setup, x0, **run)
+    threads = roundoff_threads_for(roundoff_threads, setup.be, m) if check_roundoff else 1
+    first = None
+    if threads >= 2:
+        res, first = _run_beside_first_twin(setup, x0, run)
+    else:
+        res = _run(setup, x0, **run)
     if not check_roundoff:
         return res
     from dataclasses import replace
@@ -623,9 +653,86 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
 
     n_log = len(res.broadcast_times) + 2 * m + 1
     start = time.perf_counter()
-    horizon = measure_horizon(res, again)
-    return replace(res, horizon=horizon,
-                   extras={**res.extras, "check_time": time.perf_counter() - start})
+    horizon = measure_horizon(res, again, first=first)
+    more = {"check_time": time.perf_counter() - start, "check_threads": threads}
+    if first is not None:
+        more["first_twin_wall_time"] = first.wall_time
+    return replace(res, horizon=horizon, extras={**res.extras, **more})
+
+
+#: Fewest agents for which :func:`roundoff_threads_for` runs the first twin beside the run
+#: (docs/PERFORMANCE.md section 12: below, a run is a few milliseconds or less and the
+#: thread's start and the GIL hand-overs between the kernel's chunks are not repaid).
+TWIN_THREAD_AGENTS = 2000
+
+
+def roundoff_threads_for(requested, backend: str, n_agents: int) -> int:
+    """The threads of :func:`simulate_distributed`'s round-off check, ``1`` or ``2``
+    (``roundoff_threads``): ``requested`` if given (at least 1; more than 2 count as 2),
+    else 2 where the kernel is the compiled one (``backend`` ``"numba"``: it releases
+    the GIL; the plain-Python kernel holds it, and a thread would gain nothing), the
+    process may run on two CPUs or more (``os.sched_getaffinity(0)``) and ``n_agents``
+    is at least :data:`TWIN_THREAD_AGENTS`; else 1."""
+    if requested is not None:
+        try:
+            n = int(requested)
+        except (TypeError, ValueError):
+            n = 0
+        if n < 1 or n != requested:
+            raise ParameterError(f"roundoff_threads: None, 1 or 2, got {requested!r}")
+        return min(n, 2)
+    if backend != "numba" or n_agents < TWIN_THREAD_AGENTS:
+        return 1
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):        # not on Linux: the machine's count
+        cpus = os.cpu_count() or 1
+    return 2 if cpus >= 2 else 1
+
+
+def _run_beside_first_twin(setup, x0, run):
+    """The run and the decision horizon's first twin at the same time, the twin in a
+    worker thread: ``(result, twin)``, each what :func:`_run` returns sequentially.
+
+    The set-up is complete before either starts (the CSR arrays, which the first run
+    builds otherwise) and both only read it. The twin's ``x(0)`` depends on ``x0`` only
+    (:func:`~consensus.distributed.horizon.first_twin_x0`); its log is reserved as the
+    run's is (2^24 broadcasts at most, pages committed as they are written, grown in
+    chunks), since the run's length is not known yet. ``max_wall_time`` is a deadline
+    from the same start for both. Where the run raises (an interrupt), the twin is told
+    to stop at its next chunk and joined."""
+    import threading
+
+    from .horizon import first_twin_x0
+
+    if setup.csr is None:
+        setup.csr = csr_arrays(setup.A)
+    x1 = first_twin_x0(x0)
+    wall = run["max_wall_time"]
+    deadline = None if wall is None else time.perf_counter() + float(wall)
+    stop = threading.Event()
+    box = {}
+
+    def work():
+        try:
+            t = time.perf_counter()
+            out = _run(setup, x1, **{**run, "max_wall_time": None}, twin=1 << 24,
+                       deadline=deadline, stop=stop)
+            box["twin"] = out._replace(wall_time=time.perf_counter() - t)
+        except BaseException as exc:      # handed to the caller's thread
+            box["error"] = exc
+
+    worker = threading.Thread(target=work, name="etc-consensus first twin", daemon=True)
+    worker.start()
+    try:
+        res = _run(setup, x0, **run)
+    finally:
+        if sys.exc_info()[0] is not None:
+            stop.set()
+        worker.join()
+    if "error" in box:
+        raise box["error"]
+    return res, box["twin"]
 
 
 class _Setup:
@@ -640,6 +747,7 @@ class _Setup:
         self.xi = _xi(graph, A, m)
         self.eta0 = rule.eta_initial(resolved, m) if rule.dynamic else np.zeros(m)
         self.csr = None   # the CSR arrays of A and its transpose, from the first run
+        # (before it when a twin runs beside it: csr_arrays)
 
 
 class TwinRun(NamedTuple):
@@ -653,15 +761,21 @@ class TwinRun(NamedTuple):
     T1: float
     t_final: float
     status: str
+    #: Seconds the twin took in its thread, beside the run (NaN otherwise).
+    wall_time: float = float("nan")
 
 
 def _run(setup, x0, *, t_end, tol, max_events, max_wall_time, zeno_patience, zeno_ratio,
-         check_t1, ties, twin=None):
+         check_t1, ties, twin=None, deadline=None, stop=None):
     """One run of :func:`simulate_distributed` from ``x0`` (checked), without the check.
 
     ``twin``: a decision-horizon twin, the length its log is expected to reach (the
     run's): its log is reserved to that length (grown as any log is) rather than to
-    ``2^24`` broadcasts, and only its :class:`TwinRun` is returned."""
+    ``2^24`` broadcasts, and only its :class:`TwinRun` is returned. ``deadline``: a
+    ``time.perf_counter()`` past which it stops (status ``budget``), as
+    ``max_wall_time`` after its start does; ``stop``: a ``threading.Event`` that ends it
+    after the current chunk (status ``budget``). Both are checked between the kernel's
+    chunks only, so neither changes a run they do not stop."""
     graph, rule, A, resolved, K, be = (setup.graph, setup.rule, setup.A, setup.resolved,
                                        setup.K, setup.be)
     simultaneous = ties == "simultaneous"
@@ -669,7 +783,8 @@ def _run(setup, x0, *, t_end, tol, max_events, max_wall_time, zeno_patience, zen
     P, xi = setup.P, setup.xi
     reference = float(xi @ x0)
     st = prepare_arrays(A, x0, reference, P, setup.eta0, csr=setup.csr)
-    setup.csr = st["csr"]
+    if setup.csr is None:
+        setup.csr = st["csr"]
     h = float(rule.period or 0.0)
     kind = int(rule.kernel)
     d0 = float(np.sqrt(np.sum(st["S"][:, 0] ** 2)))
@@ -678,7 +793,7 @@ def _run(setup, x0, *, t_end, tol, max_events, max_wall_time, zeno_patience, zen
     if h > 0.0:
         zeno_patience = 1 << 62  # intervals are multiples of h: never Zeno
     t0 = time.perf_counter()
-    c0 = time.process_time()
+    c0 = time.thread_time()   # this thread's: a twin may run beside it
     K.init_schedule(kind, st["P"], h, st["S"], st["H"], st["indptr"], st["indices"],
                     st["data"], st["agg"])
     max_events = int(max_events)
@@ -722,11 +837,15 @@ def _run(setup, x0, *, t_end, tol, max_events, max_wall_time, zeno_patience, zen
             if max_wall_time is not None and time.perf_counter() - t0 > max_wall_time:
                 status = "budget"
                 break
+            if (deadline is not None and time.perf_counter() > deadline) or (
+                    stop is not None and stop.is_set()):
+                status = "budget"
+                break
             continue
         status = STATUS[int(code)]
         break
     wall = time.perf_counter() - t0
-    cpu = time.process_time() - c0
+    cpu = time.thread_time() - c0
     tnow = float(scal[0])
     T1 = float(scal[1])
     if status == "converged":

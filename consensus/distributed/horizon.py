@@ -49,7 +49,8 @@ import functools
 
 import numpy as np
 
-__all__ = ["HORIZON_TOL", "TWIN_ULPS", "CLOSE_ULPS", "measure_horizon", "matched_distances"]
+__all__ = ["HORIZON_TOL", "TWIN_ULPS", "CLOSE_ULPS", "measure_horizon", "matched_distances",
+           "first_twin_x0"]
 
 #: Relative change of an instant one ulp of x(0) may cause for it to count as decided.
 HORIZON_TOL = 1e-9
@@ -150,12 +151,27 @@ def _median(v) -> float:
     return float(q[k // 2] if k % 2 else (q[k // 2 - 1] + q[k // 2]) / 2)
 
 
+def _moved(x0, ulps, signs):
+    """``x(0)`` moved by ``ulps`` ulps per agent along ``signs``: a twin's ``x(0)``."""
+    x = np.asarray(x0, dtype=float)
+    return x + signs * ulps * np.spacing(np.abs(x))
+
+
 def _twin(run, simulate, ulps, signs, **kw):
-    x = np.asarray(run.x0, dtype=float)
-    return simulate(x + signs * ulps * np.spacing(np.abs(x)), **kw)
+    return simulate(_moved(run.x0, ulps, signs), **kw)
 
 
-def measure_horizon(run, simulate, seed=0) -> dict:
+def first_twin_x0(x0, seed=0) -> np.ndarray:
+    """The first twin's ``x(0)`` (:data:`TWIN_ULPS` ``[0]`` ulps along the signs of the
+    integer ``seed``): it depends on ``x(0)`` only, not on the run, so the engine can run
+    that twin beside the run and hand it to :func:`measure_horizon` (``first=``)."""
+    if not isinstance(seed, (int, np.integer)):
+        raise TypeError("first_twin_x0: an integer seed (the signs must be the measurement's)")
+    x = np.asarray(x0, dtype=float)
+    return _moved(x, TWIN_ULPS[0], _signs(int(seed), len(x)))
+
+
+def measure_horizon(run, simulate, seed=0, first=None) -> dict:
     """The decision horizon of the per-agent ``run``; ``simulate(x0, **kw)`` re-runs it
     from another ``x(0)`` (the same graph, rule, ties and stops, no check) and returns
     what is read of a twin: ``broadcast_agents``, ``broadcast_times``, ``T1``,
@@ -169,18 +185,26 @@ def measure_horizon(run, simulate, seed=0) -> dict:
     (a twin was stopped by the wall-time budget before it parted). ``ulps``: the two
     twins' perturbations (:data:`TWIN_ULPS`, or :data:`CLOSE_ULPS` where those re-measured
     a discrete change).
+
+    ``first``: the first twin, already run (what ``simulate`` returns, from
+    :func:`first_twin_x0` ``(run.x0, seed)``: the per-agent engine runs it on a second
+    core beside the run); the result is then the one ``simulate`` would have given
+    through that twin. Only with an integer ``seed`` (the signs must be the same).
     """
     if isinstance(seed, (int, np.integer)):
         signs = _signs(int(seed), run.n_agents)
     else:  # None (fresh entropy every call) or a generator's seed: drawn here, as always
+        if first is not None:
+            raise TypeError("measure_horizon: first= needs an integer seed")
         signs = np.random.default_rng(seed).choice([-1.0, 1.0], size=run.n_agents)
-    return _measure(run, simulate, signs, TWIN_ULPS)
+    return _measure(run, simulate, signs, TWIN_ULPS, first=first)
 
 
-def _measure(run, simulate, signs, ulps) -> dict:
-    """:func:`measure_horizon` with twins moved by ``ulps`` along ``signs``."""
+def _measure(run, simulate, signs, ulps, first=None) -> dict:
+    """:func:`measure_horizon` with twins moved by ``ulps`` along ``signs`` (``first``:
+    the first of them, already run)."""
     n1, n2 = ulps
-    t1 = _twin(run, simulate, n1, signs)
+    t1 = first if first is not None else _twin(run, simulate, n1, signs)
     cut = t1.status == "budget" and run.status != "budget"
     # the runs stop at their own T1 (or budget): compare where both ran
     upto = min(run.t_final, t1.t_final)
