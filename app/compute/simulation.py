@@ -274,7 +274,8 @@ def run_simulation(graph, rule_id: str, gamma, a, x0, t_end, tol, max_wall_time=
     # amplified, the decision horizon) within the same budget (issue 24)
     return simulate(graph, rule, x0, t_end=t_end, tol=tol, max_events=MAX_EVENTS,
                     max_wall_time=wall, digits=digits,
-                    check_wall_time=CHECK_WALL_TIME * wall / WALL_TIME)
+                    check_wall_time=CHECK_WALL_TIME * wall / WALL_TIME,
+                    roundoff_threads=1)      # a web worker does not take a second core
 
 
 #: Seconds the figure building after a heavy run may take (in its child, app/limits/isolate.py).

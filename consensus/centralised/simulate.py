@@ -154,6 +154,7 @@ def simulate(
     digits: int | None = None,
     check_roundoff: bool = True,
     check_wall_time: float | None = None,
+    roundoff_threads: int | None = None,
     **rule_params,
 ) -> SimulationResult:
     """Simulate system (mg2) under a triggering rule, exactly.
@@ -207,6 +208,16 @@ def simulate(
         Wall-clock budget of the round-off check (default: what ``max_wall_time``
         leaves of itself after the run; unbounded without it). Where it stops the
         check, the result says from which instant the run was not checked.
+    roundoff_threads : int or None
+        Where the noise twin runs: ``1``, after the run on the calling thread; ``2``, in
+        a second thread beside the run (it depends on ``x(0)`` and the rule only, not on
+        the run; the compiled event loop releases the GIL, so on two free cores the check
+        costs about the run's wall time instead of twice it, for the same result to the
+        bit). ``None`` (default, the CLI's): 2 when the run takes the compiled loop
+        (numba, loaded: graphs of more than 12 agents), the process may use two CPUs and
+        the graph has at least :data:`TWIN_THREAD_AGENTS` agents, else 1 (the plain-Python
+        and numpy loops hold the GIL: a thread gains nothing there). The dashboard passes
+        1. ``extras["precision"]["threads"]`` says which ran.
 
     Returns
     -------
@@ -259,12 +270,98 @@ def simulate(
         zeno_floor = 1e-12 / max(d.max_in_degree, 1e-300)
     kw = dict(t_end=t_end, tol=tol, margin=margin, max_events=max_events, zeno_floor=zeno_floor,
               zeno_patience=zeno_patience, max_wall_time=max_wall_time)
-    res = _simulate_events(graph, rule, x0, state, agents, record_every, extras, start, kw)
-    if not check_roundoff or digits is not None:
-        return res
-    if check_wall_time is not None:
+    checking = check_roundoff and digits is None
+    if checking and check_wall_time is not None:
         check_wall_time = _positive("check_wall_time", check_wall_time)
-    return _checked(res, graph, rule, x0, state, kw, record_agents, record_every, check_wall_time)
+    threads = noise_threads_for(roundoff_threads, graph, rule, state, x0) if checking else 1
+    if threads >= 2:
+        res, twin = _run_beside_noise_twin(graph, rule, x0, state, agents, record_every, extras,
+                                           start, kw, check_wall_time)
+    else:
+        res, twin = _simulate_events(graph, rule, x0, state, agents, record_every, extras,
+                                     start, kw), None
+    if not checking:
+        return res
+    return _checked(res, graph, rule, x0, state, kw, record_agents, record_every, check_wall_time,
+                    twin=twin, threads=threads)
+
+
+#: Fewest agents for which :func:`noise_threads_for` runs the noise twin beside the run
+#: (docs/PERFORMANCE.md section 12, measured on random strongly connected graphs, thm9,
+#: 2,000 events: 0.62 of the sequential wall time at 1,000 and 3,000 agents, 1.03-1.07 at
+#: 20-300 agents, where the whole call takes 5-20 ms).
+TWIN_THREAD_AGENTS = 1000
+
+
+def noise_threads_for(requested, graph, rule, state, x0) -> int:
+    """The threads of :func:`simulate`'s round-off check, 1 or 2 (``roundoff_threads``):
+    ``requested`` if given (at least 1; more count as 2), else 2 where the run takes the
+    compiled event loop (it releases the GIL; the plain-Python form small runs take and
+    the numpy loop hold it), the process may run on two CPUs and the graph has at least
+    :data:`TWIN_THREAD_AGENTS` agents."""
+    import os
+
+    from .event_loop import choose_backend
+
+    if requested is not None:
+        try:
+            n = int(requested)
+        except (TypeError, ValueError):
+            n = 0
+        if n < 1 or n != requested:
+            raise ParameterError(f"roundoff_threads: None, 1 or 2, got {requested!r}")
+        return min(n, 2)
+    if graph.n_agents < TWIN_THREAD_AGENTS or rule.mode == "continuous":
+        return 1
+    if choose_backend(None, rule, state, np.asarray(x0)[None, :])[0] != "numba":
+        return 1
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cpus = os.cpu_count() or 1
+    return 2 if cpus >= 2 else 1
+
+
+def _run_beside_noise_twin(graph, rule, x0, state, agents, record_every, extras, start, kw,
+                           check_wall_time):
+    """The run and its noise twin at the same time, the twin in a worker thread:
+    ``(result, twin)`` with ``twin`` what :func:`_noise_twin` returns. What both read is
+    built first (the graph's kernel arrays, its diagnostics, the compiled loop loaded);
+    BLAS is limited once around both (threadpoolctl's limits are the process's). The
+    twin's budget is ``check_wall_time``, else ``max_wall_time``, from the same start as
+    the run. Where the run raises, the twin is joined (its deadline or its end)."""
+    import threading
+
+    from . import compiled
+    from .event_loop import choose_backend
+
+    d = graph.diagnostics
+    d.has_spanning_tree, d.xi, d.max_in_degree    # noqa: B018 - computed once, read by both
+    if choose_backend(None, rule, state, np.asarray(x0)[None, :])[0] in ("numba", "python"):
+        compiled.graph_arrays(state)              # cached per graph: built once, not twice
+        if compiled.numba_available() and not compiled.is_ready():
+            compiled.warm()
+    wall = check_wall_time if check_wall_time is not None else kw["max_wall_time"]
+    box = {}
+
+    def work():
+        try:
+            box["twin"] = _noise_twin(graph, rule, x0, state, {**kw, "max_wall_time": wall},
+                                      blas=False)
+        except BaseException as exc:      # handed to the caller's thread
+            box["error"] = exc
+
+    worker = threading.Thread(target=work, name="etc-consensus noise twin", daemon=True)
+    with _single_thread_blas(graph.n_agents):
+        worker.start()
+        try:
+            res = _simulate_events(graph, rule, x0, state, agents, record_every, extras, start,
+                                   kw, blas=False)
+        finally:
+            worker.join()
+    if "error" in box:
+        raise box["error"]
+    return res, box["twin"]
 
 
 def _compiled_ready(n_agents: int) -> None:
@@ -280,8 +377,11 @@ def _compiled_ready(n_agents: int) -> None:
         compiled.warm()
 
 
-def _simulate_events(graph, rule, x0, state, agents, record_every, extras, start, kw):
-    """The event-based part of :func:`simulate`: one :func:`run_events` call, recorded."""
+def _simulate_events(graph, rule, x0, state, agents, record_every, extras, start, kw,
+                     blas=True):
+    """The event-based part of :func:`simulate`: one :func:`run_events` call, recorded
+    (``blas``: BLAS limited to one thread here on large graphs; False where the caller
+    limits it)."""
     d = graph.diagnostics
     tol = kw["tol"]
     every = int(record_every)
@@ -313,7 +413,7 @@ def _simulate_events(graph, rule, x0, state, agents, record_every, extras, start
                 rec_e.append(np.ldexp(ya, p[block_of]) if p.any() else ya.copy())
                 rec_x.append(ref + rec_e[-1])
 
-    with state.arith.context(), _single_thread_blas(graph.n_agents):
+    with state.arith.context(), _single_thread_blas(graph.n_agents if blas else 0):
         runs = run_events(graph, [rule], [state], np.zeros(1, dtype=int), x0[None, :],
                           on_event=on_event if exact else None,
                           record=None if exact else (agents, every), **kw)
@@ -376,23 +476,37 @@ def roundoff_amplification(graph, rule, x0, state, events, kw, seed=0):
     (``"budget"`` when ``max_wall_time`` stopped it: the instants past its last
     one are then not checked).
     """
-    with state.arith.context(), _single_thread_blas(graph.n_agents):
+    return _noise_distances(events, _noise_twin(graph, rule, x0, state, kw, seed))
+
+
+def _noise_twin(graph, rule, x0, state, kw, seed=0, blas=True):
+    """The noise twin of :func:`roundoff_amplification` itself, run: ``(its instants,
+    its T1, its status)``. It does not depend on the run, so it may run beside it."""
+    with state.arith.context(), _single_thread_blas(graph.n_agents if blas else 0):
         runs = run_events(graph, [rule], [state], np.zeros(1, dtype=int), x0[None, :],
                           record=(np.zeros(0, dtype=int), 1),
                           jitter=(_JITTER, np.random.default_rng(seed)), keep_final=False, **kw)
+    return np.asarray(runs.events), float(runs.T1[0]), str(runs.status[0])
+
+
+def _noise_distances(events, twin):
+    """:func:`roundoff_amplification`'s ``(d, twin_T1, twin_status)`` from the run's
+    ``events`` and :func:`_noise_twin`'s result."""
+    tw, T1, status = twin
     ev = np.asarray(events, dtype=float)
-    tw = np.asarray(runs.events)
     n = min(len(ev), len(tw))
     with np.errstate(invalid="ignore", divide="ignore"):
         d = np.abs(tw[:n] - ev[:n]) / np.where(ev[:n] > 0, ev[:n], 1.0)
-    return d, float(runs.T1[0]), str(runs.status[0])
+    return d, T1, status
 
 
-def _checked(res, graph, rule, x0, state, kw, record_agents, record_every, check_wall_time=None):
+def _checked(res, graph, rule, x0, state, kw, record_agents, record_every, check_wall_time=None,
+             twin=None, threads=1):
     """:func:`simulate`'s round-off check: the noise twin, then the oracle where it is needed.
 
     ``check_wall_time`` bounds the check; without it ``max_wall_time`` bounds the
-    whole call (the check gets what the run left of it).
+    whole call (the check gets what the run left of it). ``twin``: the noise twin,
+    already run beside the run (:func:`_noise_twin`; ``threads`` 2), else run here.
     Where the budget stops the twin, the instants past the twin's last are reported
     as not checked; where it stops an oracle re-run, the float64 run is kept and says
     from which instant it is not decided.
@@ -409,8 +523,9 @@ def _checked(res, graph, rule, x0, state, kw, record_agents, record_every, check
     def left():
         return None if budget is None else max(budget - (time.perf_counter() - start), 1e-3)
 
-    d, twin_T1, twin_status = roundoff_amplification(graph, rule, x0, state, res.event_times,
-                                                     {**kw, "max_wall_time": left()})
+    if twin is None:
+        twin = _noise_twin(graph, rule, x0, state, {**kw, "max_wall_time": left()})
+    d, twin_T1, twin_status = _noise_distances(res.event_times, twin)
     n_main = len(res.event_times)
     cut = twin_status == "budget" and len(d) < n_main
     if np.isfinite(res.T1) and res.T1 > 0 and not cut:
@@ -429,7 +544,7 @@ def _checked(res, graph, rule, x0, state, kw, record_agents, record_every, check
             "amplification": amp if np.isfinite(amp) else None,
             "error_estimate": worst if np.isfinite(worst) else None,
             "first_instant": first, "escalated": False, "digits": None,
-            "check_time": time.perf_counter() - start}
+            "check_time": time.perf_counter() - start, "threads": int(threads)}
     if first is None and cut:
         k = len(d) + 1
         info["checked_to"] = len(d)
