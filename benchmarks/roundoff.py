@@ -2,7 +2,9 @@
 
 ``python -m benchmarks.roundoff --cost`` measures the check's cost instead (CPU time with
 the check over without, Examples 1-2: docs/PERFORMANCE.md section 12); ``--cost --phases``
-where that time goes (the twins and their kernels).
+where that time goes (the twins and their kernels); ``--cost --threads [--agents M]
+[--events N] --repeats R`` the per-agent check with its first twin beside the run against
+after it, on a large random graph (wall and CPU time).
 
 ``python -m benchmarks.roundoff [--cases N] [--start S] [--digits D]`` runs ``N``
 cases of :func:`random_case` (the protocol of issue 24: 2-3 SCCs of 2-3 agents,
@@ -160,12 +162,64 @@ def cost(repeats=31):
     return ratios, per
 
 
+def threads(agents=(100_000,), events=1_000_000, repeats=5, rule="seyboth"):
+    """The check beside the run (``roundoff_threads=2``) against after it (``1``) and
+    without it, per agent (docs/PERFORMANCE.md section 12): a ring plus ``2 m`` random
+    chords (:func:`benchmarks.distributed.sparse_graph`, mean degree 6) of each size in
+    ``agents``, ``rule`` (seyboth: alpha 0.05), ``events`` broadcasts at most, t_end 50,
+    tol 1e-4, x(0) ~ U[-5, 5]. Per size, ``repeats`` rounds of the three calls in turn
+    (the order rotated each round), after one untimed call of each; prints the medians
+    of wall and process CPU seconds (both threads) and the paired ratios."""
+    import os
+
+    from benchmarks.distributed import _rule, sparse_graph
+    from consensus import simulate_distributed
+
+    print(f"load average {os.getloadavg()} at the start; CPUs usable "
+          f"{len(os.sched_getaffinity(0))}")
+    rows_out = []
+    for m in agents:
+        g = sparse_graph(int(m))
+        x0 = np.random.default_rng(1).uniform(-5, 5, int(m))
+        r = _rule(rule)
+        calls = {"off": dict(check_roundoff=False), "seq": dict(roundoff_threads=1),
+                 "conc": dict(roundoff_threads=2)}
+
+        def one(kw):
+            w, c = time.perf_counter(), time.process_time()
+            res = simulate_distributed(g, r, x0, t_end=50.0, max_events=int(events), **kw)
+            return time.perf_counter() - w, time.process_time() - c, res
+
+        for kw in calls.values():
+            res = one(kw)[2]
+        got = {k: [] for k in calls}
+        names = list(calls)
+        for i in range(repeats):
+            for k in names[i % 3:] + names[:i % 3]:
+                got[k].append(one(calls[k])[:2])
+        med = {k: np.median(np.asarray(v), axis=0) for k, v in got.items()}
+        pair = {k: np.median([a[0] / b[0] for a, b in zip(got[k], got["off"])]) for k in
+                ("seq", "conc")}
+        cpair = {k: np.median([a[1] / b[1] for a, b in zip(got[k], got["off"])]) for k in
+                 ("seq", "conc")}
+        h = res.horizon
+        print(f"m={int(m)} {res.n_broadcasts} broadcasts ({res.status}), horizon "
+              f"{'decided' if h['instant'] is None else h['instant']}: wall off "
+              f"{med['off'][0]:.3f} s, after {med['seq'][0]:.3f} s ({pair['seq']:.2f}x), beside "
+              f"{med['conc'][0]:.3f} s ({pair['conc']:.2f}x); CPU off {med['off'][1]:.3f} s, after "
+              f"{med['seq'][1]:.3f} s ({cpair['seq']:.2f}x), beside {med['conc'][1]:.3f} s "
+              f"({cpair['conc']:.2f}x); load {os.getloadavg()[0]:.2f}", flush=True)
+        rows_out.append((int(m), med, pair, cpair))
+    print(f"load average {os.getloadavg()} at the end")
+    return rows_out
+
+
 def phases(repeats=31):
     """Where the check's time goes (docs/PERFORMANCE.md section 12), on the cases of
     :func:`cost`: medians over ``repeats`` calls with the check, CPU time.
 
     Centralised: the call, the noise twin (:func:`consensus.centralised.simulate.
-    roundoff_amplification`) and the twin's kernel (``run_runs`` of the loop it takes).
+    _noise_twin`) and the twin's kernel (``run_runs`` of the loop it takes).
     Per agent: the call without the check, and the kernels (``run_chunk``) of the run and
     of each twin, the twins' whole runs and the rest of the check (the comparison)."""
     import os
@@ -190,7 +244,7 @@ def phases(repeats=31):
     cases = [(example1(), EXAMPLE1_X0, r) for r in ("thm1", "thm5", "cor3", "thm6", "thm9")]
     cases += [(example2(), EXAMPLE2_X0, r) for r in ("thm4", "thm7", "cor6", "thm8", "thm9")]
     K = compiled.kernels("python")
-    real_rr, real_ra = K.run_runs, csim.roundoff_amplification
+    real_rr, real_ra = K.run_runs, csim._noise_twin
 
     def rr(*a):
         if acc.get("in_twin"):
@@ -204,7 +258,7 @@ def phases(repeats=31):
         finally:
             acc["in_twin"] = False
 
-    K.run_runs, csim.roundoff_amplification = rr, ra
+    K.run_runs, csim._noise_twin = rr, ra
     try:
         for g, x0, rid in cases:
             simulate(g, rid, x0, gamma=0.9)
@@ -222,7 +276,7 @@ def phases(repeats=31):
             print(f"{g.name} {rid:5s} on {on:6.2f} off {off:6.2f} ms; twin {tw:6.2f} ms "
                   f"({tw / off:.2f} of off), its kernel {tk:6.2f} ms ({tk / tw:.0%} of the twin)")
     finally:
-        K.run_runs, csim.roundoff_amplification = real_rr, real_ra
+        K.run_runs, csim._noise_twin = real_rr, real_ra
     KD = engine.kernels("auto")
     real_chunk, real_run = KD.run_chunk, engine._run
     KD.run_chunk, engine._run = timed("kernel", real_chunk), timed("run", real_run)
@@ -263,7 +317,16 @@ def main(argv=None):
     ap.add_argument("--phases", action="store_true",
                     help="with --cost: where the check's time goes (twins and kernels)")
     ap.add_argument("--repeats", type=int, default=31)
+    ap.add_argument("--threads", action="store_true",
+                    help="with --cost: the per-agent check beside the run against after it "
+                         "(--agents, --events; docs/PERFORMANCE.md section 12)")
+    ap.add_argument("--agents", default="100000",
+                    help="with --threads: agents, comma-separated sizes")
+    ap.add_argument("--events", type=int, default=1_000_000,
+                    help="with --threads: broadcasts at most (max_events)")
     args = ap.parse_args(argv)
+    if args.cost and args.threads:
+        return threads([int(a) for a in args.agents.split(",")], args.events, args.repeats)
     if args.cost and args.phases:
         return phases(args.repeats)
     if args.cost:

@@ -661,9 +661,11 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
 
 
 #: Fewest agents for which :func:`roundoff_threads_for` runs the first twin beside the run
-#: (docs/PERFORMANCE.md section 12: below, a run is a few milliseconds or less and the
+#: (docs/PERFORMANCE.md section 12, measured on ring-plus-chords graphs, seyboth, 10^5
+#: broadcasts at most: the run and its twin in 0.74-0.77 of their sequential wall time
+#: from 300 agents on, 0.91-1.26 at 8-100 agents, where a run is milliseconds and the
 #: thread's start and the GIL hand-overs between the kernel's chunks are not repaid).
-TWIN_THREAD_AGENTS = 2000
+TWIN_THREAD_AGENTS = 300
 
 
 def roundoff_threads_for(requested, backend: str, n_agents: int) -> int:
