@@ -728,9 +728,10 @@ def _run_beside_first_twin(setup, x0, run):
     worker.start()
     try:
         res = _run(setup, x0, **run)
+    except BaseException:
+        stop.set()                         # the twin ends after its current chunk
+        raise
     finally:
-        if sys.exc_info()[0] is not None:
-            stop.set()
         worker.join()
     if "error" in box:
         raise box["error"]

@@ -40,7 +40,10 @@ closer twins) where it is not linear (a broadcast that a 64-ulp change adds or
 removes is counted as undecided, although one ulp may not change it: the horizon
 errs early). The second twin runs only when the first flags an instant, and only as far as that instant, so a decided run costs
 one more run of the kernel (the twins share the run's set-up: the rule's parameters,
-``xi``, the graph's arrays; docs/PERFORMANCE.md section 12).
+``xi``, the graph's arrays; docs/PERFORMANCE.md section 12). The first twin depends on
+``x(0)`` only (:func:`first_twin_x0`), so the engine may run it on a second core beside
+the run and hand it over (``measure_horizon(..., first=twin)``, the same result to the
+bit; ``simulate_distributed(roundoff_threads=...)``).
 """
 
 from __future__ import annotations
