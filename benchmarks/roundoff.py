@@ -214,6 +214,68 @@ def threads(agents=(100_000,), events=1_000_000, repeats=5, rule="seyboth"):
     return rows_out
 
 
+def thread_pairs(agents, events, repeats, centralised=False):
+    """What set the thresholds of the automatic choice (``TWIN_THREAD_AGENTS``,
+    docs/PERFORMANCE.md section 12): wall time of the twin beside the run over after it,
+    paired and interleaved (the order swapped every pair), per size in ``agents``.
+
+    Per agent (the kernels alone: ``engine._run`` of the run and of the first twin against
+    ``engine._run_beside_first_twin``; seyboth, alpha 0.05, on the ring-plus-chords graph,
+    ``events`` broadcasts at most, t_end 50, tol 1e-4, no set-up); centralised (the whole
+    ``simulate`` call with ``roundoff_threads`` 1 and 2: thm9, gamma 0.9, on
+    ``random_strongly_connected(m, mean_in_degree=3)``, ``events`` events, tol 1e-300)."""
+    import os
+
+    from benchmarks.distributed import _rule, sparse_graph
+    from consensus.distributed import engine
+    from consensus.distributed.horizon import first_twin_x0
+    from consensus.network.presets import random_strongly_connected, random_symmetric
+
+    print(f"load average {os.getloadavg()} at the start; CPUs usable "
+          f"{len(os.sched_getaffinity(0))}")
+    for m in agents:
+        m = int(m)
+        x0 = np.random.default_rng(1 if not centralised else 2).uniform(-5, 5, m)
+        if centralised:
+            g = random_strongly_connected(m, mean_in_degree=3.0, seed=5)
+            kw = dict(gamma=0.9, tol=1e-300, t_end=1e12, max_events=int(events))
+
+            def seq():
+                return simulate(g, "thm9", x0, roundoff_threads=1, **kw)
+
+            def conc():
+                return simulate(g, "thm9", x0, roundoff_threads=2, **kw)
+        else:
+            g = sparse_graph(m) if m >= 50 else random_symmetric(m, p=0.5, seed=1)
+            rule = _rule("seyboth")
+            A = engine.adjacency_csr(g)
+            setup = engine._Setup(g, rule, A, rule.resolve(g, A, check=False),
+                                  engine.kernels("auto"))
+            run = dict(t_end=50.0, tol=1e-4, max_events=int(events), max_wall_time=None,
+                       zeno_patience=40, zeno_ratio=0.9, check_t1=True, ties="simultaneous")
+
+            def seq():
+                r = engine._run(setup, x0, **run)
+                engine._run(setup, first_twin_x0(x0), **run,
+                            twin=len(r.broadcast_times) + 2 * m + 1)
+                return r
+
+            def conc():
+                return engine._run_beside_first_twin(setup, x0, run)[0]
+        seq(), conc()
+        ws, wc = [], []
+        for i in range(repeats):
+            for f, acc in ((seq, ws), (conc, wc)) if i % 2 == 0 else ((conc, wc), (seq, ws)):
+                t = time.perf_counter()
+                f()
+                acc.append(time.perf_counter() - t)
+        q = np.asarray(wc) / np.asarray(ws)
+        print(f"m={m:7d}: after {np.median(ws) * 1e3:9.2f} ms, beside {np.median(wc) * 1e3:9.2f} "
+              f"ms, paired beside/after median {np.median(q):.2f} (min {q.min():.2f}); load "
+              f"{os.getloadavg()[0]:.2f}", flush=True)
+    print(f"load average {os.getloadavg()} at the end")
+
+
 def phases(repeats=31):
     """Where the check's time goes (docs/PERFORMANCE.md section 12), on the cases of
     :func:`cost`: medians over ``repeats`` calls with the check, CPU time.
@@ -324,7 +386,14 @@ def main(argv=None):
                     help="with --threads: agents, comma-separated sizes")
     ap.add_argument("--events", type=int, default=1_000_000,
                     help="with --threads: broadcasts at most (max_events)")
+    ap.add_argument("--pairs", action="store_true",
+                    help="with --cost --threads: the paired kernels that set the threshold")
+    ap.add_argument("--centralised", action="store_true",
+                    help="with --cost --threads --pairs: the centralised noise twin instead")
     args = ap.parse_args(argv)
+    if args.cost and args.threads and args.pairs:
+        return thread_pairs([int(a) for a in args.agents.split(",")], args.events,
+                            args.repeats, args.centralised)
     if args.cost and args.threads:
         return threads([int(a) for a in args.agents.split(",")], args.events, args.repeats)
     if args.cost and args.phases:

@@ -664,7 +664,8 @@ def simulate_distributed(graph, rule, x0=None, *, seed=None, t_end: float = 50.0
 #: (docs/PERFORMANCE.md section 12, measured on ring-plus-chords graphs, seyboth, 10^5
 #: broadcasts at most: the run and its twin in 0.74-0.77 of their sequential wall time
 #: from 300 agents on, 0.91-1.26 at 8-100 agents, where a run is milliseconds and the
-#: thread's start and the GIL hand-overs between the kernel's chunks are not repaid).
+#: thread's start and the GIL hand-overs between the kernel's chunks are not repaid; at
+#: a heavier load, 0.98-1.03 at 100-1,000 agents: no gain without a free core, no loss).
 TWIN_THREAD_AGENTS = 300
 
 
