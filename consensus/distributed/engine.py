@@ -277,12 +277,12 @@ class DistributedResult:
 
     @property
     def consensus_value(self) -> float:
-        return float(self.xi @ self.x_final)
+        return xi_dot(self.xi, self.x_final)
 
     @property
     def drift(self) -> float:
         """Reached value minus ``xi^T x(0)`` (exact up to round-off)."""
-        return float(self.xi @ (self.x_final - self.reference))
+        return xi_dot(self.xi, self.x_final - self.reference)
 
     @property
     def disagreement(self) -> float:
@@ -739,6 +739,16 @@ def _run_beside_first_twin(setup, x0, run):
     return res, box["twin"]
 
 
+def xi_dot(xi, x) -> float:
+    """``xi^T x`` correctly rounded (``math.fsum`` of the products), the same on every
+    machine: a BLAS ``ddot`` splits long vectors over its threads, so its last bits
+    depended on how many CPUs the process may use (the reference of a 10^6-agent run
+    was 0.0015925646368440778 on one CPU and 0.001592564636844109 on two)."""
+    import math
+
+    return math.fsum(np.multiply(xi, x).tolist())
+
+
 class _Setup:
     """What a run needs besides ``x(0)``: the graph's arrays, the rule's resolved
     parameters and ``xi``, the kernel (shared by the decision horizon's twins)."""
@@ -785,7 +795,7 @@ def _run(setup, x0, *, t_end, tol, max_events, max_wall_time, zeno_patience, zen
     simultaneous = ties == "simultaneous"
     m = graph.n_agents
     P, xi = setup.P, setup.xi
-    reference = float(xi @ x0)
+    reference = xi_dot(xi, x0)
     st = prepare_arrays(A, x0, reference, P, setup.eta0, csr=setup.csr)
     if setup.csr is None:
         setup.csr = st["csr"]
