@@ -263,6 +263,10 @@ class SimulationResult:
             out["zeno_at"] = self.extras["zeno_at"]
         out["horizon"] = None if self.horizon is None else {
             k: self.horizon[k] for k in ("instant", "time", "tolerance")}
+        # where the round-off check's noise twin ran: beside the run (2 threads) or after it
+        prec = self.extras.get("precision") or {}
+        out["roundoff_check"] = None if not prec.get("checked") else {
+            "threads": int(prec.get("threads", 1)), "beside_run": int(prec.get("threads", 1)) >= 2}
         if include_states:
             out["times"] = self.times.tolist()
             out["states"] = self.states.tolist()
