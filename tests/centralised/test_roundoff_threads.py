@@ -126,10 +126,10 @@ def test_simulate_takes_the_automatic_choice_on_a_compiled_run(monkeypatch, cpus
     assert res.extras["event_loop"] == "numba"
     assert res.extras["precision"]["threads"] == expected
     # what --json says (the key the per-agent runs have too)
-    assert res.to_dict(summary=True)["roundoff_check"] == {"threads": expected,
-                                                           "beside_run": expected == 2}
-    assert simulate(g, "thm9", x0, gamma=0.9, check_roundoff=False).to_dict(
-        summary=True)["roundoff_check"] is None
+    assert res.to_dict()["roundoff_check"] == {"threads": expected,
+                                               "beside_run": expected == 2}
+    assert simulate(g, "thm9", x0, gamma=0.9, check_roundoff=False).to_dict()[
+        "roundoff_check"] is None
 
 
 def test_a_small_run_stays_sequential(monkeypatch):
