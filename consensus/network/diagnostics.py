@@ -25,7 +25,52 @@ import scipy.sparse as sp
 
 from .linalg import smallest_eigs, solve_left_null, spectral_norm, sym_eigvals
 
-__all__ = ["Diagnostics", "SCCBlock", "tau0_bound"]
+__all__ = ["Diagnostics", "SCCBlock", "tau0_bound", "scc_labels", "SCC_DENSE_LIMIT"]
+
+
+#: Up to this many agents, the SCCs come from the reachability matrix (numpy's matrix
+#: products: 0.1 ms at 64 agents, which OpenBLAS runs on one thread; at 100 it starts
+#: its threads, 20-80 ms of CPU on a loaded machine); above, from scipy's csgraph (linear
+#: time), whose import pulls scipy.sparse.linalg and scipy.linalg (60-80 ms, issue 20).
+SCC_DENSE_LIMIT = 64
+
+
+def scc_labels(adjacency) -> np.ndarray:
+    """SCC label of each agent (labels ``0..K-1``; which SCC gets which label is not
+    part of the contract: :class:`Diagnostics` orders them by their members).
+
+    Graphs of up to :data:`SCC_DENSE_LIMIT` agents take :func:`_scc_labels_dense`,
+    larger ones scipy's ``connected_components(..., connection="strong")``.
+    """
+    if adjacency.shape[0] <= SCC_DENSE_LIMIT:
+        return _scc_labels_dense(adjacency)
+    return _scc_labels_csgraph(adjacency)
+
+
+def _scc_labels_csgraph(adjacency) -> np.ndarray:
+    """scipy's csgraph: Pearce's algorithm, linear time, no Python loop."""
+    from scipy.sparse.csgraph import connected_components
+
+    _, labels = connected_components(sp.csr_matrix(adjacency), directed=True,
+                                     connection="strong")
+    return labels
+
+
+def _scc_labels_dense(adjacency) -> np.ndarray:
+    """Agents ``i`` and ``j`` share an SCC when each reaches the other: the reachability
+    matrix ``R = (I + A)^(n-1) > 0`` by repeated squaring (``ceil(log2 n)`` products at
+    most), and each agent is labelled by the lowest agent of its SCC, ``argmax`` of its
+    row of ``R & R^T``, renumbered ``0..K-1``."""
+    adj = adjacency.toarray() if sp.issparse(adjacency) else np.asarray(adjacency)
+    n = adj.shape[0]
+    reach = ((adj != 0) | np.eye(n, dtype=bool)).astype(float)
+    for _ in range(max(n - 1, 1).bit_length()):
+        step = (reach @ reach > 0).astype(float)
+        if np.array_equal(step, reach):
+            break
+        reach = step
+    reach = reach > 0
+    return np.unique(np.argmax(reach & reach.T, axis=1), return_inverse=True)[1].reshape(n)
 
 
 def _sub(mat, rows, cols):
@@ -188,12 +233,8 @@ class Diagnostics:
     # ------------------------------------------------------------ structure
     @cached_property
     def _scc_labels(self) -> np.ndarray:
-        """SCC label of each agent (scipy's csgraph: linear time, no Python loop)."""
-        from scipy.sparse.csgraph import connected_components
-
-        _, labels = connected_components(sp.csr_matrix(self.graph.adjacency), directed=True,
-                                         connection="strong")
-        return labels
+        """SCC label of each agent (:func:`scc_labels`)."""
+        return scc_labels(self.graph.adjacency)
 
     @cached_property
     def _condensation(self) -> tuple[list[np.ndarray], np.ndarray]:

@@ -1,7 +1,11 @@
 """Small linear-algebra helpers that work on dense arrays and sparse matrices.
 
 Everything here delegates to numpy / scipy; the helpers only choose between a
-dense and a sparse method by size.
+dense and a sparse method by size. Dense problems (up to :data:`DENSE_LIMIT`)
+take numpy's own LAPACK (``numpy.linalg.eigvalsh``: ``syevd``, which for
+eigenvalues alone is the same ``sytrd`` + ``sterf`` as scipy's ``syevr``);
+``scipy.sparse.linalg`` (and with it ``scipy.linalg``, 60-80 ms of start-up,
+issue 20) is imported only by the sparse methods of large graphs.
 """
 
 from __future__ import annotations
@@ -9,9 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 __all__ = ["left_null_vector", "solve_left_null", "LeftNullVector", "sym_eigvals", "smallest_eigs",
            "spectral_norm", "is_symmetric", "DENSE_LIMIT", "FILL_BUDGET"]
@@ -124,6 +126,8 @@ def solve_left_null(lap, *, tol: float = 1e-13, max_iter: int = 200_000,
     v = _power_left_null(lap, tol=tol, max_iter=max_iter)
     if v is not None:
         return _finish(lap, v, "power (slow)")
+    import scipy.sparse.linalg as spla
+
     mat, rhs = _deflated(lap)
     return _finish(lap, np.append(spla.splu(mat, permc_spec="COLAMD").solve(rhs), 1.0),
                    "lu (no budget)")
@@ -150,6 +154,8 @@ def _deflated(lap):
 
 def _deflated_solve(lap, fill_budget, accept):
     """``(xi, method)`` from the deflated system, or None (see :func:`solve_left_null`)."""
+    import scipy.sparse.linalg as spla
+
     mat, rhs = _deflated(lap)
 
     def found(y):
@@ -218,12 +224,14 @@ def sym_eigvals(mat, which: str = "all", k: int = 1) -> np.ndarray:
             n = mat.shape[0]
             require(dense_bytes(n), f"all {n} eigenvalues (a dense {n} x {n} problem)")
         dense = mat.toarray() if sp.issparse(mat) else np.asarray(mat)
-        vals = sla.eigvalsh(dense)
+        vals = np.linalg.eigvalsh(dense)
         if which == "LA":
             return vals[-k:]
         if which == "SA":
             return vals[:k]
         return vals
+    import scipy.sparse.linalg as spla
+
     vals = spla.eigsh(mat, k=k, which=which, return_eigenvectors=False, tol=1e-10)
     return np.sort(vals)
 
@@ -255,16 +263,14 @@ def spectral_norm(mat) -> float:
     if not sp.issparse(mat) or n <= DENSE_LIMIT:
         dense = mat.toarray() if sp.issparse(mat) else np.asarray(mat, dtype=float)
         if symmetric:
-            vals = sla.eigvalsh(dense)
+            vals = np.linalg.eigvalsh(dense)
             return float(max(abs(vals[0]), abs(vals[-1])))
-        gram = dense @ dense.T
-        try:
-            top = sla.eigvalsh(gram, subset_by_index=[n - 1, n - 1])[0]
-        except np.linalg.LinAlgError:
-            # syevr's subset path fails ("Internal Error") on a top eigenvalue of high
-            # multiplicity: the complete graph K_44's block has 1 with multiplicity 43
-            top = sla.eigvalsh(gram)[-1]
+        # all of the Gram matrix's eigenvalues, the top one kept (scipy's syevr could find
+        # it alone, but fails on a top eigenvalue of high multiplicity, K_44's block)
+        top = np.linalg.eigvalsh(dense @ dense.T)[-1]
         return float(np.sqrt(max(top, 0.0)))
+    import scipy.sparse.linalg as spla
+
     if symmetric:
         val = spla.eigsh(mat, k=1, which="LM", return_eigenvectors=False, tol=1e-10)
         return float(abs(val[0]))
@@ -295,10 +301,12 @@ def smallest_eigs(mat, k: int = 1, null=None, diag=None, *, slow_mixing: bool = 
     the factorisation at once.
     """
     n = mat.shape[0]
-    if (not sp.issparse(mat) and not isinstance(mat, spla.LinearOperator)) or n <= DENSE_LIMIT:
+    if isinstance(mat, np.ndarray) or n <= DENSE_LIMIT:   # an operator is neither
         dense = mat.toarray() if sp.issparse(mat) else np.asarray(mat)
-        vals = sla.eigvalsh(dense)
+        vals = np.linalg.eigvalsh(dense)
         return vals[1:k + 1] if null is not None else vals[:k]
+    import scipy.sparse.linalg as spla
+
     if diag is None:
         diag = mat.diagonal()
     block = max(k + 2, 4)
@@ -342,6 +350,8 @@ def _lobpcg_converged(history) -> bool:
 def _shifted_inverse(mat, shift, fill_budget):
     """``(mat + shift I)^-1`` as an operator, through a sparse LU (COLAMD) under the
     fill budget; None when the factor would hold more (it is then incomplete)."""
+    import scipy.sparse.linalg as spla
+
     n = mat.shape[0]
     shifted = sp.csc_matrix(mat + shift * sp.identity(n))
     try:
