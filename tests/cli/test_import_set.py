@@ -12,6 +12,9 @@ without pandas, which only ``--format csv`` loads (``DataFrame.to_csv``). ``repr
 --table 4`` loads neither numba (a batch of at most ``compiled.SMALL_RUNS`` runs on a small
 graph takes the event loop's plain-Python form) nor scipy.optimize (continuous control's
 ``T1`` is the root of the exact exponential, :mod:`consensus.centralised.ball_entry`).
+Nor do ``info`` and ``simulate`` on the paper's examples load scipy.linalg,
+scipy.sparse.linalg or scipy.sparse.csgraph (``DEFERRED``): numpy's eigenvalues and
+the reachability matrix's SCCs stand in on small graphs.
 """
 
 from __future__ import annotations
@@ -93,6 +96,29 @@ OWN_CASES = [
 ]
 
 
+#: Deferred by issue 20's second pass: scipy.linalg (and scipy.sparse.linalg, and csgraph,
+#: whose import pulls both) cost 60-80 ms of a 0.4 s start. A small graph's eigenvalues
+#: are numpy's (``numpy.linalg.eigvalsh``), its SCCs come from the reachability matrix
+#: up to ``diagnostics.SCC_DENSE_LIMIT`` agents; the sparse solvers, csgraph above that
+#: size and continuous control's ``expm`` load them.
+DEFERRED = ("scipy.linalg", "scipy.sparse.linalg", "scipy.sparse.csgraph")
+DEFERRED_CASES = [
+    (["info", "--graph", "example1"], ()),
+    (["info", "--graph", "example2", "--json"], ()),
+    (["info", "--graph", "ring:64"], ()),
+    (["simulate", "--graph", "example1", "--rule", "thm5", "--json"], ()),
+    (["simulate", "--graph", "example1", "--rule", "cor3"], ()),
+    (["simulate", "--graph", "example2", "--rule", "thm9", "--json"], ()),
+    (["simulate", "--graph", "example2", "--rule", "thm8", "--json"], ()),
+    (["reproduce", "--table", "2", "--runs", "7", "--format", "json"], ()),
+    # what needs them, loads them
+    (["info", "--graph", "ring:65"], DEFERRED),
+    (["simulate", "--graph", "example1", "--rule", "continuous", "--json"],
+     ("scipy.linalg", "scipy.sparse.linalg")),
+    (["reproduce", "--table", "4"], ("scipy.linalg",)),   # its continuous row's expm
+]
+
+
 def _loaded(argv, watch=HEAVY):
     """Which of the modules ``watch`` are loaded after ``etc-consensus argv`` ran."""
     out = subprocess.run([sys.executable, "-c", _DRIVER, json.dumps(list(watch)), *argv],
@@ -141,3 +167,10 @@ def test_the_json_of_a_file_read_loads_no_pandas_where_a_preset_does_not(tmp_pat
 
     write_graph(directed_ring(6), gml)
     assert _loaded(["info", "--graph", str(gml)]) == {"networkx"}
+
+
+@pytest.mark.parametrize("argv,needs", DEFERRED_CASES,
+                         ids=[" ".join(c[0][:4]) for c in DEFERRED_CASES])
+def test_scipy_linalg_loads_only_where_a_run_needs_it(argv, needs):
+    loaded = _loaded(argv, DEFERRED)
+    assert loaded == set(needs), f"{' '.join(argv)}: loaded {sorted(loaded)}, needs {sorted(needs)}"
