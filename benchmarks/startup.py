@@ -10,9 +10,10 @@ target), with the BLAS libraries' default threads (the harness's one-thread sett
 taken out of the children's environment). A missed target is reported, loudly, as a
 REGRESSION; no test asserts on these times (tests/cli/test_import_set.py asserts what
 each command imports). Issue 20 set ``info`` and ``simulate`` on Example 1 at 1.5x, and
-``reproduce --table 4`` at 1.5x plus its computation (the CPU of
-:func:`~consensus.analysis.experiments.reproduce_rows` in a process that has imported
-what it needs, measured here too). The report says whether the package's modules had
+``reproduce --table 4`` at 1.5x plus its computation: the CPU of the command's
+``main(argv)`` -- parsing, the runs on the backend the command picks, printing -- in a
+process that has first imported every module the command imports (listed by a run of
+its own), measured here too; the command's CPU less that is its start-up. The report says whether the package's modules had
 their ``.pyc`` files (``PYTHONDONTWRITEBYTECODE`` set and none written: every start
 compiles them; ``python -m compileall consensus app`` writes them, as pip does).
 """
@@ -42,16 +43,36 @@ COMMANDS = (
     ("etc-consensus reproduce --table 4",
      [sys.executable, "-m", "app.entry", "reproduce", "--table", "4"], None),
 )
-#: The table's computation alone: its imports first, then the CPU of the call.
-_COMPUTE = """
-import time
-from consensus.analysis.experiments import reproduce_rows
-from consensus.cli import commands
-from consensus.readwrite import report
-t = time.process_time()
-reproduce_rows(4)
-print(time.process_time() - t)
+#: The table's computation alone, honestly: a first process runs the command and lists
+#: the modules it imported; a second imports those modules (in the same order), then
+#: times ``main(argv)`` -- parsing, the runs with the backend the command picks (the
+#: event loop's plain-Python form for Table 4), formatting and printing -- in CPU
+#: (``time.process_time``: all threads, as ``os.wait4`` counts them) and wall seconds.
+_MODULES = """
+import contextlib, io, json, sys
+from app.entry import main
+with contextlib.redirect_stdout(io.StringIO()):
+    main(json.loads(sys.argv[1]))
+print(json.dumps(list(sys.modules)))
 """
+_COMPUTE = """
+import contextlib, importlib, io, json, sys, time, warnings
+warnings.simplefilter("ignore")
+for name in json.loads(sys.argv[1]):
+    try:
+        importlib.import_module(name)
+    except Exception:
+        pass
+from app.entry import main
+argv = json.loads(sys.argv[2])
+out = io.StringIO()
+cpu, wall = time.process_time(), time.perf_counter()
+with contextlib.redirect_stdout(out):
+    code = main(argv)
+cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+print(json.dumps({"cpu": cpu, "wall": wall, "code": code, "printed": len(out.getvalue())}))
+"""
+REPRODUCE = ["reproduce", "--table", "4"]
 _BLAS_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
@@ -87,15 +108,27 @@ def _timed(argv, env) -> tuple[float, float]:
     return usage.ru_utime + usage.ru_stime, wall
 
 
-def computation(env, reps: int = 3) -> float:
-    """Median CPU seconds of ``reproduce_rows(4)`` in a fresh process (its imports done)."""
+def computation(env, reps: int = 3, argv=REPRODUCE) -> float:
+    """Median CPU seconds of ``etc-consensus argv`` in a process that has imported every
+    module the command imports (see ``_COMPUTE``): the work, its imports excluded."""
+    import json
+
+    proc = subprocess.run([sys.executable, "-c", _MODULES, json.dumps(argv)], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=300)
+    if proc.returncode != 0:
+        raise RuntimeError(proc.stderr[-500:])
+    names = [m for m in json.loads(proc.stdout.splitlines()[-1])
+             if m not in ("__main__", "__mp_main__") and not m.startswith("_frozen")]
     out = []
     for _ in range(reps):
-        proc = subprocess.run([sys.executable, "-c", _COMPUTE], cwd=ROOT, env=env,
-                              capture_output=True, text=True, timeout=300)
+        proc = subprocess.run([sys.executable, "-c", _COMPUTE, json.dumps(names), json.dumps(argv)],
+                              cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
         if proc.returncode != 0:
             raise RuntimeError(proc.stderr[-500:])
-        out.append(float(proc.stdout.split()[-1]))
+        res = json.loads(proc.stdout.splitlines()[-1])
+        if res["code"] != 0 or not res["printed"]:
+            raise RuntimeError(f"{' '.join(argv)}: {res}")
+        out.append(res["cpu"])
     return float(np.median(out))
 
 
@@ -147,7 +180,11 @@ def render(result: dict) -> list[str]:
          "(`benchmarks/startup.py`)"
          + (f"; {result['bytecode']}" if result.get("bytecode") else "")
          + f"; 1-minute load average {lo:.1f}-{hi:.1f}. The table's computation "
-         f"(`reproduce_rows(4)` alone, its imports done) took {result['computation']:.3f} CPU s.\n"]
+         "(`reproduce --table 4`'s `main(argv)` in a process that has imported every module "
+         f"the command imports) took {result['computation']:.3f} CPU s"
+         + "".join(f"; the command's start-up (its CPU less that) "
+                   f"{(r['cpu'] - result['computation']) / result['baseline']:.2f}x the bare import"
+                   for r in result["rows"] if r["plus_computation"]) + ".\n"]
     rows = [["bare `import numpy, scipy.sparse`", f"{result['baseline']:.3f}",
              f"{result['baseline_wall']:.3f}", "1", "—", "—"]]
     for r in result["rows"]:
@@ -169,3 +206,11 @@ def render(result: dict) -> list[str]:
     else:
         L.append("All start-up targets met.\n")
     return L
+
+
+if __name__ == "__main__":   # python -m benchmarks.startup [--reps N]
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--reps", type=int, default=21, help="paired runs per command (default 21)")
+    print("\n".join(render(measure(reps=ap.parse_args().reps))))
