@@ -8,7 +8,8 @@ run between two samples; this module pins it down, for all the runs of a window 
 * :func:`deviation_propagator` -- ``s -> expm(L s) Z`` for many runs, each at its own
   ``s``: from the eigen decomposition ``L = V diag(w) V^-1`` when ``V`` is well
   conditioned (one decomposition per search; each evaluation is then ``exp(w s)``, a
-  product and a norm, with no LAPACK call), else one ``expm`` (dense) or
+  product and a norm, with no LAPACK call; ``apply.samples`` gives a window's every
+  sample so, and the search then needs no ``scipy.linalg``), else one ``expm`` (dense) or
   ``expm_multiply`` (sparse) per run and evaluation;
 * :func:`bracketed_roots` -- a vectorised regula falsi with the Illinois modification
   and a bisection safeguard, which keeps every bracket and shrinks it to
@@ -65,6 +66,14 @@ def deviation_propagator(lap):
                 out = V @ (np.exp(np.multiply.outer(w, S)) * C)
                 return out if real else out.real
 
+            def samples(S, Z):
+                """``expm(L S[j]) Z`` for every instant ``S[j]``: shape ``(len(S), m, R)``."""
+                C = Vi @ Z
+                P = np.exp(np.multiply.outer(w, S))[:, :, None] * C[:, None, :]  # (m, n, R)
+                out = (V @ P.reshape(len(w), -1)).reshape(P.shape).transpose(1, 0, 2)
+                return out if real else out.real
+
+            apply.samples = samples      # the modal form: the sampled search uses it too
             return apply
 
     from scipy.linalg import expm

@@ -697,6 +697,11 @@ def _simulate_continuous(graph, rule, x0, state, t_end, tol, margin, agents, n_s
 
 #: The first window of the continuous-control T1 search (later windows double).
 _FIRST_WINDOW = 50.0
+#: Up to this many agents (the paper's examples) a dense L's window is sampled from the
+#: eigen decomposition, all samples in one product, with no ``scipy.linalg`` (its import
+#: is most of what continuous control adds to a small command's start-up, issue 20); a
+#: larger one, where the products cost more than the import, is stepped by ``expm(L h)``.
+_MODAL_AGENTS = 12
 
 
 def continuous_T1(lap, X0, nu, tol, t_end, samples: int = 4001, deadline=None) -> np.ndarray:
@@ -707,7 +712,10 @@ def _continuous_search(lap, X0, nu, tol, t_end, samples=4001, deadline=None):
     """``T1`` of continuous control for each initial state in ``X0`` (shape ``(R, m)``).
 
     All runs are propagated together on ``samples`` uniform instants of a
-    window with one exact propagator ``expm(L dt)``: first ``[0, min(t_end, 50)]``,
+    window -- each sample straight from the window's start by the eigen decomposition
+    of a small dense ``L`` whose eigenvectors are well conditioned
+    (:func:`~consensus.centralised.ball_entry.deviation_propagator`), else by one
+    exact propagator ``expm(L dt)`` (``expm_multiply`` for a sparse ``L``): first ``[0, min(t_end, 50)]``,
     then windows of doubling length until ``t_end``, each continuing from the
     exact state where the last one ended. The first sample inside the
     tolerance ball brackets ``T1``, the root of the exact
@@ -718,8 +726,6 @@ def _continuous_search(lap, X0, nu, tol, t_end, samples=4001, deadline=None):
     (``time.perf_counter()`` value) stops the search, leaving NaN too (the
     callers then report the wall-time budget).
     """
-    from scipy.linalg import expm       # continuous control only: not at start-up
-
     from .ball_entry import deviation_propagator
 
     X0 = np.atleast_2d(np.asarray(X0, dtype=float))
@@ -733,6 +739,10 @@ def _continuous_search(lap, X0, nu, tol, t_end, samples=4001, deadline=None):
     first_window = True
     step, h_prev = None, None  # dense L: expm(L h) of the current window's sample spacing h
     apply = None               # expm(L s) z for the runs' own s (built at the first entry)
+    modal = None               # a small dense L with well-conditioned eigenvectors: every
+    if not sp.issparse(lap) and lap.shape[0] <= _MODAL_AGENTS:   # sample from x(t0) at once
+        apply = deviation_propagator(lap)
+        modal = getattr(apply, "samples", None)
     while len(todo) and t0 < t_end:
         if deadline is not None and time.perf_counter() > deadline:
             break
@@ -740,7 +750,12 @@ def _continuous_search(lap, X0, nu, tol, t_end, samples=4001, deadline=None):
         grid = np.linspace(t0, t1, samples)
         if sp.issparse(lap):
             xs = continuous_states(lap, X, grid - t0)  # (samples, m, r)
+        elif modal is not None:
+            xs = modal(grid - t0, X)
+            xs[0] = X
         else:
+            from scipy.linalg import expm   # a defective L (a directed path): not at start-up
+
             h = (t1 - t0) / (samples - 1)
             # the windows double, so the next spacing's propagator is this one squared
             step = step @ step if step is not None and h == 2 * h_prev else expm(lap * h)

@@ -140,3 +140,21 @@ def test_table4_continuous_row_against_the_oracle():
             slope = abs(float((f(s + mp.mpf("1e-15")) - f(s - mp.mpf("1e-15"))) / mp.mpf("2e-15")))
             bound = _sample_bound(float(s), m, 5 * math.sqrt(m), slope)
             assert abs(T[r] - float(s)) <= bound, (r, T[r], float(s), bound)
+
+
+@pytest.mark.parametrize("name", ["example1", "example2", "ring:6", "sym:7:3", "scc:9:2", "star:5"])
+def test_the_modal_samples_find_the_stepped_search_s_t1(monkeypatch, name):
+    """Up to ``_MODAL_AGENTS`` agents a window's samples come from the eigen decomposition
+    (no scipy.linalg: issue 20's start-up), above from ``expm(L h)`` stepped; both search
+    the same exponential, so their ``T1`` agree to the samples' error."""
+    from consensus.analysis.experiments import initial_states
+    from consensus.centralised import simulate as sim
+
+    g = preset(name)
+    X0 = initial_states(g.n_agents, 20, 3)
+    nu = X0 @ g.diagnostics.xi
+    modal = sim.continuous_T1(g.laplacian, X0, nu, TOL, 200.0)
+    monkeypatch.setattr(sim, "_MODAL_AGENTS", 0)
+    stepped = sim.continuous_T1(g.laplacian, X0, nu, TOL, 200.0)
+    assert np.all(np.isfinite(modal))
+    assert np.allclose(modal, stepped, rtol=1e-9, atol=0)

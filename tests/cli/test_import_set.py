@@ -100,7 +100,8 @@ OWN_CASES = [
 #: whose import pulls both) cost 60-80 ms of a 0.4 s start. A small graph's eigenvalues
 #: are numpy's (``numpy.linalg.eigvalsh``), its SCCs come from the reachability matrix
 #: up to ``diagnostics.SCC_DENSE_LIMIT`` agents; the sparse solvers, csgraph above that
-#: size and continuous control's ``expm`` load them.
+#: size, and continuous control's ``expm`` (a trajectory; a T1 search on more than 12
+#: agents) load them.
 DEFERRED = ("scipy.linalg", "scipy.sparse.linalg", "scipy.sparse.csgraph")
 DEFERRED_CASES = [
     (["info", "--graph", "example1"], ()),
@@ -115,7 +116,8 @@ DEFERRED_CASES = [
     (["info", "--graph", "ring:65"], DEFERRED),
     (["simulate", "--graph", "example1", "--rule", "continuous", "--json"],
      ("scipy.linalg", "scipy.sparse.linalg")),
-    (["reproduce", "--table", "4"], ("scipy.linalg",)),   # its continuous row's expm
+    (["reproduce", "--table", "4"], ()),   # its continuous row: eigen-sampled, no expm
+    (["reproduce", "--table", "5", "--runs", "3", "--format", "json"], ()),
 ]
 
 
