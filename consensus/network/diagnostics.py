@@ -30,7 +30,7 @@ __all__ = ["Diagnostics", "SCCBlock", "tau0_bound", "scc_labels", "SCC_DENSE_LIM
 
 #: Up to this many agents, the SCCs come from the reachability matrix (numpy's matrix
 #: products: 0.1 ms at 64 agents, which OpenBLAS runs on one thread; at 100 it starts
-#: its threads, 20-80 ms of CPU on a loaded machine); above, from scipy's csgraph (linear
+#: its threads, 20-90 ms of CPU on a loaded machine); above, from scipy's csgraph (linear
 #: time), whose import pulls scipy.sparse.linalg and scipy.linalg (60-80 ms, issue 20).
 SCC_DENSE_LIMIT = 64
 
