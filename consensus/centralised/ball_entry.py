@@ -67,10 +67,19 @@ def deviation_propagator(lap):
                 return out if real else out.real
 
             def samples(S, Z):
-                """``expm(L S[j]) Z`` for every instant ``S[j]``: shape ``(len(S), m, R)``."""
-                C = Vi @ Z
-                P = np.exp(np.multiply.outer(w, S))[:, :, None] * C[:, None, :]  # (m, n, R)
-                out = (V @ P.reshape(len(w), -1)).reshape(P.shape).transpose(1, 0, 2)
+                """``expm(L S[j]) Z`` for every instant ``S[j]``: shape ``(len(S), m, R)``.
+
+                Summed mode by mode in numpy's elementwise operations, not one BLAS
+                product of ``m x (len(S) R)``: a product that large is split over
+                OpenBLAS's threads (and a run's bits then depend on how many runs share
+                the batch and on the thread count: a dask worker has one)."""
+                C = Vi[:, 0, None] * Z[0]
+                for k in range(1, len(w)):
+                    C = C + Vi[:, k, None] * Z[k]                 # (m, R) modal coordinates
+                E = np.exp(np.multiply.outer(w, S))                 # (m, n)
+                out = np.zeros((len(S), len(w), Z.shape[1]), dtype=E.dtype)
+                for k in range(len(w)):
+                    out += np.multiply.outer(E[k], C[k])[:, None, :] * V[None, :, k, None]
                 return out if real else out.real
 
             apply.samples = samples      # the modal form: the sampled search uses it too

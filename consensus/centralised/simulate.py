@@ -697,11 +697,12 @@ def _simulate_continuous(graph, rule, x0, state, t_end, tol, margin, agents, n_s
 
 #: The first window of the continuous-control T1 search (later windows double).
 _FIRST_WINDOW = 50.0
-#: Up to this many agents (the paper's examples) a dense L's window is sampled from the
-#: eigen decomposition, all samples in one product, with no ``scipy.linalg`` (its import
-#: is most of what continuous control adds to a small command's start-up, issue 20); a
-#: larger one, where the products cost more than the import, is stepped by ``expm(L h)``.
-_MODAL_AGENTS = 12
+#: Up to this many agents (the paper's examples: 4 and 7) a dense L's window is sampled
+#: from the eigen decomposition, every sample at once, with no ``scipy.linalg`` (its
+#: import is most of what continuous control adds to a small command's start-up, issue
+#: 20); a larger one is stepped by ``expm(L h)`` (the modal sums cost m^2 per sample and
+#: run: at 12 agents 0.12 s for Table 4's 50 runs against the stepping's 0.05 s).
+_MODAL_AGENTS = 8
 
 
 def continuous_T1(lap, X0, nu, tol, t_end, samples: int = 4001, deadline=None) -> np.ndarray:

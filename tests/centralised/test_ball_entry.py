@@ -142,7 +142,7 @@ def test_table4_continuous_row_against_the_oracle():
             assert abs(T[r] - float(s)) <= bound, (r, T[r], float(s), bound)
 
 
-@pytest.mark.parametrize("name", ["example1", "example2", "ring:6", "sym:7:3", "scc:9:2", "star:5"])
+@pytest.mark.parametrize("name", ["example1", "example2", "ring:6", "sym:7:3", "scc:8:2", "star:5"])
 def test_the_modal_samples_find_the_stepped_search_s_t1(monkeypatch, name):
     """Up to ``_MODAL_AGENTS`` agents a window's samples come from the eigen decomposition
     (no scipy.linalg: issue 20's start-up), above from ``expm(L h)`` stepped; both search
@@ -158,3 +158,17 @@ def test_the_modal_samples_find_the_stepped_search_s_t1(monkeypatch, name):
     stepped = sim.continuous_T1(g.laplacian, X0, nu, TOL, 200.0)
     assert np.all(np.isfinite(modal))
     assert np.allclose(modal, stepped, rtol=1e-9, atol=0)
+
+
+@pytest.mark.parametrize("name", ["example1", "example2", "ring:6"])
+def test_the_modal_samples_of_a_run_do_not_depend_on_the_batch(name):
+    """Summed mode by mode, not one BLAS product (which OpenBLAS splits over its threads
+    when the batch is large: a dask worker's single thread then rounded Table 4's
+    continuous row differently): each run's samples are the same alone or in a batch."""
+    g = preset(name)
+    samples = deviation_propagator(_dense(g)).samples
+    Z = np.random.default_rng(5).uniform(-5, 5, (g.n_agents, 60))
+    S = np.linspace(0.0, 50.0, 4001)
+    batch = samples(S, Z)
+    alone = np.concatenate([samples(S, Z[:, [r]]) for r in range(Z.shape[1])], axis=2)
+    assert np.array_equal(batch, alone)

@@ -100,7 +100,7 @@ OWN_CASES = [
 #: whose import pulls both) cost 60-80 ms of a 0.4 s start. A small graph's eigenvalues
 #: are numpy's (``numpy.linalg.eigvalsh``), its SCCs come from the reachability matrix
 #: up to ``diagnostics.SCC_DENSE_LIMIT`` agents; the sparse solvers, csgraph above that
-#: size, and continuous control's ``expm`` (a trajectory; a T1 search on more than 12
+#: size, and continuous control's ``expm`` (a trajectory; a T1 search on more than 8
 #: agents) load them.
 DEFERRED = ("scipy.linalg", "scipy.sparse.linalg", "scipy.sparse.csgraph")
 DEFERRED_CASES = [
