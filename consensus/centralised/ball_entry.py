@@ -8,7 +8,8 @@ run between two samples; this module pins it down, for all the runs of a window 
 * :func:`deviation_propagator` -- ``s -> expm(L s) Z`` for many runs, each at its own
   ``s``: from the eigen decomposition ``L = V diag(w) V^-1`` when ``V`` is well
   conditioned (one decomposition per search; each evaluation is then ``exp(w s)``, a
-  product and a norm, with no LAPACK call), else one ``expm`` (dense) or
+  product and a norm, with no LAPACK call; ``apply.samples`` gives a window's every
+  sample so, and the search then needs no ``scipy.linalg``), else one ``expm`` (dense) or
   ``expm_multiply`` (sparse) per run and evaluation;
 * :func:`bracketed_roots` -- a vectorised regula falsi with the Illinois modification
   and a bisection safeguard, which keeps every bracket and shrinks it to
@@ -65,6 +66,23 @@ def deviation_propagator(lap):
                 out = V @ (np.exp(np.multiply.outer(w, S)) * C)
                 return out if real else out.real
 
+            def samples(S, Z):
+                """``expm(L S[j]) Z`` for every instant ``S[j]``: shape ``(len(S), m, R)``.
+
+                Summed mode by mode in numpy's elementwise operations, not one BLAS
+                product of ``m x (len(S) R)``: a product that large is split over
+                OpenBLAS's threads (and a run's bits then depend on how many runs share
+                the batch and on the thread count: a dask worker has one)."""
+                C = Vi[:, 0, None] * Z[0]
+                for k in range(1, len(w)):
+                    C = C + Vi[:, k, None] * Z[k]                 # (m, R) modal coordinates
+                E = np.exp(np.multiply.outer(w, S))                 # (m, n)
+                out = np.zeros((len(S), len(w), Z.shape[1]), dtype=E.dtype)
+                for k in range(len(w)):
+                    out += np.multiply.outer(E[k], C[k])[:, None, :] * V[None, :, k, None]
+                return out if real else out.real
+
+            apply.samples = samples      # the modal form: the sampled search uses it too
             return apply
 
     from scipy.linalg import expm
