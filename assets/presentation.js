@@ -259,8 +259,9 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
   /* The plots as large as the screen allows (issue 17): presenting, each tab's figure ends
      FIT_GAP px above the viewport's bottom edge (measured from where it starts on the page,
      unscrolled), never below FIT_MIN px; the CSS (.presenting rules in style.css) reads the
-     three heights. A Compare figure of one row of panels takes the same height (its own is
-     a fixed 430-520 px); one of several rows keeps its own and scrolls. */
+     three heights. The Compare figure takes the same height, all its rows of panels: its
+     own (270 px a row, 752 px for the default five rules) put the second row below the
+     fold at 1366x768, and a class does not watch the teacher scroll. */
   var FIT_GAP = 10, FIT_MIN = 300, GRID_PAD = 9;
   var FIT_VARS = ["--plot-h-fit", "--sweep-h", "--compare-h"];
 
@@ -292,14 +293,13 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
     return before !== after;
   }
 
-  /* A one-row Compare figure (small multiples of up to 3 rules, or the overlay) presenting:
+  /* The Compare figure presenting (small multiples, any number of rows, or the overlay):
      its height is the room left (--compare-h); leaving, its own comes back. */
   function compareHeight(el) {
     if (!el.closest("#fig-compare")) { return null; }
     var page = document.getElementById("page");
     var want = parseFloat(page && page.style.getPropertyValue("--compare-h"));
-    var own = el.__etcOwnHeight !== undefined ? el.__etcOwnHeight : el.layout.height;
-    return presenting() && want && own && own <= 620 ? want : null;
+    return presenting() && want ? want : null;
   }
 
   var resizing = null;

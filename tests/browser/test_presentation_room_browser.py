@@ -268,3 +268,52 @@ def test_presenting_the_stepped_instant_is_in_view_in_projector_type(dash_duo, g
     assert got["font"] >= 18, got
     for fig in got["figs"]:
         assert fig[3] <= head[1] + 0.5, ("a plot under the step's bar", fig, head)
+
+
+# ------------------------------------------------------------------ the Compare figure
+_COMPARE = """function box(e) { var r = e.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; }
+    function all(s) { return Array.from(document.querySelectorAll('#fig-compare ' + s)).filter(function (e) {
+      return e.getBoundingClientRect().width > 0; }); }
+    function px(e) { return parseFloat(getComputedStyle(e).fontSize); }
+    var p = document.querySelector('#fig-compare .js-plotly-plot'), t = p && p.querySelector('.gtitle');
+    return {font: p && p.layout.font && p.layout.font.size, vh: innerHeight, scroll: scrollY,
+            svg: p && box(p.querySelector('.main-svg')), plots: all('.nsewdrag').map(box),
+            title: t && box(t), titlePx: t && px(t),
+            panels: all('.annotation-text').map(function (e) { return {box: box(e), px: px(e)}; }),
+            ticks: all('.xtick text, .ytick text').map(function (e) { return {box: box(e), px: px(e)}; }),
+            legend: all('.legend .bg').map(box)};"""
+
+
+@pytest.mark.parametrize("size", SIZES, ids=["1366x768", "1920x1080"])
+def test_presenting_the_whole_comparison_is_on_the_screen(dash_duo, size):
+    """Example 1's Compare tab with the page's five rules (two rows of panels): presenting
+    at 1366×768 the figure kept its own 752 px from 257 px down, its second row below the
+    fold (bottom at 1009 px of 768); at 1920×1080 it ended 70 px short of the screen's foot.
+    Now, unscrolled, the whole figure (every panel, its title, the panel titles, the tick
+    labels, the legend) is inside the viewport and reaches within 40 px of its bottom edge;
+    the title is at least 22 px, the ticks 18 px, no panel title is cut or on a plot area."""
+    from test_compare_layout_browser import _wait_rows
+
+    br = dash_duo
+    _open(br, LINKS["example1"], size=size)
+    _tab(br, "Compare rules")
+    br.find_element(f"#{ids.COMPARE_RUN}").click()
+    _wait_rows(br, ("thm5", "cor3", "thm6", "thm9", "continuous"))
+    _present(br)
+    got = _settled(br, _COMPARE, lambda g: g["font"] == 18 and len(g["plots"]) == 5)
+    vh, svg = got["vh"], got["svg"]
+    assert got["scroll"] == 0, got
+    assert svg[1] >= 0 and svg[3] <= vh + 0.5, ("the figure's bottom below the fold", svg, vh)
+    assert svg[3] >= vh - 40, ("the figure short of the screen's foot", svg, vh)
+    inside = lambda b: b[0] >= svg[0] - 0.5 and b[2] <= svg[2] + 0.5 and b[1] >= svg[1] - 0.5 \
+        and b[3] <= svg[3] + 0.5  # noqa: E731
+    assert got["title"] and inside(got["title"]) and got["titlePx"] >= 22, got["title"]
+    assert len(got["panels"]) >= 5
+    for a in got["panels"]:
+        assert inside(a["box"]) and a["px"] >= 18, a
+        assert not any(_overlap(a["box"], p) for p in got["plots"]), (a, got["plots"])
+    for t in got["ticks"]:
+        assert inside(t["box"]) and t["px"] >= 18, t
+    assert got["legend"] and all(inside(b) for b in got["legend"]), got["legend"]
+    for b in got["plots"]:
+        assert b[3] - b[1] >= 100, ("a panel too flat to read", b)
