@@ -17,6 +17,31 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
                "legend.xanchor": "left", "legend.yref": "container", "legend.y": 0,
                "legend.yanchor": "bottom"};
   var PLACE = ["orientation", "xref", "x", "xanchor", "yref", "y", "yanchor"];
+  /* V(t)'s plot area was 53-59 % of its figure's width presenting: beside 18 px tick labels
+     ("5·10⁻²") its rotated axis title took another 30 px of a 288 px figure. Presenting,
+     the title above the plot ("Lyapunov V(t)", "Disagreement ‖x − c1‖") names the axis and
+     the axis title goes; it comes back on leaving. */
+  var NO_YTITLE = {"yaxis.title.text": null};   /* "" would keep its room: null removes it */
+
+  /* A crowded run's States note ("40 agents: band per SCC; pick agents in the chooser",
+     left at the plot area's edge) was cut at the figure's right edge: presenting, it ends
+     at the plot area's right edge (the room on the left is the axis's margin). */
+  function agentsNote(el) {
+    var out = {};
+    if (!el.closest("#fig-traj")) { return out; }
+    (el.layout.annotations || []).forEach(function (a, i) {
+      if (a.name === "agents") { out["annotations[" + i + "].x"] = 1; out["annotations[" + i + "].xanchor"] = "right"; }
+    });
+    return out;
+  }
+
+  function untitledY(el) { return !!el.closest("#fig-lyap"); }
+
+  /* V(t) without a label at its right edge (the per-agent disagreement plot's "T1" sits
+     there): a 10 px right margin instead of 20 (plotly widens it for a tick label). */
+  function narrowRight(el) {
+    return untitledY(el) && !(el.layout.annotations || []).length ? {"margin.r": 10} : {};
+  }
   /* The Sweep tab's figure is taller than what is left of a 768 px screen under its form:
      its legend, at the bottom, was below the fold. Presenting, it sits at the top, under
      the title and above the panel titles (the top margin grows by its measured height). */
@@ -72,9 +97,16 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
     if (on && size !== BIG["font.size"]) {
       var keys = PLACE.map(function (k) { return "legend." + k; });
       if (atTop(el)) { keys = keys.concat(["title.yref", "title.y", "title.yanchor", "margin.t", "margin.b"]); }
+      if (untitledY(el)) { keys = keys.concat(Object.keys(NO_YTITLE), Object.keys(narrowRight(el))); }
       var back = own(el, keys);
       (el.layout.annotations || []).forEach(function (a, i) {
         back["annotations[" + i + "].font.size"] = (a.font && a.font.size) || null;
+      });
+      (el.layout.annotations || []).forEach(function (a, i) {
+        if (("annotations[" + i + "].x") in agentsNote(el)) {
+          back["annotations[" + i + "].x"] = a.x === undefined ? null : a.x;
+          back["annotations[" + i + "].xanchor"] = a.xanchor || null;
+        }
       });
       el.__etcBack = back;
       el.__etcOwnHeight = el.layout.height;     /* a new figure: its own height */
@@ -84,7 +116,9 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
       window.Plotly.relayout(el, Object.assign({}, BIG, atTop(el) ? topLegend(el) : BELOW,
                                                atTop(el) ? bigAnnotations(el) : {},
                                                cmpFig ? bigAnnotations(el, 18) : {},
-                                               ch ? {height: ch} : {}));
+                                               ch ? {height: ch} : {},
+                                               untitledY(el) ? NO_YTITLE : {}, narrowRight(el),
+                                               agentsNote(el)));
       return;
     }
     if (on) {                        /* the room left changed (a message, the viewport) */

@@ -317,3 +317,61 @@ def test_presenting_the_whole_comparison_is_on_the_screen(dash_duo, size):
     assert got["legend"] and all(inside(b) for b in got["legend"]), got["legend"]
     for b in got["plots"]:
         assert b[3] - b[1] >= 100, ("a panel too flat to read", b)
+
+
+# ------------------------------------------------------------------ V(t)'s width, the statistics' lines
+_WIDTHS = """function box(e) { var r = e.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; }
+    function lines(cell) {             /* the distinct line tops of a cell's text */
+      var tops = [], w = 0, walk = document.createTreeWalker(cell, NodeFilter.SHOW_TEXT);
+      while (walk.nextNode()) {
+        if (!walk.currentNode.textContent.trim()) { continue; }
+        var r = document.createRange(); r.selectNodeContents(walk.currentNode);
+        Array.from(r.getClientRects()).forEach(function (b) {
+          if (b.width > 0 && !tops.some(function (t) { return Math.abs(t - b.top) < 4; })) { tops.push(b.top); }
+          w += b.width; });
+      }
+      return {tops: tops, width: w};
+    }
+    var p = document.querySelector('#fig-lyap .js-plotly-plot'), table = document.querySelector('#stats table');
+    var cell = document.getElementById('stats-cell');
+    return {font: p && p.layout.font && p.layout.font.size, ytitle: !!(p && p.querySelector('.ytitle')),
+            fig: p && box(p.querySelector('.main-svg')), plot: p && box(p.querySelector('.nsewdrag')),
+            bg: p && p.querySelector('.bglayer rect') && box(p.querySelector('.bglayer rect')),
+            column: table && table.getBoundingClientRect().width,
+            rows: Array.from(document.querySelectorAll('#stats tr')).filter(function (r) {
+              return r.querySelector('td'); }).map(function (r) {
+              var tds = r.querySelectorAll('td'), a = lines(tds[0]), b = lines(tds[1]);
+              return {text: r.innerText.replace(/\\s+/g, ' '), label: a.tops.length, value: b.tops.length,
+                      one: a.tops.length === 1 && b.tops.length === 1 && Math.abs(a.tops[0] - b.tops[0]) < 4,
+                      need: a.width + b.width, px: parseFloat(getComputedStyle(tds[0]).fontSize)}; })};"""
+
+
+@pytest.mark.parametrize("size", SIZES, ids=["1366x768", "1920x1080"])
+@pytest.mark.parametrize("graph", list(LINKS))
+def test_presenting_v_has_room_and_each_statistic_is_one_line(dash_duo, graph, size):
+    """Presenting, V(t)'s plot area was 53-59 % of its figure's width at 1366×768 (a 288 px
+    figure: 18 px tick labels, the rotated axis title, a 330 px monospace statistics table
+    beside it whose labels and values wrapped: "instants (t = 0 included)" on two lines).
+    Now V(t)'s plot area (its .nsewdrag and .bglayer rects) is at least 70 % of the figure's
+    width, the statistics are at least 18 px, and each statistic (label and value) is on one
+    line; a row takes two only where its label and value side by side are wider than the
+    column (a per-agent run's longest rows at 1366 px), and then each of them is whole on
+    its line. Leaving, V(t)'s axis title comes back."""
+    br = dash_duo
+    _open(br, LINKS[graph], size=size)
+    _present(br)
+    got = _settled(br, _WIDTHS, lambda g: g["font"] == 18 and len(g["rows"]) >= 8)
+    fig, plot, bg = got["fig"], got["plot"], got["bg"]
+    width = fig[2] - fig[0]
+    for area in (plot, bg) if bg else (plot,):   # plotly draws .bglayer's rect for a coloured plot_bgcolor
+        assert area[2] - area[0] >= 0.70 * width, (graph, area, fig, (area[2] - area[0]) / width)
+    for r in got["rows"]:
+        assert r["px"] >= 18, r
+        assert r["label"] == 1 and r["value"] == 1, ("a label or value broken over lines", r)
+        if not r["one"]:
+            assert r["need"] + 12 > got["column"], ("a row on two lines that fits on one", r, got["column"])
+    if graph != "example2-seyboth":
+        assert all(r["one"] for r in got["rows"]), [r for r in got["rows"] if not r["one"]]
+    br.find_element(f"#{ids.PRESENT_BTN}").click()
+    br.wait_for_class_to_equal(f"#{ids.PAGE}", "page", timeout=5)
+    _settled(br, _WIDTHS, lambda g: g["font"] != 18 and g["ytitle"])
