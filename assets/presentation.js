@@ -71,6 +71,11 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
   function bigAnnotations(el, panelPx) {
     var out = {};
     (el.layout.annotations || []).forEach(function (a, i) {
+      /* the Compare figure's note on its point budget ("39,072 markers: first 20 marked;
+         ...", app/limits/response_budget.py) sits at a fraction of the panels' height below
+         them: in a figure fitted to the screen it overprinted the time axes' titles, and at
+         18 px it was cut; it is not for the back row: hidden while presenting */
+      if (panelPx && a.name === "thinned") { out["annotations[" + i + "].visible"] = false; return; }
       var size = a.font && a.font.size;
       var panel = a.yref === "paper" && a.yanchor === "bottom" && !a.showarrow &&
                   (a.y >= 0.99 || !!panelPx);     /* the Compare grid's lower rows too */
@@ -101,6 +106,7 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
       var back = own(el, keys);
       (el.layout.annotations || []).forEach(function (a, i) {
         back["annotations[" + i + "].font.size"] = (a.font && a.font.size) || null;
+        if (a.name === "thinned") { back["annotations[" + i + "].visible"] = a.visible === undefined ? null : a.visible; }
       });
       (el.layout.annotations || []).forEach(function (a, i) {
         if (("annotations[" + i + "].x") in agentsNote(el)) {

@@ -69,6 +69,16 @@ def _fill_sweep(d):
            120)
 
 
+def shrink(path: Path) -> None:
+    """The screenshot at ``path`` as a 256-colour PNG (they are kept in git: about a third
+    of Chromium's truecolour PNG's size, the text as sharp; the plots' few colours survive)."""
+    from PIL import Image
+
+    with Image.open(path) as im:
+        small = im.convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+    small.save(path, optimize=True)
+
+
 def take(out: Path) -> list[Path]:
     from selenium.webdriver.common.by import By
 
@@ -93,6 +103,7 @@ def take(out: Path) -> list[Path]:
                     time.sleep(1.5)
                     saved.append(out / f"{name}-{mode}-{tab}.png")
                     d.save_screenshot(str(saved[-1]))
+                    shrink(saved[-1])
     return saved
 
 
