@@ -27,6 +27,9 @@ from .text import plain
 __all__ = ["compare_figure", "compare_table", "decided_cell", "compare_vertices", "compare_disagreement",
            "compare_broadcasts"]
 
+#: Small multiples name their agents in a legend up to this many agents drawn.
+LEGEND_AGENTS = 12
+
 
 def compare_vertices(res, agents=None):
     """Per agent of ``agents`` (0-based; default all) the vertices ``(times, states)`` of the
@@ -218,7 +221,8 @@ def compare_figure(results, *, mode: str = "grid", title: str | None = None,
     :mod:`consensus.analysis.distributed_compare`), ``T1`` marked. A per-agent run is
     named ``<id> (per-agent)`` (:func:`compare_label`) and drawn through its
     exact vertices (:func:`compare_vertices`). ``max_agents`` (grid only) draws at
-    most that many agents per panel, evenly chosen, and says so in the title:
+    most that many agents per panel, evenly chosen, and says so in the subtitle (beyond
+    :data:`LEGEND_AGENTS` agents drawn, with no legend of their names):
     two traces per agent and rule made 2,000 traces for 200 agents and 5 rules.
     Every trace carries its run's name in ``meta``.
     """
@@ -240,9 +244,16 @@ def compare_figure(results, *, mode: str = "grid", title: str | None = None,
     if max_agents is not None:
         n_first = min(n_first, max_agents)
     # the agents' legend in rows at the foot of the figure (anchored to the figure, below
-    # the time axis titles), never over the title or a panel title, whatever the width
-    foot = 64 + 22 * int(np.ceil(n_first / 6))
-    panel, gap, top = 270, 56, 70
+    # the time axis titles), never over the title or a panel title, whatever the width;
+    # beyond LEGEND_AGENTS a legend of names is rows of noise (six of them for 24 agents of
+    # a 40-ring, which left its panels 95 px presenting): none, and the subtitle says so
+    legend = n_first <= LEGEND_AGENTS
+    foot = 64 + (22 * int(np.ceil(n_first / 6)) if legend else 0)
+    n_rec = max(len(_agents_of(r)) for r in results)
+    thinned = max_agents is not None and n_rec > max_agents
+    # a subtitle line (what is drawn) needs 40 px more above the panel titles (presenting:
+    # the title 22 px, the subtitle and the panel titles 18)
+    panel, gap, top = 270, 56, (110 if thinned or not legend else 70)
     height = max(300, panel * rows + gap * (rows - 1)) + top + foot
     fig = make_subplots(rows=rows, cols=cols, shared_xaxes=True, shared_yaxes=True, specs=specs,
                         subplot_titles=titles, horizontal_spacing=0.04,
@@ -252,7 +263,6 @@ def compare_figure(results, *, mode: str = "grid", title: str | None = None,
                       legend=dict(orientation="h", yref="container", y=0.0, yanchor="bottom",
                                   xanchor="left", x=0.0, tracegroupgap=0))
     t_max = max(float(r.t_final) for r in results)
-    n_rec = max(len(_agents_of(r)) for r in results)
     drawn_of, verts_of = [], []
     for res in results:
         drawn = np.arange(len(_agents_of(res)))
@@ -260,9 +270,15 @@ def compare_figure(results, *, mode: str = "grid", title: str | None = None,
             drawn = np.unique(np.linspace(0, len(drawn) - 1, max_agents).round().astype(int))
         drawn_of.append(drawn)
         verts_of.append(compare_vertices(res, [int(j) for j in drawn]))
-    if max_agents is not None and n_rec > max_agents:
-        fig.update_layout(title_text=f"{title or 'State trajectories per rule'} "
-                                     f"({max_agents} of {n_rec} agents drawn, evenly chosen)")
+    drawn_note = f"{max_agents} of {n_rec} agents drawn, evenly chosen" if thinned else f"{n_rec} agents"
+    if not legend:
+        drawn_note += "; hover a line for its agent"
+    if thinned or not legend:
+        # on a line of its own under the title, which alone fits a third of the screen
+        # the title held at the figure's top (plotly centres it in the top margin, which
+        # moved the subtitle down onto the panel titles as the margin grew)
+        fig.update_layout(title=dict(subtitle_text=drawn_note, yref="container", y=1.0,
+                                     yanchor="top", pad=dict(t=8)))
     finite = [xs for verts in verts_of for _, xs in verts if xs.size]
     lo = min((float(np.min(xs)) for xs in finite), default=0.0)
     hi = max((float(np.max(xs)) for xs in finite), default=1.0)
@@ -279,7 +295,7 @@ def compare_figure(results, *, mode: str = "grid", title: str | None = None,
             col = agent_colour(ag)
             fig.add_trace(scatter(
                 x=ts, y=xs, mode="lines", name=f"agent {lab}", meta=name,
-                line=dict(color=col, width=1.8), legendgroup=lab, showlegend=(k == 0),
+                line=dict(color=col, width=1.8), legendgroup=lab, showlegend=(k == 0 and legend),
                 hovertemplate=f"{name}<br>t = %{{x:.4f}}<br>agent {lab}<br>x = %{{y:.4f}}<extra></extra>",
             ), row=r + 1, col=c + 1)
             if per_agent:    # this agent's own broadcasts: x_i there is the value it sent

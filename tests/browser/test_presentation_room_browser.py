@@ -276,7 +276,9 @@ _COMPARE = """function box(e) { var r = e.getBoundingClientRect(); return [r.lef
       return e.getBoundingClientRect().width > 0; }); }
     function px(e) { return parseFloat(getComputedStyle(e).fontSize); }
     var p = document.querySelector('#fig-compare .js-plotly-plot'), t = p && p.querySelector('.gtitle');
+    var sub = p && p.querySelector('.gtitle-subtitle');
     return {font: p && p.layout.font && p.layout.font.size, vh: innerHeight, scroll: scrollY,
+            sub: sub && box(sub), subText: sub && sub.textContent,
             svg: p && box(p.querySelector('.main-svg')), plots: all('.nsewdrag').map(box),
             title: t && box(t), titlePx: t && px(t),
             panels: all('.annotation-text').map(function (e) { return {box: box(e), px: px(e)}; }),
@@ -317,6 +319,35 @@ def test_presenting_the_whole_comparison_is_on_the_screen(dash_duo, size):
     assert got["legend"] and all(inside(b) for b in got["legend"]), got["legend"]
     for b in got["plots"]:
         assert b[3] - b[1] >= 100, ("a panel too flat to read", b)
+
+
+def test_presenting_the_40_ring_comparison_names_what_it_draws_without_a_legend(dash_duo):
+    """The 40-ring's Compare tab, presenting at 1366×768: a legend of its 24 drawn agents
+    took six rows and left the panels about 95 px high, and the title, with "(24 of 40
+    agents drawn, evenly chosen)" in it, ran past the figure's right edge. Now there is no
+    legend beyond 12 agents, what is drawn is a subtitle line of its own, and the title,
+    the subtitle and every panel are inside the figure."""
+    from test_compare_layout_browser import _wait_rows
+
+    br = dash_duo
+    _open(br, LINKS["ring40"], size=SIZES[0])
+    _tab(br, "Compare rules")
+    br.find_element(f"#{ids.COMPARE_RUN}").click()
+    _wait_rows(br, ("thm5", "cor3", "thm6", "thm9", "continuous"))
+    _present(br)
+    got = _settled(br, _COMPARE, lambda g: g["font"] == 18 and len(g["plots"]) == 5)
+    svg = got["svg"]
+    inside = lambda b: b[0] >= svg[0] - 0.5 and b[2] <= svg[2] + 0.5 and b[1] >= svg[1] - 0.5 \
+        and b[3] <= svg[3] + 0.5  # noqa: E731
+    assert got["legend"] == [], got["legend"]
+    assert got["title"] and inside(got["title"]) and got["titlePx"] >= 22, got["title"]
+    assert got["sub"] and inside(got["sub"]), got["sub"]
+    assert "24 of 40 agents drawn" in got["subText"] and "hover" in got["subText"], got["subText"]
+    assert not _overlap(got["sub"], got["title"]), (got["sub"], got["title"])
+    for a in got["panels"]:
+        assert inside(a["box"]) and not _overlap(a["box"], got["sub"]), a
+    for b in got["plots"]:
+        assert inside(b) and b[3] - b[1] >= 150, ("a panel too flat to read", b)
 
 
 # ------------------------------------------------------------------ V(t)'s width, the statistics' lines
