@@ -17,6 +17,31 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
                "legend.xanchor": "left", "legend.yref": "container", "legend.y": 0,
                "legend.yanchor": "bottom"};
   var PLACE = ["orientation", "xref", "x", "xanchor", "yref", "y", "yanchor"];
+  /* V(t)'s plot area was 53-59 % of its figure's width presenting: beside 18 px tick labels
+     ("5·10⁻²") its rotated axis title took another 30 px of a 288 px figure. Presenting,
+     the title above the plot ("Lyapunov V(t)", "Disagreement ‖x − c1‖") names the axis and
+     the axis title goes; it comes back on leaving. */
+  var NO_YTITLE = {"yaxis.title.text": null};   /* "" would keep its room: null removes it */
+
+  /* A crowded run's States note ("40 agents: band per SCC; pick agents in the chooser",
+     left at the plot area's edge) was cut at the figure's right edge: presenting, it ends
+     at the plot area's right edge (the room on the left is the axis's margin). */
+  function agentsNote(el) {
+    var out = {};
+    if (!el.closest("#fig-traj")) { return out; }
+    (el.layout.annotations || []).forEach(function (a, i) {
+      if (a.name === "agents") { out["annotations[" + i + "].x"] = 1; out["annotations[" + i + "].xanchor"] = "right"; }
+    });
+    return out;
+  }
+
+  function untitledY(el) { return !!el.closest("#fig-lyap"); }
+
+  /* V(t) without a label at its right edge (the per-agent disagreement plot's "T1" sits
+     there): a 10 px right margin instead of 20 (plotly widens it for a tick label). */
+  function narrowRight(el) {
+    return untitledY(el) && !(el.layout.annotations || []).length ? {"margin.r": 10} : {};
+  }
   /* The Sweep tab's figure is taller than what is left of a 768 px screen under its form:
      its legend, at the bottom, was below the fold. Presenting, it sits at the top, under
      the title and above the panel titles (the top margin grows by its measured height). */
@@ -46,6 +71,11 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
   function bigAnnotations(el, panelPx) {
     var out = {};
     (el.layout.annotations || []).forEach(function (a, i) {
+      /* the Compare figure's note on its point budget ("39,072 markers: first 20 marked;
+         ...", app/limits/response_budget.py) sits at a fraction of the panels' height below
+         them: in a figure fitted to the screen it overprinted the time axes' titles, and at
+         18 px it was cut; it is not for the back row: hidden while presenting */
+      if (panelPx && a.name === "thinned") { out["annotations[" + i + "].visible"] = false; return; }
       var size = a.font && a.font.size;
       var panel = a.yref === "paper" && a.yanchor === "bottom" && !a.showarrow &&
                   (a.y >= 0.99 || !!panelPx);     /* the Compare grid's lower rows too */
@@ -72,9 +102,17 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
     if (on && size !== BIG["font.size"]) {
       var keys = PLACE.map(function (k) { return "legend." + k; });
       if (atTop(el)) { keys = keys.concat(["title.yref", "title.y", "title.yanchor", "margin.t", "margin.b"]); }
+      if (untitledY(el)) { keys = keys.concat(Object.keys(NO_YTITLE), Object.keys(narrowRight(el))); }
       var back = own(el, keys);
       (el.layout.annotations || []).forEach(function (a, i) {
         back["annotations[" + i + "].font.size"] = (a.font && a.font.size) || null;
+        if (a.name === "thinned") { back["annotations[" + i + "].visible"] = a.visible === undefined ? null : a.visible; }
+      });
+      (el.layout.annotations || []).forEach(function (a, i) {
+        if (("annotations[" + i + "].x") in agentsNote(el)) {
+          back["annotations[" + i + "].x"] = a.x === undefined ? null : a.x;
+          back["annotations[" + i + "].xanchor"] = a.xanchor || null;
+        }
       });
       el.__etcBack = back;
       el.__etcOwnHeight = el.layout.height;     /* a new figure: its own height */
@@ -84,7 +122,9 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
       window.Plotly.relayout(el, Object.assign({}, BIG, atTop(el) ? topLegend(el) : BELOW,
                                                atTop(el) ? bigAnnotations(el) : {},
                                                cmpFig ? bigAnnotations(el, 18) : {},
-                                               ch ? {height: ch} : {}));
+                                               ch ? {height: ch} : {},
+                                               untitledY(el) ? NO_YTITLE : {}, narrowRight(el),
+                                               agentsNote(el)));
       return;
     }
     if (on) {                        /* the room left changed (a message, the viewport) */
@@ -259,8 +299,9 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
   /* The plots as large as the screen allows (issue 17): presenting, each tab's figure ends
      FIT_GAP px above the viewport's bottom edge (measured from where it starts on the page,
      unscrolled), never below FIT_MIN px; the CSS (.presenting rules in style.css) reads the
-     three heights. A Compare figure of one row of panels takes the same height (its own is
-     a fixed 430-520 px); one of several rows keeps its own and scrolls. */
+     three heights. The Compare figure takes the same height, all its rows of panels: its
+     own (270 px a row, 752 px for the default five rules) put the second row below the
+     fold at 1366x768, and a class does not watch the teacher scroll. */
   var FIT_GAP = 10, FIT_MIN = 300, GRID_PAD = 9;
   var FIT_VARS = ["--plot-h-fit", "--sweep-h", "--compare-h"];
 
@@ -292,14 +333,13 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
     return before !== after;
   }
 
-  /* A one-row Compare figure (small multiples of up to 3 rules, or the overlay) presenting:
+  /* The Compare figure presenting (small multiples, any number of rows, or the overlay):
      its height is the room left (--compare-h); leaving, its own comes back. */
   function compareHeight(el) {
     if (!el.closest("#fig-compare")) { return null; }
     var page = document.getElementById("page");
     var want = parseFloat(page && page.style.getPropertyValue("--compare-h"));
-    var own = el.__etcOwnHeight !== undefined ? el.__etcOwnHeight : el.layout.height;
-    return presenting() && want && own && own <= 620 ? want : null;
+    return presenting() && want ? want : null;
   }
 
   var resizing = null;

@@ -268,3 +268,141 @@ def test_presenting_the_stepped_instant_is_in_view_in_projector_type(dash_duo, g
     assert got["font"] >= 18, got
     for fig in got["figs"]:
         assert fig[3] <= head[1] + 0.5, ("a plot under the step's bar", fig, head)
+
+
+# ------------------------------------------------------------------ the Compare figure
+_COMPARE = """function box(e) { var r = e.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; }
+    function all(s) { return Array.from(document.querySelectorAll('#fig-compare ' + s)).filter(function (e) {
+      return e.getBoundingClientRect().width > 0; }); }
+    function px(e) { return parseFloat(getComputedStyle(e).fontSize); }
+    var p = document.querySelector('#fig-compare .js-plotly-plot'), t = p && p.querySelector('.gtitle');
+    var sub = p && p.querySelector('.gtitle-subtitle');
+    return {font: p && p.layout.font && p.layout.font.size, vh: innerHeight, scroll: scrollY,
+            sub: sub && box(sub), subText: sub && sub.textContent,
+            svg: p && box(p.querySelector('.main-svg')), plots: all('.nsewdrag').map(box),
+            title: t && box(t), titlePx: t && px(t),
+            panels: all('.annotation-text').map(function (e) { return {box: box(e), px: px(e)}; }),
+            ticks: all('.xtick text, .ytick text').map(function (e) { return {box: box(e), px: px(e)}; }),
+            legend: all('.legend .bg').map(box)};"""
+
+
+@pytest.mark.parametrize("size", SIZES, ids=["1366x768", "1920x1080"])
+def test_presenting_the_whole_comparison_is_on_the_screen(dash_duo, size):
+    """Example 1's Compare tab with the page's five rules (two rows of panels): presenting
+    at 1366×768 the figure kept its own 752 px from 257 px down, its second row below the
+    fold (bottom at 1009 px of 768); at 1920×1080 it ended 70 px short of the screen's foot.
+    Now, unscrolled, the whole figure (every panel, its title, the panel titles, the tick
+    labels, the legend) is inside the viewport and reaches within 40 px of its bottom edge;
+    the title is at least 22 px, the ticks 18 px, no panel title is cut or on a plot area."""
+    from test_compare_layout_browser import _wait_rows
+
+    br = dash_duo
+    _open(br, LINKS["example1"], size=size)
+    _tab(br, "Compare rules")
+    br.find_element(f"#{ids.COMPARE_RUN}").click()
+    _wait_rows(br, ("thm5", "cor3", "thm6", "thm9", "continuous"))
+    _present(br)
+    got = _settled(br, _COMPARE, lambda g: g["font"] == 18 and len(g["plots"]) == 5)
+    vh, svg = got["vh"], got["svg"]
+    assert got["scroll"] == 0, got
+    assert svg[1] >= 0 and svg[3] <= vh + 0.5, ("the figure's bottom below the fold", svg, vh)
+    assert svg[3] >= vh - 40, ("the figure short of the screen's foot", svg, vh)
+    inside = lambda b: b[0] >= svg[0] - 0.5 and b[2] <= svg[2] + 0.5 and b[1] >= svg[1] - 0.5 \
+        and b[3] <= svg[3] + 0.5  # noqa: E731
+    assert got["title"] and inside(got["title"]) and got["titlePx"] >= 22, got["title"]
+    assert len(got["panels"]) >= 5
+    for a in got["panels"]:
+        assert inside(a["box"]) and a["px"] >= 18, a
+        assert not any(_overlap(a["box"], p) for p in got["plots"]), (a, got["plots"])
+    for t in got["ticks"]:
+        assert inside(t["box"]) and t["px"] >= 18, t
+    assert got["legend"] and all(inside(b) for b in got["legend"]), got["legend"]
+    for b in got["plots"]:
+        assert b[3] - b[1] >= 100, ("a panel too flat to read", b)
+
+
+def test_presenting_the_40_ring_comparison_names_what_it_draws_without_a_legend(dash_duo):
+    """The 40-ring's Compare tab, presenting at 1366×768: a legend of its 24 drawn agents
+    took six rows and left the panels about 95 px high, and the title, with "(24 of 40
+    agents drawn, evenly chosen)" in it, ran past the figure's right edge. Now there is no
+    legend beyond 12 agents, what is drawn is a subtitle line of its own, and the title,
+    the subtitle and every panel are inside the figure."""
+    from test_compare_layout_browser import _wait_rows
+
+    br = dash_duo
+    _open(br, LINKS["ring40"], size=SIZES[0])
+    _tab(br, "Compare rules")
+    br.find_element(f"#{ids.COMPARE_RUN}").click()
+    _wait_rows(br, ("thm5", "cor3", "thm6", "thm9", "continuous"))
+    _present(br)
+    got = _settled(br, _COMPARE, lambda g: g["font"] == 18 and len(g["plots"]) == 5)
+    svg = got["svg"]
+    inside = lambda b: b[0] >= svg[0] - 0.5 and b[2] <= svg[2] + 0.5 and b[1] >= svg[1] - 0.5 \
+        and b[3] <= svg[3] + 0.5  # noqa: E731
+    assert got["legend"] == [], got["legend"]
+    assert got["title"] and inside(got["title"]) and got["titlePx"] >= 22, got["title"]
+    assert got["sub"] and inside(got["sub"]), got["sub"]
+    assert "24 of 40 agents drawn" in got["subText"] and "hover" in got["subText"], got["subText"]
+    assert not _overlap(got["sub"], got["title"]), (got["sub"], got["title"])
+    for a in got["panels"]:
+        assert inside(a["box"]) and not _overlap(a["box"], got["sub"]), a
+    for b in got["plots"]:
+        assert inside(b) and b[3] - b[1] >= 150, ("a panel too flat to read", b)
+
+
+# ------------------------------------------------------------------ V(t)'s width, the statistics' lines
+_WIDTHS = """function box(e) { var r = e.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; }
+    function lines(cell) {             /* the distinct line tops of a cell's text */
+      var tops = [], w = 0, walk = document.createTreeWalker(cell, NodeFilter.SHOW_TEXT);
+      while (walk.nextNode()) {
+        if (!walk.currentNode.textContent.trim()) { continue; }
+        var r = document.createRange(); r.selectNodeContents(walk.currentNode);
+        Array.from(r.getClientRects()).forEach(function (b) {
+          if (b.width > 0 && !tops.some(function (t) { return Math.abs(t - b.top) < 4; })) { tops.push(b.top); }
+          w += b.width; });
+      }
+      return {tops: tops, width: w};
+    }
+    var p = document.querySelector('#fig-lyap .js-plotly-plot'), table = document.querySelector('#stats table');
+    var cell = document.getElementById('stats-cell');
+    return {font: p && p.layout.font && p.layout.font.size, ytitle: !!(p && p.querySelector('.ytitle')),
+            fig: p && box(p.querySelector('.main-svg')), plot: p && box(p.querySelector('.nsewdrag')),
+            bg: p && p.querySelector('.bglayer rect') && box(p.querySelector('.bglayer rect')),
+            column: table && table.getBoundingClientRect().width,
+            rows: Array.from(document.querySelectorAll('#stats tr')).filter(function (r) {
+              return r.querySelector('td'); }).map(function (r) {
+              var tds = r.querySelectorAll('td'), a = lines(tds[0]), b = lines(tds[1]);
+              return {text: r.innerText.replace(/\\s+/g, ' '), label: a.tops.length, value: b.tops.length,
+                      one: a.tops.length === 1 && b.tops.length === 1 && Math.abs(a.tops[0] - b.tops[0]) < 4,
+                      need: a.width + b.width, px: parseFloat(getComputedStyle(tds[0]).fontSize)}; })};"""
+
+
+@pytest.mark.parametrize("size", SIZES, ids=["1366x768", "1920x1080"])
+@pytest.mark.parametrize("graph", list(LINKS))
+def test_presenting_v_has_room_and_each_statistic_is_one_line(dash_duo, graph, size):
+    """Presenting, V(t)'s plot area was 53-59 % of its figure's width at 1366×768 (a 288 px
+    figure: 18 px tick labels, the rotated axis title, a 330 px monospace statistics table
+    beside it whose labels and values wrapped: "instants (t = 0 included)" on two lines).
+    Now V(t)'s plot area (its .nsewdrag and .bglayer rects) is at least 70 % of the figure's
+    width, the statistics are at least 18 px, and each statistic (label and value) is on one
+    line; a row takes two only where its label and value side by side are wider than the
+    column (a per-agent run's longest rows at 1366 px), and then each of them is whole on
+    its line. Leaving, V(t)'s axis title comes back."""
+    br = dash_duo
+    _open(br, LINKS[graph], size=size)
+    _present(br)
+    got = _settled(br, _WIDTHS, lambda g: g["font"] == 18 and len(g["rows"]) >= 8)
+    fig, plot, bg = got["fig"], got["plot"], got["bg"]
+    width = fig[2] - fig[0]
+    for area in (plot, bg) if bg else (plot,):   # plotly draws .bglayer's rect for a coloured plot_bgcolor
+        assert area[2] - area[0] >= 0.70 * width, (graph, area, fig, (area[2] - area[0]) / width)
+    for r in got["rows"]:
+        assert r["px"] >= 18, r
+        assert r["label"] == 1 and r["value"] == 1, ("a label or value broken over lines", r)
+        if not r["one"]:
+            assert r["need"] + 12 > got["column"], ("a row on two lines that fits on one", r, got["column"])
+    if graph != "example2-seyboth":
+        assert all(r["one"] for r in got["rows"]), [r for r in got["rows"] if not r["one"]]
+    br.find_element(f"#{ids.PRESENT_BTN}").click()
+    br.wait_for_class_to_equal(f"#{ids.PAGE}", "page", timeout=5)
+    _settled(br, _WIDTHS, lambda g: g["font"] != 18 and g["ytitle"])
