@@ -299,27 +299,16 @@ def noise_threads_for(requested, graph, rule, state, x0) -> int:
     compiled event loop (it releases the GIL; the plain-Python form small runs take and
     the numpy loop hold it), the process may run on two CPUs and the graph has at least
     :data:`TWIN_THREAD_AGENTS` agents."""
-    import os
-
+    from ..twin_threads import requested_threads, two_cpus
     from .event_loop import choose_backend
 
     if requested is not None:
-        try:
-            n = int(requested)
-        except (TypeError, ValueError):
-            n = 0
-        if n < 1 or n != requested:
-            raise ParameterError(f"roundoff_threads: None, 1 or 2, got {requested!r}")
-        return min(n, 2)
+        return requested_threads(requested)
     if graph.n_agents < TWIN_THREAD_AGENTS or rule.mode == "continuous":
         return 1
     if choose_backend(None, rule, state, np.asarray(x0)[None, :])[0] != "numba":
         return 1
-    try:
-        cpus = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        cpus = os.cpu_count() or 1
-    return 2 if cpus >= 2 else 1
+    return 2 if two_cpus() else 1
 
 
 def _run_beside_noise_twin(graph, rule, x0, state, agents, record_every, extras, start, kw,

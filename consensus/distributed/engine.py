@@ -676,21 +676,13 @@ def roundoff_threads_for(requested, backend: str, n_agents: int) -> int:
     the GIL; the plain-Python kernel holds it, and a thread would gain nothing), the
     process may run on two CPUs or more (``os.sched_getaffinity(0)``) and ``n_agents``
     is at least :data:`TWIN_THREAD_AGENTS`; else 1."""
+    from ..twin_threads import requested_threads, two_cpus
+
     if requested is not None:
-        try:
-            n = int(requested)
-        except (TypeError, ValueError):
-            n = 0
-        if n < 1 or n != requested:
-            raise ParameterError(f"roundoff_threads: None, 1 or 2, got {requested!r}")
-        return min(n, 2)
+        return requested_threads(requested)
     if backend != "numba" or n_agents < TWIN_THREAD_AGENTS:
         return 1
-    try:
-        cpus = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):        # not on Linux: the machine's count
-        cpus = os.cpu_count() or 1
-    return 2 if cpus >= 2 else 1
+    return 2 if two_cpus() else 1
 
 
 def _run_beside_first_twin(setup, x0, run):
