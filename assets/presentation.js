@@ -154,11 +154,13 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
      outside the nodes, away from the drawing's centre, at 18 px, and only every s-th of
      them (s the smallest of 1, 2, 5, 10, 20, 50 whose labels meet no other label, no node
      and stay in the canvas; a 40-ring gets 2, 4, ..., 40); the others show while the
-     pointer is on their node. The stylesheet the server sends (playback colours) replaces
-     these rules: re-applied. */
-  var LABEL_PX = 18, NODE_PX = 44, CROWDED = 38, STRIDES = [1, 2, 5, 10, 20, 50];
+     pointer is on their node. The two links of a pair (i -> j and j -> i) bow apart by
+     CURVE labels' heights (cytoscape's control-point-step-size), so that their 18 px weights
+     do not sit on each other (they did on Examples 1 and 2). The stylesheet the server
+     sends (playback colours) replaces these rules: re-applied. */
+  var LABEL_PX = 18, NODE_PX = 44, CURVE = 2.2, CROWDED = 38, STRIDES = [1, 2, 5, 10, 20, 50];
   var BASE = {node: {"font-size": "data(fs)", width: "data(size)", height: "data(size)"},
-              edge: {"font-size": "data(efs)"}};
+              edge: {"font-size": "data(efs)", "control-point-step-size": 60}};
   var OUTSIDE = "label text-opacity font-size font-family text-margin-x text-margin-y min-zoomed-font-size " +
                 "text-background-color text-background-opacity text-background-padding z-index";
 
@@ -292,7 +294,7 @@ window.dash_clientside = Object.assign({}, window.dash_clientside);
     var px = Math.ceil(10 * (LABEL_PX + 0.5) / z) / 10;
     cy.__etcPx = px;
     cy.style().selector("node").style({"font-size": px, width: size, height: size})
-      .selector("edge").style({"font-size": px}).update();
+      .selector("edge").style({"font-size": px, "control-point-step-size": CURVE * px}).update();
   }
   window.setInterval(function () { if (presenting()) { sizeDrawing(false); } }, 700);
 

@@ -10,7 +10,9 @@ Nodes, borders, labels and links shrink with the room between agents
 38 px nodes overlapped. Every element carries its sizes in its ``data`` (``size``,
 ``fs``, ...) and the stylesheet maps them, so a size never has to be looked up
 elsewhere; labels too small to read (below :data:`MIN_LABEL_PX` on screen) are not
-drawn, and a crowded drawing hides the links' weights (class ``dense``).
+drawn, and a crowded drawing hides the links' weights (class ``dense``). The two links of
+a pair (``i -> j`` and ``j -> i``) bow 60 px apart (cytoscape's default 40 put their weights
+on each other on Example 1).
 """
 
 from __future__ import annotations
@@ -123,7 +125,7 @@ def stylesheet(state=None, labels=(), lo=0.0, hi=1.0) -> list[dict]:
             "target-arrow-color": "#9aa5b1", "label": "data(label)", "font-size": "data(efs)",
             "min-zoomed-font-size": MIN_LABEL_PX,
             "text-background-color": "#ffffff", "text-background-opacity": 0.9,
-            "text-background-padding": 2, "color": "#3e4c59"}},
+            "text-background-padding": 2, "color": "#3e4c59", "control-point-step-size": 60}},
         {"selector": "edge.dense", "style": {"label": ""}},
         {"selector": ".root", "style": {"border-width": "data(rbw)", "border-color": ROOT_COLOUR}},
         {"selector": ":selected", "style": {"overlay-color": "#0072B2", "overlay-opacity": 0.25,

@@ -61,10 +61,14 @@ def example2() -> Graph:
     >>> round(example2().diagnostics.T0(0.9), 4)   # Section 5: T0 = 0.0643
     0.0643
     """
-    pos = {str(i + 1): (np.cos(a), np.sin(a)) for i, a in
-           enumerate(np.linspace(0.5 * np.pi, 2.5 * np.pi, 4, endpoint=False))}
-    pos = {k: (float(x) - 1.5, float(y)) for k, (x, y) in pos.items()}
-    pos.update({"5": (1.6, 0.9), "6": (2.6, 0.0), "7": (1.6, -0.9)})
+    # Drawn as a canvas is shaped (taller than wide): the root SCC {5, 6, 7} above the
+    # square {1, 2, 3, 4}, every link clear of the nodes it does not join, 1.4 x 2.2 units
+    # so that fitted its labels are 0.84 of Example 1's in normal mode (issue 17: the strip
+    # of 5.1 x 2 units it was filled a third of the canvas, labels 5 px, and presenting its
+    # 18 px weights sat on nodes; tests/browser/test_drawing_fit_browser.py).
+    pos = {"1": (-0.9, 0.85), "4": (1.0, 0.85), "2": (-0.7, -0.8), "3": (0.8, -0.8),
+           "5": (-1.1, 2.6), "6": (1.1, 2.6), "7": (-0.1, 1.55)}
+    pos = {k: (0.65 * x, 0.65 * y) for k, (x, y) in pos.items()}
     return Graph(EXAMPLE2_L, positions=pos, name="example2")
 
 
