@@ -144,7 +144,7 @@ def _nanmin(best, v):
 @_jit
 def _block_products(indptr, indices, data, same, x, out_block, out_full, full):
     """``out_block = L_block x``; with ``full`` also ``out_full = L x`` (same pass)."""
-    m = x.shape[0]
+    m = len(x)
     for i in range(m):
         a = 0.0
         b = 0.0
@@ -166,7 +166,7 @@ def _control(indptr, indices, data, same, block_of, Y, P, sig, scaled, E, Le, U,
     L^{k,j} y^j 2^{p_j - sigma_k}`` (the cross-SCC input in SCC k's scale). Without
     exponents ``E = y`` and ``U = L y``.
     """
-    m = Y.shape[0]
+    m = len(Y)
     if K1:  # one SCC: u = L e, and L_block e is u itself (Le is U)
         _matvec(indptr, indices, data, E, U)
         return
@@ -193,7 +193,7 @@ def _control(indptr, indices, data, same, block_of, Y, P, sig, scaled, E, Le, U,
 
 @_jit
 def _matvec(indptr, indices, data, x, out):
-    m = x.shape[0]
+    m = len(x)
     for i in range(m):
         a = 0.0
         for q in range(indptr[i], indptr[i + 1]):
@@ -205,7 +205,7 @@ def _matvec(indptr, indices, data, x, out):
 def _dot(a, b):
     """``a . b`` in four interleaved partial sums (a fixed order: the same in both backends,
     and four independent additions per step instead of one chain)."""
-    n = a.shape[0]
+    n = len(a)
     n4 = n - n % 4
     s0 = 0.0
     s1 = 0.0
@@ -224,7 +224,7 @@ def _dot(a, b):
 @_jit
 def _advance_dot(y, e, u, tau, w):
     """``y = e + tau u`` and then ``y . w`` as :func:`_dot` sums it (one pass)."""
-    n = y.shape[0]
+    n = len(y)
     n4 = n - n % 4
     s0 = 0.0
     s1 = 0.0
@@ -254,7 +254,7 @@ def _advance_dot(y, e, u, tau, w):
 def _advance_jitter_dot(y, e, u, tau, f, w):
     """``y = (e + tau u) f`` entrywise (the noise twin's step with its jitter factors ``f``)
     and then ``y . w`` as :func:`_dot` sums it (one pass)."""
-    n = y.shape[0]
+    n = len(y)
     n4 = n - n % 4
     s0 = 0.0
     s1 = 0.0
@@ -283,7 +283,7 @@ def _advance_jitter_dot(y, e, u, tau, f, w):
 @_jit
 def _dot3(a, w, b):
     """``sum_i a_i w_i b_i`` (``(a_i w_i) b_i``), four interleaved partial sums as :func:`_dot`."""
-    n = a.shape[0]
+    n = len(a)
     n4 = n - n % 4
     s0 = 0.0
     s1 = 0.0
@@ -302,7 +302,7 @@ def _dot3(a, w, b):
 @_jit
 def _max_abs(a):
     mx = 0.0
-    for i in range(a.shape[0]):
+    for i in range(len(a)):
         v = abs(a[i])
         if v > mx or v != v:
             mx = v
@@ -315,7 +315,7 @@ def _monitored_violation(kind, K, block_of, xi, indptr, indices, data, same, E, 
                          D, psi, g, sg2, nl2, out0, out1):
     """Residuals of the monitored condition at ``e + s u`` per SCC (two polynomials for the
     absolute value of Corollaries 1/2), into ``out0`` (and ``out1``)."""
-    m = E.shape[0]
+    m = len(E)
     for i in range(m):
         T[i] = E[i] + s * U[i]
     for k in range(K):
@@ -365,7 +365,7 @@ def _monitored_violation(kind, K, block_of, xi, indptr, indices, data, same, E, 
 def _interval(kind, K, block_of, xi, active, indptr, indices, data, same, E, Le, U, W, BW,
               gamma, psi, const, h):
     """The exact time to the next instant from ``(e, u = L e)`` (the rules' ``intervals``)."""
-    m = E.shape[0]
+    m = len(E)
     if kind == K_CONST:
         return const
     if kind == K_COR4:
@@ -481,7 +481,7 @@ def _interval(kind, K, block_of, xi, active, indptr, indices, data, same, E, Le,
 def _ball_entry(K, block_of, E, U, sig, scaled, tol, horizon, Z, Z2):
     """First ``s >= 0`` with ``||e + s u|| <= tol`` (``inf`` if none), as
     :func:`consensus.centralised.event_loop._ball_entries` computes it for one run."""
-    m = E.shape[0]
+    m = len(E)
     G = sig[0]
     for k in range(K):
         if sig[k] > G:
@@ -536,7 +536,7 @@ def _magnitudes(K, block_of, y, M):
         return M[0]
     for k in range(K):
         M[k] = 0.0
-    for i in range(y.shape[0]):
+    for i in range(len(y)):
         b = block_of[i]
         v = abs(y[i])
         if v > M[b] or v != v:
@@ -570,7 +570,7 @@ def _renormalize(K, block_of, y, p, M):
             s = math.frexp(Mk)[1]
             p[k] += s
             M[k] = ldexp(Mk, -s)
-            for i in range(y.shape[0]):
+            for i in range(len(y)):
                 if block_of[i] == k:
                     y[i] = ldexp(y[i], -s)
     return True
@@ -578,7 +578,7 @@ def _renormalize(K, block_of, y, p, M):
 
 @_jit
 def _any(p):
-    for k in range(p.shape[0]):
+    for k in range(len(p)):
         if p[k] != 0:
             return True
     return False
@@ -587,13 +587,13 @@ def _any(p):
 @_jit
 def _finish(r, status, tfin, y, p, block_of, nu, F, I, xfin, efin, keep):
     """Record run ``r``'s stop: status, final time and (``keep``) ``e``, ``x = nu 1 + e``."""
-    I[r, I_STATUS] = status
-    F[r, F_TFIN] = tfin
+    I[r][I_STATUS] = status
+    F[r][F_TFIN] = tfin
     if keep:
-        for i in range(y.shape[0]):
+        for i in range(len(y)):
             e = ldexp(y[i], p[block_of[i]])
-            efin[r, i] = e
-            xfin[r, i] = nu + e
+            efin[r][i] = e
+            xfin[r][i] = nu + e
 
 
 @_jit
@@ -601,21 +601,23 @@ def init_run(r, K, block_of, has_nu, tol, margin, t_end, Y, P, F, I, M):
     """Set up run ``r`` from ``Y[r] = x(0) - nu 1``: ``T1 = 0`` when already inside the
     ball, each SCC's mantissa brought into ``[2^-64, 2^64]``."""
     y = Y[r]
-    m = y.shape[0]
-    F[r, F_T] = 0.0
-    F[r, F_T1] = math.nan
-    F[r, F_STOP] = t_end
-    F[r, F_GMIN] = INF
-    F[r, F_GMAX] = -INF
-    F[r, F_GSUM] = 0.0
-    F[r, F_PREV] = INF
-    F[r, F_ACC] = 0.0
+    Fr = F[r]
+    Ir = I[r]
+    m = len(y)
+    Fr[F_T] = 0.0
+    Fr[F_T1] = math.nan
+    Fr[F_STOP] = t_end
+    Fr[F_GMIN] = INF
+    Fr[F_GMAX] = -INF
+    Fr[F_GSUM] = 0.0
+    Fr[F_PREV] = INF
+    Fr[F_ACC] = 0.0
     for c in range(NI):
-        I[r, c] = 0
-    I[r, I_NTOT] = 1
-    I[r, I_NUP] = 1
+        Ir[c] = 0
+    Ir[I_NTOT] = 1
+    Ir[I_NUP] = 1
     for k in range(K):
-        P[r, k] = 0
+        P[r][k] = 0
     if has_nu:
         # the norm without underflow: scaled by the largest entry
         Mx = 0.0
@@ -636,9 +638,9 @@ def init_run(r, K, block_of, has_nu, tol, margin, t_end, Y, P, F, I, M):
             z = y[i] / safe
             s += z * z
         if Mx * math.sqrt(s) <= tol:
-            F[r, F_T1] = 0.0
-            I[r, I_T1KNOWN] = 1
-            F[r, F_STOP] = t_end if t_end < margin else margin
+            Fr[F_T1] = 0.0
+            Ir[I_T1KNOWN] = 1
+            Fr[F_STOP] = t_end if t_end < margin else margin
     # start inside [2^-64, 2^64] per SCC, whatever the scale of x(0): sizes by max |y^k|
     for k in range(K):
         M[k] = 0.0
@@ -649,9 +651,9 @@ def init_run(r, K, block_of, has_nu, tol, margin, t_end, Y, P, F, I, M):
             M[b] = v
     pr = P[r]
     if _renormalize(K, block_of, y, pr, M):
-        I[r, I_SCALED] = 1 if _any(pr) else 0
-    F[r, F_MRUN] = _magnitudes(K, block_of, y, M) if m else 0.0
-    I[r, I_INIT] = 1
+        Ir[I_SCALED] = 1 if _any(pr) else 0
+    Fr[F_MRUN] = _magnitudes(K, block_of, y, M) if m else 0.0
+    Ir[I_INIT] = 1
 
 
 # ------------------------------------------------------------------ the loop
@@ -671,19 +673,21 @@ def run_runs(kind, r0, r1, budget, indptr, indices, data, same, block_of, xi, ac
     caller's ``1 + jit_h w``, ``w ~ U[-1, 1]``) after the ``j``-th step of this call (the
     noise twin), in the same pass as the step.
     """
-    m = Y.shape[1]
+    m = len(Y[r0]) if r0 < r1 else 0
     E = W[0]
     U = W[1]
-    K1 = pk.shape[0] == 0 and K == 1  # no cross-SCC entries, one SCC
+    K1 = len(pk) == 0 and K == 1  # no cross-SCC entries, one SCC
     Le = U if K1 else W[2]
     done = 0
-    nroot = root_idx.shape[0]
+    nroot = len(root_idx)
     for r in range(r0, r1):
-        if I[r, I_STATUS] != RUNNING:
+        Fr = F[r]
+        Ir = I[r]
+        if Ir[I_STATUS] != RUNNING:
             continue
         y = Y[r]
         p = P[r]
-        if I[r, I_INIT] == 0:
+        if Ir[I_INIT] == 0:
             init_run(r, K, block_of, has_nu, tol, margin, t_end, Y, P, F, I, M)
         nu = nu_all[r]
         gamma = gam[r]
@@ -692,14 +696,14 @@ def run_runs(kind, r0, r1, budget, indptr, indices, data, same, block_of, xi, ac
         while True:
             if done >= budget:
                 return r
-            I[r, I_PASSES] += 1
-            scaled = I[r, I_SCALED] != 0 and K > 1
-            t = F[r, F_T]
+            Ir[I_PASSES] += 1
+            scaled = Ir[I_SCALED] != 0 and K > 1
+            t = Fr[F_T]
             # the held control u = L e, per SCC in a scale of its own
             if scaled:
                 for k in range(K):
                     sig[k] = p[k]
-                for q in range(pk.shape[0]):
+                for q in range(len(pk)):
                     if p[pj[q]] > sig[pk[q]]:
                         sig[pk[q]] = p[pj[q]]
                 Ev = E
@@ -716,29 +720,29 @@ def run_runs(kind, r0, r1, budget, indptr, indices, data, same, block_of, xi, ac
             if not tau >= 0:
                 tau = 0.0
             # T1: first entry into the ball ||e(t)|| <= tol on this segment
-            stop_at = F[r, F_STOP]
-            if has_nu and I[r, I_T1KNOWN] == 0:
+            stop_at = Fr[F_STOP]
+            if has_nu and Ir[I_T1KNOWN] == 0:
                 horizon = tau if tau < stop_at - t else stop_at - t
                 look = True
                 if K == 1 or not scaled:
                     unorm = math.sqrt(_dot(U, U))
                     tol_p = ldexp(tol, -p[0]) if K == 1 else tol
-                    if F[r, F_MRUN] - horizon * unorm > tol_p:
+                    if Fr[F_MRUN] - horizon * unorm > tol_p:
                         look = False
                 if look:
                     s1 = _ball_entry(K, block_of, Ev, U, sig, scaled, tol, horizon, W[7], W[8])
                     if s1 <= horizon:
                         T1 = t + s1
-                        F[r, F_T1] = T1
-                        I[r, I_T1KNOWN] = 1
+                        Fr[F_T1] = T1
+                        Ir[I_T1KNOWN] = 1
                         if T1 + margin < stop_at:
                             stop_at = T1 + margin
-                        F[r, F_STOP] = stop_at
+                        Fr[F_STOP] = stop_at
             if stop_at <= t + tau:
                 dt = stop_at - t
                 for i in range(m):
                     W[6][i] = Ev[i] + dt * U[i]
-                if I[r, I_T1KNOWN] != 0:
+                if Ir[I_T1KNOWN] != 0:
                     st = S_CONVERGED
                 elif not (tau < INF) and has_nu:
                     st = S_SETTLED
@@ -772,55 +776,55 @@ def run_runs(kind, r0, r1, budget, indptr, indices, data, same, block_of, xi, ac
                 for q in range(nroot):
                     y[root_idx[q]] -= d
             t = t + tau
-            F[r, F_T] = t
+            Fr[F_T] = t
             gap = tau
-            I[r, I_NTOT] += 1
-            n_tot = I[r, I_NTOT]
+            Ir[I_NTOT] += 1
+            n_tot = Ir[I_NTOT]
             done += 1
-            if I[r, I_T1KNOWN] == 0 or t <= F[r, F_T1]:
-                I[r, I_NUP] += 1
-                if gap < F[r, F_GMIN]:
-                    F[r, F_GMIN] = gap
-                if gap > F[r, F_GMAX]:
-                    F[r, F_GMAX] = gap
-                F[r, F_GSUM] += gap
-            prev = F[r, F_PREV]
-            I[r, I_TINY] = I[r, I_TINY] + 1 if gap <= zeno_floor else 0
-            I[r, I_SHRINK] = I[r, I_SHRINK] + 1 if gap <= 0.9 * prev else 0
-            if I[r, I_SHRINK] >= GEOMETRIC:
+            if Ir[I_T1KNOWN] == 0 or t <= Fr[F_T1]:
+                Ir[I_NUP] += 1
+                if gap < Fr[F_GMIN]:
+                    Fr[F_GMIN] = gap
+                if gap > Fr[F_GMAX]:
+                    Fr[F_GMAX] = gap
+                Fr[F_GSUM] += gap
+            prev = Fr[F_PREV]
+            Ir[I_TINY] = Ir[I_TINY] + 1 if gap <= zeno_floor else 0
+            Ir[I_SHRINK] = Ir[I_SHRINK] + 1 if gap <= 0.9 * prev else 0
+            if Ir[I_SHRINK] >= GEOMETRIC:
                 # Zeno: intervals shrinking geometrically down to below 1e-9 of the time;
                 # the accumulation point t + gap q / (1 - q) lies ahead
                 ratio = gap / prev
                 if gap <= 1e-9 * (t if t > 1.0 else 1.0):
                     den = 1 - ratio
-                    F[r, F_ACC] = t + gap * ratio / (den if den > 1e-300 else 1e-300)
-                    I[r, I_TINY] = zeno_patience
+                    Fr[F_ACC] = t + gap * ratio / (den if den > 1e-300 else 1e-300)
+                    Ir[I_TINY] = zeno_patience
                 else:
-                    F[r, F_ACC] = t
-            F[r, F_PREV] = gap
+                    Fr[F_ACC] = t
+            Fr[F_PREV] = gap
             Mr = _magnitudes(K, block_of, y, M)
             if not (Mr == Mr and not math.isinf(Mr)):
-                I[r, I_STATUS] = S_OVERFLOW
-                F[r, F_TFIN] = t
+                Ir[I_STATUS] = S_OVERFLOW
+                Fr[F_TFIN] = t
                 if keep:
                     for i in range(m):
-                        efin[r, i] = math.nan
-                        xfin[r, i] = math.nan
+                        efin[r][i] = math.nan
+                        xfin[r][i] = math.nan
                 break
             if _renormalize(K, block_of, y, p, M):
-                I[r, I_SCALED] = 1 if _any(p) else 0
+                Ir[I_SCALED] = 1 if _any(p) else 0
                 Mr = M[0]
                 for k in range(1, K):
                     Mr = _nanmax(Mr, M[k])
-            F[r, F_MRUN] = Mr
+            Fr[F_MRUN] = Mr
             if log_on:
                 log_t[n_tot - 1 - log_base] = t
                 if n_tot % rec_every == 0:
-                    row = n_tot // rec_every - rec_base
-                    for q in range(rec_idx.shape[0]):
+                    rec_row = rec_e[n_tot // rec_every - rec_base]
+                    for q in range(len(rec_idx)):
                         a = rec_idx[q]
-                        rec_e[row, q] = ldexp(y[a], p[block_of[a]])
-            if I[r, I_TINY] >= zeno_patience:
+                        rec_row[q] = ldexp(y[a], p[block_of[a]])
+            if Ir[I_TINY] >= zeno_patience:
                 _finish(r, S_ZENO, t, y, p, block_of, nu, F, I, xfin, efin, keep)
                 break
             if n_tot >= max_events:
@@ -834,11 +838,11 @@ def stop_runs(r0, r1, status, K, block_of, has_nu, tol, margin, t_end, Y, P, F, 
               xfin, efin, keep, M):
     """Stop every unfinished run of ``r0 .. r1-1`` where it is (the wall-time budget)."""
     for r in range(r0, r1):
-        if I[r, I_STATUS] != RUNNING:
+        if I[r][I_STATUS] != RUNNING:
             continue
-        if I[r, I_INIT] == 0:
+        if I[r][I_INIT] == 0:
             init_run(r, K, block_of, has_nu, tol, margin, t_end, Y, P, F, I, M)
-        _finish(r, status, F[r, F_T], Y[r], P[r], block_of, nu_all[r], F, I, xfin, efin, keep)
+        _finish(r, status, F[r][F_T], Y[r], P[r], block_of, nu_all[r], F, I, xfin, efin, keep)
 
 
 @_jit

@@ -215,7 +215,7 @@ class _Arrays:
     """The graph's arrays the kernel reads (built once per graph, :func:`graph_arrays`)."""
 
     __slots__ = ("indptr", "indices", "data", "same", "block_of", "xi", "active", "pk", "pj",
-                 "root_idx", "root_xi", "K", "h", "nnz", "__weakref__")
+                 "root_idx", "root_xi", "K", "h", "nnz", "_lists", "__weakref__")
 
     def __init__(self, indptr, indices, data, same, block_of, xi, active, pk, pj, root_idx,
                  root_xi, K, h, nnz):
@@ -229,6 +229,18 @@ class _Arrays:
         self.indptr, self.indices, self.data, self.same = indptr, indices, data, same
         self.block_of, self.xi, self.active, self.pk, self.pj = block_of, xi, active, pk, pj
         self.root_idx, self.root_xi, self.K, self.h, self.nnz = root_idx, root_xi, K, h, nnz
+        self._lists = None
+
+    def kernel_args(self, floats=False):
+        """The eleven arrays :func:`run_runs` reads, in its order; ``floats``: as Python
+        lists (built once per graph), for :func:`_call`'s plain form on Python floats."""
+        arrays = (self.indptr, self.indices, self.data, self.same, self.block_of, self.xi,
+                  self.active, self.pk, self.pj, self.root_idx, self.root_xi)
+        if not floats:
+            return arrays
+        if self._lists is None:
+            self._lists = tuple(a.tolist() for a in arrays)
+        return self._lists
 
 
 def graph_arrays(state) -> _Arrays:
@@ -343,11 +355,18 @@ def _rule_kind(rule):
 
 
 def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, zeno_patience,
-          gam, psi, const, nu, keep_out, record, jitter, deadline, on_event=None):
-    """Run every row of ``Y`` to its stop in chunks; returns ``(F, I, xfin, efin, log)``."""
+          gam, psi, const, nu, keep_out, record, jitter, deadline, on_event=None, floats=False):
+    """Run every row of ``Y`` to its stop in chunks; returns ``(F, I, xfin, efin, log)``.
+
+    ``floats`` (the plain-Python kernel only, ignored by the compiled one): the kernel's
+    state, work vectors, parameters and graph arrays as Python lists, so that its
+    per-entry arithmetic is on Python floats, not on numpy scalars: the same IEEE
+    operations in the same order, so the same bits, in about half the time (the round-off
+    check's noise twin, issue 24's cost; docs/PERFORMANCE.md section 12)."""
     # one argument type per parameter: numba compiles a signature per type (None and a
     # bool were two, and the second one's compile fell inside a budgeted run)
     keep_out = bool(keep_out)
+    floats = bool(floats) and not K.USE_NUMBA
     R, m = Y.shape
     Kb = ga.K
     P = np.zeros((R, Kb), dtype=np.int64)
@@ -361,6 +380,9 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
     BW = np.zeros((6, Kb))
     sig = np.zeros(Kb, dtype=np.int64)
     M = np.zeros(Kb)
+    if floats:   # the kernel indexes each as a row of rows (F[r][c]): lists serve
+        Y, P, F, I, W, BW, sig, M, gam, psi, const, nu = (
+            a.tolist() for a in (Y, P, F, I, W, BW, sig, M, gam, psi, const, nu))
     replay = on_event is not None
     log_on = record is not None or replay
     if replay:
@@ -386,7 +408,7 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
             K.stop_runs(r, R, K.S_BUDGET, Kb, ga.block_of, has_nu, tol, margin, t_end, Y, P, F,
                         I, nu, xfin, efin, keep_out, M)
             break
-        n_before = max(int(I[0, K.I_NTOT]), 1) if log_on else 1
+        n_before = max(int(I[0][K.I_NTOT]), 1) if log_on else 1
         if log_on:
             b = budget
             if len(rec_idx):
@@ -401,16 +423,15 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
             b = max(1, min(b, cap_bytes // (8 * max(m, 1))))
             # the factors 1 + h w, drawn for the chunk at once (the kernel multiplies by them)
             J = 1.0 + jit_h * rng.uniform(-1.0, 1.0, size=(b, m))
+            J = J.tolist() if floats else J
         else:
             J = zero2
         t0 = time.perf_counter()
-        r = K.run_runs(kind, r, R, b, ga.indptr, ga.indices, ga.data, ga.same, ga.block_of, ga.xi,
-                       ga.active, ga.pk, ga.pj, ga.root_idx, ga.root_xi, Kb, has_nu, ga.h, gam,
-                       psi, const, t_end, tol, margin, max_events, zeno_floor, zeno_patience,
-                       Y, P, F, I, nu, xfin, efin, keep_out, W, BW, sig, M, log_on, log_t,
-                       n_before, rec_idx, every, rec_e, rec_base, jit_h, J)
+        r = K.run_runs(kind, r, R, b, *ga.kernel_args(floats), Kb, has_nu, ga.h, gam, psi,
+                       const, t_end, tol, margin, max_events, zeno_floor, zeno_patience, Y, P,
+                       F, I, nu, xfin, efin, keep_out, W, BW, sig, M, log_on, log_t, n_before, rec_idx, every, rec_e, rec_base, jit_h, J)
         if log_on:
-            n_after = int(I[0, K.I_NTOT])
+            n_after = int(I[0][K.I_NTOT])
             times.append(log_t[:n_after - n_before].copy())
             k = n_after // every - n_before // every
             if k > 0:
@@ -425,6 +446,8 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
             budget = min(budget * 4, 1 << 20)
         elif dt > 0.04 and budget > 1:
             budget = max(1, budget // 2)
+    if floats:
+        F, I = np.array(F, dtype=float), np.array(I, dtype=np.int64)
     log = None
     if record is not None:
         ev = np.concatenate(times)
@@ -435,10 +458,11 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
 
 def run_compiled(backend, kind, graph, rules, states, run_of_rule, X0, *, t_end, tol, margin,
                  max_events, zeno_floor, zeno_patience, max_wall_time, keep_final=True,
-                 record=None, jitter=None, on_event=None):
+                 record=None, jitter=None, on_event=None, floats=False):
     """:func:`consensus.centralised.event_loop.run_events` on the compiled kernel.
 
-    ``backend`` is ``"numba"`` or ``"python"``; ``kind`` is :func:`rule_kind` of the rule.
+    ``backend`` is ``"numba"`` or ``"python"``; ``kind`` is :func:`rule_kind` of the rule;
+    ``floats``: the plain form on Python floats (:func:`_call`).
     ``record = (agents, every)`` logs every instant and, every ``every``-th, the agents'
     deviations (``EventRuns.events``, ``EventRuns.rec_e``); ``on_event`` is replayed
     after each chunk with ``(t, e, 0)`` (the deviations themselves, exponents 0).
@@ -469,7 +493,7 @@ def run_compiled(backend, kind, graph, rules, states, run_of_rule, X0, *, t_end,
     F, I, xfin, efin, log = _call(K, int(kind), ga, Y, has_nu, float(t_end), float(tol),
                                   float(margin), int(max_events), float(zeno_floor),
                                   int(zeno_patience), gam, psi, const, nu, bool(keep_final),
-                                  record, jitter, deadline, on_event)
+                                  record, jitter, deadline, on_event, floats)
     st = I[:, K.I_STATUS]
     status = _STOPS[np.maximum(st, 1) - 1]
     zeno = st == K.S_ZENO

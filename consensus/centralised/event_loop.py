@@ -142,7 +142,7 @@ class _Scaler:
 
 def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max_events,
                zeno_floor, zeno_patience, max_wall_time, keep_final=True, on_event=None,
-               jitter=None, record=None, backend=None):
+               jitter=None, record=None, backend=None, floats=False):
     """Advance ``R`` runs of one rule to their stops, exactly.
 
     Parameters
@@ -181,6 +181,11 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
         ``"auto"`` (the compiled kernel when numba is installed and the rule has a
         compiled form, see :func:`choose_backend`). The multiprecision oracle
         always runs the numpy loop.
+    floats : bool
+        The plain-Python form of the compiled kernel on Python floats instead of numpy
+        scalars (the same operations, the same bits, about twice as fast; ignored by the
+        other loops): the round-off check's noise twin
+        (:func:`consensus.centralised.compiled.run_compiled`).
 
     Returns
     -------
@@ -194,7 +199,7 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
                             tol=tol, margin=margin, max_events=max_events,
                             zeno_floor=zeno_floor, zeno_patience=zeno_patience,
                             max_wall_time=max_wall_time, keep_final=keep_final,
-                            record=record, jitter=jitter, on_event=on_event)
+                            record=record, jitter=jitter, on_event=on_event, floats=floats)
     if record is not None and on_event is None and states[0].arith.dtype is not object:
         on_event, rec_log = _recorder(states[0], record)
     else:

@@ -474,7 +474,8 @@ def _noise_twin(graph, rule, x0, state, kw, seed=0, blas=True):
     with state.arith.context(), _single_thread_blas(graph.n_agents if blas else 0):
         runs = run_events(graph, [rule], [state], np.zeros(1, dtype=int), x0[None, :],
                           record=(np.zeros(0, dtype=int), 1),
-                          jitter=(_JITTER, np.random.default_rng(seed)), keep_final=False, **kw)
+                          jitter=(_JITTER, np.random.default_rng(seed)), keep_final=False,
+                          floats=True, **kw)
     return np.asarray(runs.events), float(runs.T1[0]), str(runs.status[0])
 
 

@@ -4,16 +4,25 @@ The round-off check (:func:`consensus.centralised.simulate.roundoff_amplificatio
 one more run of the rule with a jitter after every step; its cost is about the run's
 own only while the twin takes the same loop: the same backend and kernel as the main
 run, its jitter drawn per chunk of events (one numpy call for up to 64 and more
-steps), not per step. Not a timing test: it counts the calls.
+steps), not per step. In the kernel's plain-Python form the twin runs on Python floats
+(lists; the run on numpy arrays): the same operations in the same order, so the same
+bits, in about half the kernel's time (docs/PERFORMANCE.md section 12). Not a timing
+test: it counts the calls and looks at the kernel's arguments.
 """
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 import pytest
 
-from consensus import EXAMPLE1_X0, EXAMPLE2_X0, example1, example2, simulate
+from benchmarks.roundoff import COR6_EDGES, COR6_X0, THM8_EDGES, THM8_X0, random_case
+from consensus import EXAMPLE1_X0, EXAMPLE2_X0, Graph, example1, example2, simulate
 from consensus.centralised import compiled, event_loop
+from consensus.centralised import simulate as csim
+
+_CALL = inspect.signature(compiled._call)
 
 
 @pytest.mark.parametrize("graph, x0, rule", [(example1(), EXAMPLE1_X0, "thm1"),
@@ -24,6 +33,7 @@ def test_the_twin_takes_the_main_runs_loop_and_draws_its_jitter_per_chunk(
         monkeypatch, graph, x0, rule):
     loops = []          # (backend, kind, jittered) of every run_events call
     kernel_calls = {False: 0, True: 0}
+    kernel_types = {False: set(), True: set()}   # the containers the kernel was handed
     draws = []
     real_backend = event_loop.choose_backend
 
@@ -34,8 +44,9 @@ def test_the_twin_takes_the_main_runs_loop_and_draws_its_jitter_per_chunk(
 
     real_call = compiled._call
 
-    def spy_call(K, kind, ga, Y, *args):
-        jitter = args[-3]
+    def spy_call(*args, **kwargs):
+        bound = _CALL.bind(*args, **kwargs)
+        K, jitter = bound.arguments["K"], bound.arguments["jitter"]
         if jitter is not None:
             real_uniform = jitter[1].uniform
 
@@ -44,16 +55,19 @@ def test_the_twin_takes_the_main_runs_loop_and_draws_its_jitter_per_chunk(
                     draws.append(kw.get("size"))
                     return real_uniform(*a, **kw)
 
-            args = args[:-3] + ((jitter[0], Rng()),) + args[-2:]
+            bound.arguments["jitter"] = (jitter[0], Rng())
         real_runs = K.run_runs
 
         def run_runs(*a):
-            kernel_calls[a[-2] > 0] += 1
+            twin = a[-2] > 0
+            kernel_calls[twin] += 1
+            # the graph's CSR pointers, the state Y, the float state F, the jitter J
+            kernel_types[twin].add(tuple(type(v).__name__ for v in (a[4], a[27], a[29], a[-1])))
             return real_runs(*a)
 
         monkeypatch.setattr(K, "run_runs", run_runs)
         try:
-            return real_call(K, kind, ga, Y, *args)
+            return real_call(*bound.args, **bound.kwargs)
         finally:
             monkeypatch.setattr(K, "run_runs", real_runs)
 
@@ -71,6 +85,56 @@ def test_the_twin_takes_the_main_runs_loop_and_draws_its_jitter_per_chunk(
     assert 1 <= kernel_calls[True] <= 3 and kernel_calls[True] <= kernel_calls[False] + 1
     assert len(draws) == kernel_calls[True], (draws, kernel_calls)
     assert all(d[1] == graph.n_agents for d in draws) and sum(d[0] for d in draws) >= n - 1
+    # in the plain form the twin's kernel gets Python lists (its per-entry arithmetic on
+    # Python floats), the run's numpy arrays; the compiled form gets arrays for both
+    if res.extras["event_loop"] == "python":
+        assert kernel_types[True] == {("list",) * 4}, kernel_types
+        assert kernel_types[False] == {("ndarray",) * 4}, kernel_types
+    else:
+        assert all(set(t) == {"ndarray"} for t in kernel_types[True] | kernel_types[False])
+
+
+def _twin_cases():
+    """Examples 1 and 2 under the ten rules of Tables 4-5 (gamma 0.9), issue 24's
+    Corollary 6 and Theorem 8 cases and 50 random reducible cases of its protocol
+    (gamma 0.6, t_end 400): ``(graph, x0, rule id, gamma, t_end)``."""
+    cases = [(example1(), EXAMPLE1_X0, r, 0.9, 50.0) for r in ("thm1", "thm5", "cor3", "thm6", "thm9")]
+    cases += [(example2(), EXAMPLE2_X0, r, 0.9, 50.0)
+              for r in ("thm4", "thm7", "cor6", "thm8", "thm9")]
+    cases += [(Graph.from_edges(COR6_EDGES), COR6_X0, "cor6", 0.6, 400.0),
+              (Graph.from_edges(THM8_EDGES), THM8_X0, "thm8", 0.6, 400.0)]
+    for seed in range(50):
+        edges, x0, rule = random_case(seed)
+        cases.append((Graph.from_edges(edges), x0, rule, 0.6, 400.0))
+    return cases
+
+
+def test_the_twin_on_python_floats_is_the_twin_on_arrays_bit_for_bit(monkeypatch):
+    """The noise twin on Python floats (the check's default path) against the same twin
+    on numpy arrays (the path before, commit b29543e): the same instants, T1 and status
+    bit for bit, so the same distances, horizons and verdicts, on the 62 cases of
+    :func:`_twin_cases`."""
+    from consensus import make_rule
+
+    real = csim.run_events
+    for graph, x0, rid, gamma, t_end in _twin_cases():
+        rule = make_rule(rid, gamma=gamma)
+        x0 = np.asarray(x0, dtype=float)
+        state = rule.prepare(graph, x0)
+        kw = dict(t_end=t_end, tol=1e-4, margin=0.0, max_events=100_000,
+                  zeno_floor=1e-12 / graph.diagnostics.max_in_degree, zeno_patience=25,
+                  max_wall_time=None)
+        twins = {}
+        for floats in (True, False):
+            def run_events(*a, floats_=floats, **k):
+                assert k.pop("floats") is True      # the twin asks for Python floats
+                return real(*a, floats=floats_, **k)
+
+            monkeypatch.setattr(csim, "run_events", run_events)
+            twins[floats] = csim._noise_twin(graph, rule, x0, state, kw)
+        (ta, T1a, sa), (tb, T1b, sb) = twins[True], twins[False]
+        assert len(ta) > 2 and np.array_equal(ta, tb) and sa == sb, (rid, graph.n_agents)
+        assert T1a == T1b or (np.isnan(T1a) and np.isnan(T1b))
 
 
 @pytest.mark.parametrize("graph, x0, rule, amplification, estimate", [
