@@ -429,7 +429,8 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
         t0 = time.perf_counter()
         r = K.run_runs(kind, r, R, b, *ga.kernel_args(floats), Kb, has_nu, ga.h, gam, psi,
                        const, t_end, tol, margin, max_events, zeno_floor, zeno_patience, Y, P,
-                       F, I, nu, xfin, efin, keep_out, W, BW, sig, M, log_on, log_t, n_before, rec_idx, every, rec_e, rec_base, jit_h, J)
+                       F, I, nu, xfin, efin, keep_out, W, BW, sig, M, log_on, log_t, n_before,
+                       rec_idx, every, rec_e, rec_base, jit_h, J)
         if log_on:
             n_after = int(I[0][K.I_NTOT])
             times.append(log_t[:n_after - n_before].copy())

@@ -98,7 +98,8 @@ def _twin_cases():
     """Examples 1 and 2 under the ten rules of Tables 4-5 (gamma 0.9), issue 24's
     Corollary 6 and Theorem 8 cases and 50 random reducible cases of its protocol
     (gamma 0.6, t_end 400): ``(graph, x0, rule id, gamma, t_end)``."""
-    cases = [(example1(), EXAMPLE1_X0, r, 0.9, 50.0) for r in ("thm1", "thm5", "cor3", "thm6", "thm9")]
+    cases = [(example1(), EXAMPLE1_X0, r, 0.9, 50.0)
+             for r in ("thm1", "thm5", "cor3", "thm6", "thm9")]
     cases += [(example2(), EXAMPLE2_X0, r, 0.9, 50.0)
               for r in ("thm4", "thm7", "cor6", "thm8", "thm9")]
     cases += [(Graph.from_edges(COR6_EDGES), COR6_X0, "cor6", 0.6, 400.0),
