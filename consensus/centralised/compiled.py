@@ -355,14 +355,16 @@ def _rule_kind(rule):
 
 
 def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, zeno_patience,
-          gam, psi, const, nu, keep_out, record, jitter, deadline, on_event=None, floats=False):
+          gam, psi, const, nu, keep_out, record, jitter, deadline, on_event=None, floats=True):
     """Run every row of ``Y`` to its stop in chunks; returns ``(F, I, xfin, efin, log)``.
 
     ``floats`` (the plain-Python kernel only, ignored by the compiled one): the kernel's
     state, work vectors, parameters and graph arrays as Python lists, so that its
     per-entry arithmetic is on Python floats, not on numpy scalars: the same IEEE
-    operations in the same order, so the same bits, in about half the time (the round-off
-    check's noise twin, issue 24's cost; docs/PERFORMANCE.md section 12)."""
+    operations in the same order, so the same bits, in about half the time (found for the
+    round-off check's noise twin, issue 24's cost, and taken by every run since: the run
+    1.5-2.9x faster on the examples; docs/PERFORMANCE.md section 12). ``False``: on numpy
+    scalars, the path before, kept for the bit-for-bit test of the two."""
     # one argument type per parameter: numba compiles a signature per type (None and a
     # bool were two, and the second one's compile fell inside a budgeted run)
     keep_out = bool(keep_out)
@@ -459,7 +461,7 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
 
 def run_compiled(backend, kind, graph, rules, states, run_of_rule, X0, *, t_end, tol, margin,
                  max_events, zeno_floor, zeno_patience, max_wall_time, keep_final=True,
-                 record=None, jitter=None, on_event=None, floats=False):
+                 record=None, jitter=None, on_event=None, floats=True):
     """:func:`consensus.centralised.event_loop.run_events` on the compiled kernel.
 
     ``backend`` is ``"numba"`` or ``"python"``; ``kind`` is :func:`rule_kind` of the rule;

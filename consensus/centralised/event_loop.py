@@ -142,7 +142,7 @@ class _Scaler:
 
 def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max_events,
                zeno_floor, zeno_patience, max_wall_time, keep_final=True, on_event=None,
-               jitter=None, record=None, backend=None, floats=False):
+               jitter=None, record=None, backend=None, floats=True):
     """Advance ``R`` runs of one rule to their stops, exactly.
 
     Parameters
@@ -182,10 +182,9 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
         compiled form, see :func:`choose_backend`). The multiprecision oracle
         always runs the numpy loop.
     floats : bool
-        The plain-Python form of the compiled kernel on Python floats instead of numpy
-        scalars (the same operations, the same bits, about twice as fast; ignored by the
-        other loops): the round-off check's noise twin
-        (:func:`consensus.centralised.compiled.run_compiled`).
+        The plain-Python form of the compiled kernel on Python floats (default) or on
+        numpy scalars (``False``; the same operations, the same bits, about half as
+        fast; ignored by the other loops; :func:`consensus.centralised.compiled._call`).
 
     Returns
     -------

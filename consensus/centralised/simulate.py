@@ -475,7 +475,7 @@ def _noise_twin(graph, rule, x0, state, kw, seed=0, blas=True):
         runs = run_events(graph, [rule], [state], np.zeros(1, dtype=int), x0[None, :],
                           record=(np.zeros(0, dtype=int), 1),
                           jitter=(_JITTER, np.random.default_rng(seed)), keep_final=False,
-                          floats=True, **kw)
+                          **kw)
     return np.asarray(runs.events), float(runs.T1[0]), str(runs.status[0])
 
 

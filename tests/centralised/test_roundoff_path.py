@@ -4,9 +4,9 @@ The round-off check (:func:`consensus.centralised.simulate.roundoff_amplificatio
 one more run of the rule with a jitter after every step; its cost is about the run's
 own only while the twin takes the same loop: the same backend and kernel as the main
 run, its jitter drawn per chunk of events (one numpy call for up to 64 and more
-steps), not per step. In the kernel's plain-Python form the twin runs on Python floats
-(lists; the run on numpy arrays): the same operations in the same order, so the same
-bits, in about half the kernel's time (docs/PERFORMANCE.md section 12). Not a timing
+steps), not per step. In the kernel's plain-Python form both run on Python floats
+(lists, not numpy arrays): the same operations in the same order, so the same bits, in
+about half the kernel's time (docs/PERFORMANCE.md section 12). Not a timing
 test: it counts the calls and looks at the kernel's arguments.
 """
 
@@ -85,11 +85,12 @@ def test_the_twin_takes_the_main_runs_loop_and_draws_its_jitter_per_chunk(
     assert 1 <= kernel_calls[True] <= 3 and kernel_calls[True] <= kernel_calls[False] + 1
     assert len(draws) == kernel_calls[True], (draws, kernel_calls)
     assert all(d[1] == graph.n_agents for d in draws) and sum(d[0] for d in draws) >= n - 1
-    # in the plain form the twin's kernel gets Python lists (its per-entry arithmetic on
-    # Python floats), the run's numpy arrays; the compiled form gets arrays for both
+    # in the plain form the kernel gets Python lists (its per-entry arithmetic on Python
+    # floats), the twin's as the run's; the compiled form gets arrays for both
     if res.extras["event_loop"] == "python":
         assert kernel_types[True] == {("list",) * 4}, kernel_types
-        assert kernel_types[False] == {("ndarray",) * 4}, kernel_types
+        # (the run has no jitter factors: its J is a placeholder array)
+        assert kernel_types[False] == {("list",) * 3 + ("ndarray",)}, kernel_types
     else:
         assert all(set(t) == {"ndarray"} for t in kernel_types[True] | kernel_types[False])
 
@@ -110,32 +111,39 @@ def _twin_cases():
     return cases
 
 
-def test_the_twin_on_python_floats_is_the_twin_on_arrays_bit_for_bit(monkeypatch):
-    """The noise twin on Python floats (the check's default path) against the same twin
-    on numpy arrays (the path before, commit b29543e): the same instants, T1 and status
-    bit for bit, so the same distances, horizons and verdicts, on the 62 cases of
-    :func:`_twin_cases`."""
+def test_the_kernel_on_python_floats_is_the_kernel_on_arrays_bit_for_bit(monkeypatch):
+    """The plain-Python kernel on Python floats (every run's path since stop 31) against
+    the same kernel on numpy arrays (the path before, commit b29543e), for the run and
+    for its noise twin: the same instants, T1, status and final state bit for bit, so
+    the same distances, horizons and verdicts, on the 62 cases of :func:`_twin_cases`."""
     from consensus import make_rule
 
     real = csim.run_events
+    monkeypatch.setenv("ETC_EVENT_LOOP", "python")
     for graph, x0, rid, gamma, t_end in _twin_cases():
         rule = make_rule(rid, gamma=gamma)
         x0 = np.asarray(x0, dtype=float)
         state = rule.prepare(graph, x0)
         kw = dict(t_end=t_end, tol=1e-4, margin=0.0, max_events=100_000,
                   zeno_floor=1e-12 / graph.diagnostics.max_in_degree, zeno_patience=25,
-                  max_wall_time=None)
-        twins = {}
+                  max_wall_time=None, backend="python")
+        twins, runs = {}, {}
         for floats in (True, False):
             def run_events(*a, floats_=floats, **k):
-                assert k.pop("floats") is True      # the twin asks for Python floats
+                assert "floats" not in k            # the default path: Python floats
                 return real(*a, floats=floats_, **k)
 
             monkeypatch.setattr(csim, "run_events", run_events)
             twins[floats] = csim._noise_twin(graph, rule, x0, state, kw)
+            runs[floats] = simulate(graph, rid, x0, gamma=gamma, t_end=t_end, tol=1e-4,
+                                    check_roundoff=False)
         (ta, T1a, sa), (tb, T1b, sb) = twins[True], twins[False]
         assert len(ta) > 2 and np.array_equal(ta, tb) and sa == sb, (rid, graph.n_agents)
         assert T1a == T1b or (np.isnan(T1a) and np.isnan(T1b))
+        a, b = runs[True], runs[False]
+        assert a.extras["event_loop"] == "python"
+        assert np.array_equal(a.event_times, b.event_times) and a.status == b.status
+        assert np.array_equal(a.x_final, b.x_final) and np.array_equal(a.states, b.states)
 
 
 @pytest.mark.parametrize("graph, x0, rule, amplification, estimate", [
