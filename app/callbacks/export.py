@@ -37,6 +37,7 @@ from ..compute.scenarios import (is_scenario_query, same_graph, scenario_from_qu
                                  scenario_from_upload, scenario_graph, scenario_summary, share_url)
 from ..compute.distributed import (PARAMETERS, distributed_outputs, is_distributed, parse_parameters,
                                    run_distributed)
+from ..compute.stats_view import exported
 from ..limits.field_ranges import number_between, whole_number
 from ..messages import describe, error, ok
 from ..components.rule_options import applicability
@@ -282,6 +283,8 @@ def table_file(records, which: str, fmt: str, name, caption: str = "") -> dict:
     if not records:
         hint = "run the comparison first" if which == "compare" else "run a simulation first"
         raise ParameterError(f"table: the {label} table is empty: {hint}")
+    if which == "stats":           # the CLI's rows, not the page's shortened ones
+        records = exported(records)
     df = pd.DataFrame.from_records(records)
     stem = f"{safe_stem(name)}-{label}"
     if fmt == "latex":

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dash import dash_table, dcc, html
 
 from .. import ids
+from ..compute.stats_view import AGENT_HEAD, tooltips
 
 __all__ = ["plots_panel", "graph_config"]
 
@@ -48,6 +49,11 @@ def plots_panel(figs=None, stats=None, chooser=None):
         style_cell_conditional=[{"if": {"column_id": "value"}, "textAlign": "right",
                                  "fontVariantNumeric": "tabular-nums"},
                                 {"if": {"column_id": "quantity"}, "whiteSpace": "nowrap"}],
+        # the per-agent rows' small table: its heading row (app/compute/stats_view.py)
+        style_data_conditional=[{"if": {"filter_query": '{quantity} = "%s"' % AGENT_HEAD["quantity"]},
+                                 "color": "var(--muted)", "fontStyle": "italic"}],
+        # a label shortened for the room: its full name (the CLI's, the CSV's) on hover
+        tooltip_conditional=tooltips(), tooltip_delay=300, tooltip_duration=None,
     )
     cells = [
         html.Div(_graph(ids.FIG_TRAJ, figs.get("traj")), className="cell plot-cell"),

@@ -41,6 +41,7 @@ from consensus.distributed.rules import DIST_RULES, is_distributed
 from ..limits.response_budget import (COMPARE_TRACE_POINTS, FIGURE_POINTS, MARKER_POINTS, OUTPUT_BYTES,
                                       PLAYBACK_FRAMES, RASTER_TICKS, TRACE_POINTS, cap_figure, json_bytes)
 from ..limits.caps import check_size
+from .stats_view import shown
 
 __all__ = ["PARAMETERS", "SYMBOLS", "is_distributed", "rule_parameters", "parameter_ranges",
            "parse_parameters", "run_distributed", "distributed_outputs", "distributed_view",
@@ -320,7 +321,7 @@ def distributed_outputs(res, points: int = FIGURE_POINTS, markers: int = MARKER_
         "traj": cap_figure(traj, points, markers, floor=share),
         "lyap": cap_figure(disagreement_figure(res, vertices), points, markers),
         "int": _cap_raster(raster, points, ticks, res.n_broadcasts),
-        "stats": statistics_records(res),
+        "stats": shown(statistics_records(res)),     # the room's table (stats_view)
         "playback": playback_from_vertices(res, vertices),
     }
 

@@ -20,6 +20,7 @@ from consensus.drawing import figures as F
 from consensus.limits import check_values
 
 from .agent_view import ALL_AGENTS_UP_TO, AgentsView, band_traces, picked_columns
+from .stats_view import shown
 from ..limits.response_budget import FIGURE_POINTS, MARKER_POINTS, OUTPUT_BYTES, cap_figure, json_bytes, playback_frames
 from ..limits.caps import MAX_EDGES, MAX_NODES, check_size
 from ..state import paper_x0
@@ -346,7 +347,7 @@ def simulation_outputs(res, points: int = FIGURE_POINTS, markers: int = MARKER_P
     a = res.extras.get("a")
     rate = lyapunov_rate(res.rule, d, a=None if a is None else np.atleast_1d(a))
     t_range = [0.0, float(res.t_final)]
-    stats = F.statistics_table(res).to_dict("records")
+    stats = shown(F.statistics_table(res).to_dict("records"))
     ev = _events(res)
     return {
         "traj": trajectories_view(res, agents, points, markers),

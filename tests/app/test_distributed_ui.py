@@ -13,6 +13,7 @@ from app.compute.simulation import MAX_EVENTS, make_x0
 from app.compute.distributed import PARAMETERS
 from app.components.rule_options import applicability, best_rule, checklist_options, rule_options
 from app.state import graph_to_store
+from app.compute.stats_view import exported   # the page's table as the CLI's rows
 from consensus import example1, simulate
 from consensus.network import presets
 from consensus.distributed.engine import simulate_distributed
@@ -39,7 +40,7 @@ def _panels(call, g, rule_id, **values):
 
 
 def _stats(out) -> dict:
-    return {r["quantity"]: r["value"] for r in out[3]}
+    return {r["quantity"]: r["value"] for r in exported(out[3])}
 
 
 def _adjacency(g):

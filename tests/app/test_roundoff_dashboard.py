@@ -19,6 +19,7 @@ import pytest
 from app.compute import simulation as compute
 from app.compute.simulation import make_x0
 from app.state import graph_from_store, graph_to_store
+from app.compute.stats_view import exported   # the page's table as the CLI's rows
 from consensus import example1, example2, simulate
 from consensus.drawing.figures import HORIZON_ROW, run_label
 
@@ -47,7 +48,7 @@ def _upload(call, text, name="cor6.csv"):
 
 def _stats(call, store, x0, rule, gamma, t_end, tol=1e-4):
     out = call("fig-traj.figure", "gamma-slider.value", store, x0, rule, gamma, "auto", t_end, tol)
-    return {r["quantity"]: r["value"] for r in out[3]}
+    return {r["quantity"]: r["value"] for r in exported(out[3])}
 
 
 def _cli(capsys, *args):
