@@ -26,8 +26,7 @@ from test_presentation_room_browser import _present, _settled
 
 pytestmark = pytest.mark.browser
 
-GRAPHS = {"example1": "graph=example1", "example2": "graph=example2&ties=simultaneous",
-          "ring40": "graph=ring%3A40"}
+GRAPHS = {"example1": "graph=example1", "example2": "graph=example2", "ring40": "graph=ring%3A40"}
 RULES = {"thm5": "rule=thm5&gamma=0.9", "thm7": "rule=thm7&gamma=0.9", "thm9": "rule=thm9&gamma=0.9",
          "seyboth": "rule=seyboth", "seyboth-dyn": "rule=seyboth-dyn"}
 #: the lesson's graphs under a centralised rule (thm5 needs a strongly connected graph:
@@ -78,7 +77,8 @@ def test_presenting_every_statistic_is_one_line_and_in_view(dash_duo, graph, rul
     scrollable with its scrollbar drawn. On the old code Example 2 under seyboth at 1366×768
     had eleven rows of two lines, the value under its label."""
     br = dash_duo
-    _open(br, f"{RULES[rule]}&{GRAPHS[graph]}", size=size)
+    ties = "&ties=simultaneous" if rule.startswith("seyboth") and graph == "example2" else ""  # the gallery's link
+    _open(br, f"{RULES[rule]}&{GRAPHS[graph]}{ties}", size=size)
     _present(br)
     got = _rows(br)
     vh, cell = got["vh"], got["cell"]
@@ -110,7 +110,7 @@ def test_a_shortened_statistic_keeps_its_full_name(dash_duo):
     from selenium.webdriver.common.by import By
 
     br = dash_duo
-    _open(br, f"{RULES['seyboth']}&{GRAPHS['example2']}", size=SIZES[0])
+    _open(br, f"{RULES['seyboth']}&{GRAPHS['example2']}&ties=simultaneous", size=SIZES[0])
     normal = br.driver.execute_script(_ROWS)
     assert max(r["px"] for r in normal["rows"]) <= 14, normal["rows"][:2]
     _present(br)
