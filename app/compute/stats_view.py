@@ -22,21 +22,22 @@ LaTeX files, as before.
 from __future__ import annotations
 
 import re
+from types import MappingProxyType
 
 __all__ = ["SHORT", "shown", "exported", "tooltips"]
 
 #: Labels shortened for the room (the full name on hover and in the exports).
-SHORT = {
+SHORT = MappingProxyType({
     "distinct broadcast instants after t = 0": "instants after t = 0",
     "min inter-event time (all agents)": "min gap",
     "value reached ξᵀx(t_final)": "ξᵀx(t_final)",
     "broadcasts per agent (min / max)": "per agent, min / max",
     "decision horizon": "horizon",
-}
+})
 #: A parameter's symbol in the shown table.
-SYMBOL = {"alpha": "α", "beta": "β", "theta": "θ", "sigma": "σ"}
+SYMBOL = MappingProxyType({"alpha": "α", "beta": "β", "theta": "θ", "sigma": "σ"})
 PARAMS_PER_ROW = 3
-AGENT_HEAD = {"quantity": "per agent", "value": "broadcasts · min gap"}
+AGENT_HEAD = MappingProxyType({"quantity": "per agent", "value": "broadcasts · min gap"})
 _AGENT = re.compile(r"^(\d+) broadcasts · min gap (\S+)$")
 
 
