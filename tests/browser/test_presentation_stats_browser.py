@@ -13,7 +13,7 @@ seyboth and seyboth-dyn, at 1366×768 and 1920×1080:
   the row one line high, at least 18 px;
 * every row inside the viewport, or the column scrollable (its scrollbar drawn) and itself
   inside the viewport;
-* a shortened label keeps its full name on hover (``title``), the same as the CSV's.
+* a shortened label shows its full name, the CLI's, on hover (the table's tooltip); the files keep it.
 """
 
 from __future__ import annotations
@@ -61,8 +61,7 @@ _ROWS = """function box(e) { var r = e.getBoundingClientRect(); return [r.left, 
               var t = tds.map(lines), st = getComputedStyle(tds[0]);
               return {text: r.innerText.replace(/\\s+/g, ' ').trim(), box: box(r), tops: t,
                       line: parseFloat(st.lineHeight) || 1.25 * parseFloat(st.fontSize),
-                      px: Math.min.apply(null, tds.map(function (d) { return parseFloat(getComputedStyle(d).fontSize); })),
-                      title: (tds[0].getAttribute('title') || (tds[0].querySelector('[title]') || {title: ''}).title)}; })};"""
+                      px: Math.min.apply(null, tds.map(function (d) { return parseFloat(getComputedStyle(d).fontSize); }))}; })};"""
 
 
 def _rows(br):
