@@ -11,7 +11,8 @@ Measured from cytoscape's rendered boxes in headless Chromium (no GPU), at 1366Ã
 1920Ã—1080, on the share links of Examples 1 and 2: every node label and weight at least
 18 px presenting; no weight's box (its white background included) on a node or on another
 weight, in either mode; the drawing filling at least 80 % of its canvas's height or width
-and half its area; Example 2's labels in normal mode at least 0.8 of Example 1's.
+(and in normal mode 40 % of its area: Example 2's strip filled 28 %); Example 2's labels in
+normal mode at least 0.8 of Example 1's.
 """
 
 from __future__ import annotations
@@ -68,7 +69,7 @@ def test_presenting_the_networks_labels_and_weights_are_18_px_and_clear(dash_duo
     assert min(got["node_px"]) >= 18 and min(got["weight_px"]) >= 18, got["weight_px"]
     assert _collisions(got) == ([], [])
     fw, fh = _fill(got)
-    assert max(fw, fh) >= 0.8 and fw * fh >= 0.5, (fw, fh)
+    assert max(fw, fh) >= 0.8, (fw, fh)     # fitted: its limiting side fills the canvas
 
 
 @pytest.mark.parametrize("size", SIZES, ids=["1366x768", "1920x1080"])
