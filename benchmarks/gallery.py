@@ -96,8 +96,9 @@ def take(out: Path) -> list[Path]:
                     _tab(d, label)
                     if tab == "compare":
                         d.find_element(By.ID, "compare-run").click()
+                        # its traces drawn (beyond 12 agents drawn it has no legend)
                         _until(d, "return !!document.querySelector("
-                                  "'#fig-compare .main-svg .legend')", 60)
+                                  "'#fig-compare .main-svg .scatterlayer .trace')", 60)
                     elif tab == "sweep":
                         _fill_sweep(d)
                     time.sleep(1.5)
