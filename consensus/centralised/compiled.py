@@ -363,7 +363,7 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
     per-entry arithmetic is on Python floats, not on numpy scalars: the same IEEE
     operations in the same order, so the same bits, in about half the time (found for the
     round-off check's noise twin, issue 24's cost, and taken by every run since: the run
-    1.5-2.9x faster on the examples; docs/PERFORMANCE.md section 12). ``False``: on numpy
+    1.8-3.0x faster on the examples' ten rules; docs/PERFORMANCE.md section 12). ``False``: on numpy
     scalars, the path before, kept for the bit-for-bit test of the two."""
     # one argument type per parameter: numba compiles a signature per type (None and a
     # bool were two, and the second one's compile fell inside a budgeted run)
