@@ -7,7 +7,7 @@ time (all agents)", "value reached ξᵀx(t_final)", "parameters" and the seven 
 label and value side by side needed up to 500 px, the column had 353), the value going to
 the line below. Measured from the DOM (bounding boxes, unscrolled) in headless Chromium, on
 the lesson's three graphs under a centralised rule (thm5, thm9) and the per-agent rules
-seyboth and seyboth-dyn, at 1366×768 and 1920×1080:
+seyboth and seyboth-dyn, at 1366×768 (and the longest tables at 1920×1080):
 
 * every row's label and value each on one line, the value's line the label's (same top),
   the row one line high, at least 18 px;
@@ -34,6 +34,11 @@ RULES = {"thm5": "rule=thm5&gamma=0.9", "thm7": "rule=thm7&gamma=0.9", "thm9": "
 CASES = [(g, r) for g in GRAPHS for r in (("thm7" if g == "example2" else "thm5"), "thm9", "seyboth",
                                           "seyboth-dyn")]
 SIZES = [(1366, 768), (1920, 1080)]
+#: every case at 1366×768; at 1920×1080, with 1.6 times its room, the longest tables (a
+#: per-agent run's) and one centralised (the suite's time: each case opens a page)
+SIZED = [(c, SIZES[0]) for c in CASES] + [(c, SIZES[1]) for c in
+                                          (("example1", "thm5"), ("example2", "seyboth-dyn"),
+                                           ("ring40", "seyboth"))]
 #: a stop's reason and advice are sentences: they may wrap, inside their cell, from the label's line
 SENTENCES = ("why it stopped", "what may decide it")
 
@@ -68,13 +73,14 @@ def _rows(br):
     return _settled(br, _ROWS, lambda g: g["font"] == 18 and len(g["rows"]) >= 8, timeout=30)
 
 
-@pytest.mark.parametrize("size", SIZES, ids=["1366x768", "1920x1080"])
-@pytest.mark.parametrize("graph, rule", CASES, ids=["-".join(c) for c in CASES])
-def test_presenting_every_statistic_is_one_line_and_in_view(dash_duo, graph, rule, size):
+@pytest.mark.parametrize("case, size", SIZED,
+                         ids=["-".join(c) + f"-{w}x{h}" for c, (w, h) in SIZED])
+def test_presenting_every_statistic_is_one_line_and_in_view(dash_duo, case, size):
     """Each row's label and value on one line (the value's top the label's, the row one line
     high), at least 18 px; each row inside the viewport, or the column (itself inside it)
     scrollable with its scrollbar drawn. On the old code Example 2 under seyboth at 1366×768
     had eleven rows of two lines, the value under its label."""
+    graph, rule = case
     br = dash_duo
     ties = "&ties=simultaneous" if rule.startswith("seyboth") and graph == "example2" else ""  # the gallery's link
     _open(br, f"{RULES[rule]}&{GRAPHS[graph]}{ties}", size=size)
