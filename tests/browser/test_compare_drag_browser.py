@@ -17,7 +17,7 @@ import pytest
 
 from app import ids
 from browser_page import wait_until
-from test_lesson_rest_browser import _open
+from test_lesson_rest_browser import _open, drag_gamma_and_hold
 from test_presentation_room_browser import _tab
 
 pytestmark = pytest.mark.browser
@@ -50,11 +50,7 @@ def test_the_comparison_waits_for_the_gamma_sliders_release(dash_duo):
     before = br.driver.execute_script(_TITLES)
     time.sleep(0.5)
     br.driver.execute_script(_SPY)
-    handle = br.find_element(f"#{ids.GAMMA_SLIDER} [role='slider']")
-    chain = ActionChains(br.driver, duration=30).click_and_hold(handle)
-    for _ in range(8):
-        chain.move_by_offset(-12, 0)
-    chain.perform()
+    drag_gamma_and_hold(br)
     time.sleep(1.5)
     held = br.driver.execute_script(_NOW)
     assert held < 0.9

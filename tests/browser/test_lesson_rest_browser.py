@@ -325,6 +325,18 @@ def test_the_sweep_tab_in_presentation_mode(dash_duo, size):
 
 
 # ------------------------------------------------------------------ 7. the γ slider's drag
+def drag_gamma_and_hold(br):
+    """A quick drag of the γ slider to the left (eight moves of 12 px), the mouse button
+    still held afterwards: ``ActionChains(br.driver).release().perform()`` lets it go."""
+    from selenium.webdriver import ActionChains
+
+    handle = br.find_element(f"#{ids.GAMMA_SLIDER} [role='slider']")
+    chain = ActionChains(br.driver, duration=30).click_and_hold(handle)
+    for _ in range(8):
+        chain.move_by_offset(-12, 0)
+    chain.perform()
+
+
 _SLIDER = """var s = document.querySelector('#gamma-slider [role="slider"]');
     return {now: s && parseFloat(s.getAttribute('aria-valuenow')),
             field: document.getElementById('gamma-input').value};"""
@@ -362,11 +374,7 @@ def test_the_plots_follow_the_gamma_slider_while_it_is_dragged(dash_duo, query):
         wait_until(lambda: _stats(br).get("status"), timeout=30, what="the first run")
     br.driver.execute_script("performance.setResourceTimingBufferSize(10000); performance.clearResourceTimings();")
     first = _stats(br)
-    handle = br.find_element(f"#{ids.GAMMA_SLIDER} [role='slider']")
-    chain = ActionChains(br.driver, duration=30).click_and_hold(handle)
-    for _ in range(8):                                    # a quick drag to the left
-        chain.move_by_offset(-12, 0)
-    chain.perform()
+    drag_gamma_and_hold(br)
     time.sleep(0.3)
     held = br.driver.execute_script(_SLIDER)
     assert held["now"] < 0.9, held
@@ -424,11 +432,7 @@ def test_on_a_heavy_graph_the_gamma_slider_runs_on_release(dash_duo):
     wait_until(lambda: shown() == start, timeout=60, what="the link's run of γ = 0.9")
     first = _stats(br)
     br.driver.execute_script("performance.setResourceTimingBufferSize(10000); performance.clearResourceTimings();")
-    handle = br.find_element(f"#{ids.GAMMA_SLIDER} [role='slider']")
-    chain = ActionChains(br.driver, duration=30).click_and_hold(handle)
-    for _ in range(8):
-        chain.move_by_offset(-12, 0)
-    chain.perform()
+    drag_gamma_and_hold(br)
     time.sleep(1.5)
     held = br.driver.execute_script(_SLIDER)
     assert held["now"] < 0.9, held
