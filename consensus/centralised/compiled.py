@@ -35,6 +35,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import ParameterError
+from .jitter import JitterStream
 
 __all__ = ["kernels", "numba_available", "rule_kind", "run_compiled", "warm", "warm_in_background",
            "is_ready", "warming", "cache_is_warm", "BACKENDS", "default_backend", "SMALL_AGENTS",
@@ -395,7 +396,8 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
         rec_idx, every = np.zeros(0, dtype=np.int64), 1
     times, rows = [np.zeros(1)], []
     jit_h = float(jitter[0]) if jitter is not None else 0.0
-    rng = jitter[1] if jitter is not None else None
+    # the factors 1 + h w of a seed (cached for small graphs) or of the caller's generator
+    rng = JitterStream(jit_h, jitter[1], m) if jitter is not None else None
     zero2 = np.zeros((1, 1))
     # chunks: at most 64 events (fewer on large graphs) at first, then growing 4x while a
     # chunk takes under 5 ms (about 5-40 ms of work each), so that a deadline is overshot
@@ -423,9 +425,7 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
             log_t, rec_base, rec_e = np.zeros(1), 0, zero2
         if rng is not None:
             b = max(1, min(b, cap_bytes // (8 * max(m, 1))))
-            # the factors 1 + h w, drawn for the chunk at once (the kernel multiplies by them)
-            J = 1.0 + jit_h * rng.uniform(-1.0, 1.0, size=(b, m))
-            J = J.tolist() if floats else J
+            J = rng.rows(b, floats)   # the chunk's factors at once (the kernel multiplies)
         else:
             J = zero2
         t0 = time.perf_counter()
@@ -461,7 +461,7 @@ def _call(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, ze
 
 def run_compiled(backend, kind, graph, rules, states, run_of_rule, X0, *, t_end, tol, margin,
                  max_events, zeno_floor, zeno_patience, max_wall_time, keep_final=True,
-                 record=None, jitter=None, on_event=None, floats=True):
+                 record=None, jitter=None, on_event=None, floats=True, twin=None):
     """:func:`consensus.centralised.event_loop.run_events` on the compiled kernel.
 
     ``backend`` is ``"numba"`` or ``"python"``; ``kind`` is :func:`rule_kind` of the rule;
@@ -469,6 +469,8 @@ def run_compiled(backend, kind, graph, rules, states, run_of_rule, X0, *, t_end,
     ``record = (agents, every)`` logs every instant and, every ``every``-th, the agents'
     deviations (``EventRuns.events``, ``EventRuns.rec_e``); ``on_event`` is replayed
     after each chunk with ``(t, e, 0)`` (the deviations themselves, exponents 0).
+    ``twin = (h, seed)`` (one run): its noise twin too, after it, from the same
+    prepared arguments (``EventRuns.twin``; not run when the run met its deadline).
     """
     from .event_loop import EventRuns
     from .rules.base import RunParams
@@ -488,6 +490,7 @@ def run_compiled(backend, kind, graph, rules, states, run_of_rule, X0, *, t_end,
     nu = np.empty(R)
     xi = np.ascontiguousarray(d.xi, dtype=float) if has_nu else np.zeros(m)
     K.deviations(X0, xi, has_nu, Y, nu)
+    Y_twin = Y.copy() if twin is not None else None   # the kernel advances Y in place
     run = RunParams.of(rules, states, run_of_rule)
     gam = np.ascontiguousarray(run.gamma, dtype=float)
     psi = np.zeros((R, ga.K)) if run.params is None else \
@@ -509,4 +512,25 @@ def run_compiled(backend, kind, graph, rules, states, run_of_rule, X0, *, t_end,
     if log is not None:
         out.events, out.rec_e = log
     out.backend = backend
+    if twin is not None and status[0] != "budget":
+        out.twin = _twin(K, int(kind), ga, Y_twin, has_nu, t_end, tol, margin, max_events,
+                         zeno_floor, zeno_patience, gam, psi, const, nu, twin, deadline, floats)
     return out
+
+
+def _twin(K, kind, ga, Y, has_nu, t_end, tol, margin, max_events, zeno_floor, zeno_patience,
+          gam, psi, const, nu, twin, deadline, floats):
+    """The noise twin of the run just made (:attr:`EventRuns.twin`): ``(its instants, its
+    T1, its status, its seconds)``, by :func:`_call` on the run's own arguments, without
+    the states (only its instants are logged). Its deadline is the run's, and at least a
+    millisecond from now (as the check after the run had)."""
+    t0 = time.perf_counter()
+    if deadline is not None:
+        deadline = max(deadline, t0 + 1e-3)
+    F, I, _, _, log = _call(K, kind, ga, Y, has_nu, float(t_end), float(tol), float(margin),
+                            int(max_events), float(zeno_floor), int(zeno_patience), gam, psi,
+                            const, nu, False, (np.zeros(0, dtype=np.int64), 1),
+                            (float(twin[0]), twin[1]), deadline, None, floats)
+    st = int(I[0, K.I_STATUS])
+    return (log[0], float(F[0, K.F_T1]), str(_STOPS[max(st, 1) - 1]),
+            time.perf_counter() - t0)

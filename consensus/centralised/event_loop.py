@@ -81,6 +81,7 @@ class EventRuns:
     events: np.ndarray | None = None   # with ``record``: every instant of the run, 0 first
     rec_e: np.ndarray | None = None    # with ``record``: the recorded agents' deviations
     backend: str = "numpy"             # which loop ran: "numpy", "numba" or "python"
+    twin: tuple | None = None          # with ``twin``: (instants, T1, status, seconds)
 
 
 class _Scaler:
@@ -142,7 +143,7 @@ class _Scaler:
 
 def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max_events,
                zeno_floor, zeno_patience, max_wall_time, keep_final=True, on_event=None,
-               jitter=None, record=None, backend=None, floats=True):
+               jitter=None, record=None, backend=None, floats=True, twin=None):
     """Advance ``R`` runs of one rule to their stops, exactly.
 
     Parameters
@@ -162,9 +163,10 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
         (``e^k = y^k 2^{p_k}``; ``p`` is None in the multiprecision arithmetic).
     t_end, tol, margin, max_events, zeno_floor, zeno_patience, max_wall_time
         As in :func:`consensus.simulate`.
-    jitter : (float, numpy.random.Generator), optional
+    jitter : (float, numpy.random.Generator or int), optional
         ``(h, rng)``: after every step multiply each entry of the state by
-        ``1 + h w`` with ``w ~ U[-1, 1]`` (float64 only). A run with a jitter
+        ``1 + h w`` with ``w ~ U[-1, 1]`` (float64 only; an int is a seed,
+        :class:`~consensus.centralised.jitter.JitterStream`). A run with a jitter
         ``h`` much larger than the unit round-off, but small, is a *noise
         twin*: its distance to the plain run measures how much a relative
         error made at any instant can move the later instants
@@ -185,11 +187,18 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
         The plain-Python form of the compiled kernel on Python floats (default) or on
         numpy scalars (``False``; the same operations, the same bits, about half as
         fast; ignored by the other loops; :func:`consensus.centralised.compiled._call`).
+    twin : (float, int), optional
+        ``(h, seed)`` for a single float64 run: also run its noise twin (``jitter=(h,
+        seed)``, its instants logged, no states kept) after it, in this call, on the
+        arguments the run's loop prepared (``EventRuns.twin``: its instants, ``T1``,
+        status and seconds; None when the run was stopped by ``max_wall_time``, whose
+        deadline the twin shares). The same bits as a separate call.
 
     Returns
     -------
     EventRuns
     """
+    start = time.perf_counter()
     be, kind = choose_backend(backend, rules[0], states[0], X0)
     if be != "numpy":
         from .compiled import run_compiled
@@ -198,7 +207,10 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
                             tol=tol, margin=margin, max_events=max_events,
                             zeno_floor=zeno_floor, zeno_patience=zeno_patience,
                             max_wall_time=max_wall_time, keep_final=keep_final,
-                            record=record, jitter=jitter, on_event=on_event, floats=floats)
+                            record=record, jitter=jitter, on_event=on_event, floats=floats,
+                            twin=twin)
+    if jitter is not None and not isinstance(jitter[1], np.random.Generator):
+        jitter = (jitter[0], np.random.default_rng(jitter[1]))   # the numpy loop draws
     if record is not None and on_event is None and states[0].arith.dtype is not object:
         on_event, rec_log = _recorder(states[0], record)
     else:
@@ -211,6 +223,16 @@ def run_events(graph, rules, states, run_of_rule, X0, *, t_end, tol, margin, max
         ev, rows, agents = rec_log
         out.events = np.asarray(ev)
         out.rec_e = np.asarray(rows, dtype=float).reshape(len(rows), len(agents))
+    if twin is not None and str(out.status[0]) != "budget":
+        t0 = time.perf_counter()
+        left = None if max_wall_time is None else max(
+            float(max_wall_time) - (t0 - start), 1e-3)
+        tw = run_events(graph, rules, states, run_of_rule, X0, t_end=t_end, tol=tol,
+                        margin=margin, max_events=max_events, zeno_floor=zeno_floor,
+                        zeno_patience=zeno_patience, max_wall_time=left, keep_final=False,
+                        record=(np.zeros(0, dtype=np.int64), 1), jitter=twin, backend="numpy")
+        out.twin = (np.asarray(tw.events), float(tw.T1[0]), str(tw.status[0]),
+                    time.perf_counter() - t0)
     return out
 
 

@@ -274,16 +274,22 @@ def simulate(
     if checking and check_wall_time is not None:
         check_wall_time = _positive("check_wall_time", check_wall_time)
     threads = noise_threads_for(roundoff_threads, graph, rule, state, x0) if checking else 1
+    twin_seconds = 0.0
     if threads >= 2:
         res, twin = _run_beside_noise_twin(graph, rule, x0, state, agents, record_every, extras,
                                            start, kw, check_wall_time)
     else:
+        # the twin after the run in the same loop call, on the arguments the run prepared
+        # (its own budget, check_wall_time, needs a call of its own: _checked makes it)
+        with_twin = checking and check_wall_time is None
         res, twin = _simulate_events(graph, rule, x0, state, agents, record_every, extras,
-                                     start, kw), None
+                                     start, kw, twin=(_JITTER, 0) if with_twin else None)
+        if twin is not None:
+            twin, twin_seconds = twin[:3], twin[3]
     if not checking:
         return res
     return _checked(res, graph, rule, x0, state, kw, record_agents, record_every, check_wall_time,
-                    twin=twin, threads=threads)
+                    twin=twin, threads=threads, twin_seconds=twin_seconds)
 
 
 #: Fewest agents for which :func:`noise_threads_for` runs the noise twin beside the run
@@ -345,7 +351,7 @@ def _run_beside_noise_twin(graph, rule, x0, state, agents, record_every, extras,
         worker.start()
         try:
             res = _simulate_events(graph, rule, x0, state, agents, record_every, extras, start,
-                                   kw, blas=False)
+                                   kw, blas=False)[0]
         finally:
             worker.join()
     if "error" in box:
@@ -367,10 +373,12 @@ def _compiled_ready(n_agents: int) -> None:
 
 
 def _simulate_events(graph, rule, x0, state, agents, record_every, extras, start, kw,
-                     blas=True):
+                     blas=True, twin=None):
     """The event-based part of :func:`simulate`: one :func:`run_events` call, recorded
     (``blas``: BLAS limited to one thread here on large graphs; False where the caller
-    limits it)."""
+    limits it). Returns ``(result, twin)``: ``twin = (h, seed)`` runs the noise twin in
+    the same call (:func:`run_events`' ``twin``; its seconds are not the run's
+    ``wall_time``), else ``twin`` is None."""
     d = graph.diagnostics
     tol = kw["tol"]
     every = int(record_every)
@@ -405,7 +413,8 @@ def _simulate_events(graph, rule, x0, state, agents, record_every, extras, start
     with state.arith.context(), _single_thread_blas(graph.n_agents if blas else 0):
         runs = run_events(graph, [rule], [state], np.zeros(1, dtype=int), x0[None, :],
                           on_event=on_event if exact else None,
-                          record=None if exact else (agents, every), **kw)
+                          record=None if exact else (agents, every), twin=twin, **kw)
+    twin_run = runs.twin
     if not exact:  # the loop kept every instant and every every-th state of the agents
         events = runs.events.tolist()
         rec_t += events[every - 1::every][1 if every == 1 else 0:]
@@ -431,9 +440,10 @@ def _simulate_events(graph, rule, x0, state, agents, record_every, extras, start
         event_times=np.asarray(events), times=np.asarray(rec_t), states=np.asarray(rec_x),
         recorded_agents=agents, t_final=t_fin, x_final=np.asarray(x_fin),
         status=status, message=message, T1=T1, tol=tol,
-        exact_record=(every == 1), wall_time=time.perf_counter() - start, extras=extras,
-        deviations=np.asarray(rec_e),
-    )
+        exact_record=(every == 1),
+        wall_time=time.perf_counter() - start - (twin_run[3] if twin_run is not None else 0.0),
+        extras=extras, deviations=np.asarray(rec_e),
+    ), twin_run
 
 
 def roundoff_amplification(graph, rule, x0, state, events, kw, seed=0):
@@ -474,7 +484,7 @@ def _noise_twin(graph, rule, x0, state, kw, seed=0, blas=True):
     with state.arith.context(), _single_thread_blas(graph.n_agents if blas else 0):
         runs = run_events(graph, [rule], [state], np.zeros(1, dtype=int), x0[None, :],
                           record=(np.zeros(0, dtype=int), 1),
-                          jitter=(_JITTER, np.random.default_rng(seed)), keep_final=False,
+                          jitter=(_JITTER, seed), keep_final=False,
                           **kw)
     return np.asarray(runs.events), float(runs.T1[0]), str(runs.status[0])
 
@@ -491,12 +501,14 @@ def _noise_distances(events, twin):
 
 
 def _checked(res, graph, rule, x0, state, kw, record_agents, record_every, check_wall_time=None,
-             twin=None, threads=1):
+             twin=None, threads=1, twin_seconds=0.0):
     """:func:`simulate`'s round-off check: the noise twin, then the oracle where it is needed.
 
     ``check_wall_time`` bounds the check; without it ``max_wall_time`` bounds the
     whole call (the check gets what the run left of it). ``twin``: the noise twin,
-    already run beside the run (:func:`_noise_twin`; ``threads`` 2), else run here.
+    already run beside the run (:func:`_noise_twin`; ``threads`` 2) or after it in the
+    run's own loop call (``twin_seconds``: its time, counted in ``check_time``), else run
+    here.
     Where the budget stops the twin, the instants past the twin's last are reported
     as not checked; where it stops an oracle re-run, the float64 run is kept and says
     from which instant it is not decided.
@@ -506,7 +518,7 @@ def _checked(res, graph, rule, x0, state, kw, record_agents, record_every, check
         # short anyway: not measured (result.horizon None), and said so
         return replace(res, message=res.message + "; the round-off check was not run (the "
                        "run was stopped by its wall-time budget)")
-    start = time.perf_counter()
+    start = time.perf_counter() - twin_seconds
     budget = check_wall_time if check_wall_time is not None else (
         None if kw["max_wall_time"] is None else kw["max_wall_time"] - res.wall_time)
 

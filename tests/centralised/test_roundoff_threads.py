@@ -37,14 +37,21 @@ def _same(a, b):
 
 
 def _twins_seen(monkeypatch):
+    """The threads noise twins run on: a twin of its own (:func:`csim._noise_twin`, the
+    worker thread's) or the one in the run's loop call (``compiled._twin``, sequential)."""
     seen = []
-    real = csim._noise_twin
 
-    def spy(*a, **kw):
-        seen.append(threading.current_thread().name)
-        return real(*a, **kw)
+    def spy_on(mod, name):
+        real = getattr(mod, name)
 
-    monkeypatch.setattr(csim, "_noise_twin", spy)
+        def spy(*a, **kw):
+            seen.append(threading.current_thread().name)
+            return real(*a, **kw)
+
+        monkeypatch.setattr(mod, name, spy)
+
+    spy_on(csim, "_noise_twin")
+    spy_on(compiled, "_twin")
     return seen
 
 
