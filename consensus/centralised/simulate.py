@@ -27,6 +27,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .arith import MAX_DIGITS, check_digits
+from ..decided import HORIZON_TOL, WORST_CASE_AGENTS
 from ..errors import ParameterError
 from ..network.graph import Graph
 from .result import SimulationResult, continuous_states
@@ -49,9 +50,6 @@ ESCALATE_AGENTS = 50
 #: local relative error per step is at most a few units ``u`` (``_KAPPA u``).
 _JITTER = 2.0 ** -30
 
-#: The decision horizon's tolerance: the relative change of an instant one-ulp changes of
-#: x(0) may cause for it to count as decided by the input (issue 24).
-HORIZON_TOL = 1e-9
 
 #: One-ulp twins of x(0) the oracle runs for the horizon of a run it took over.
 HORIZON_TWINS = 2
@@ -617,7 +615,9 @@ def _checked(res, graph, rule, x0, state, kw, record_agents, record_every, check
         msg += (f"; the oracle at {tried[-2]} and {tried[-1]} digits part from instant {undecided} on: "
                 "beyond it not even the oracle decides the instants")
     k, T1_decided, twins_to = _oracle_horizon(graph, rule, x0, exact, D, okw, run=oracle)
-    source, kind = f"one-ulp twins of x(0) in the oracle at {D} digits", "x0"
+    per_agent = ("one per agent, the worst case over the ulp box" if len(x0) <= WORST_CASE_AGENTS
+                 else f"{HORIZON_TWINS} of random signs")
+    source, kind = f"one-ulp twins of x(0) ({per_agent}) in the oracle at {D} digits", "x0"
     if undecided is not None and (k is None or undecided < k):
         k, source, kind = undecided, f"the oracle at {tried[-2]} and {tried[-1]} digits", "oracle"
     elif twins_to is not None and (k is None or twins_to < k):
@@ -658,20 +658,27 @@ def _horizon(instant, t, source, kind=None):
 def _oracle_horizon(graph, rule, x0, exact, D, okw, seed=0, run=None):
     """The model's decision horizon of a run the oracle took over: one-ulp twins of ``x(0)``.
 
-    Each of :data:`HORIZON_TWINS` twins moves every ``x_i(0)`` by one ulp, up
-    or down at random, and runs the oracle at the same ``D`` digits (whose
-    own round-off is far below one ulp). Returns the first instant (counted as
-    ``n_events`` counts) at which any twin's time differs from the run's by
-    more than :data:`HORIZON_TOL` (relative), or None; and whether ``T1``
-    stays within that tolerance in every twin (None without a ``T1``); and, where
-    the wall-time budget stopped a twin before it parted, the first instant it did
-    not reach (else None). ``run(x, digits, **kw)`` runs the oracle (default
-    :func:`simulate` with ``okw``). Once a twin has parted and ``T1`` is known not
-    to be decided, the later twins stop at that instant (they cannot lower it).
+    On at most :data:`~consensus.decided.WORST_CASE_AGENTS` agents, the worst case over
+    the ulp box (:mod:`consensus.decided`): one twin per agent, ``x_i(0)`` moved up by
+    one ulp alone, each run by the oracle at the same ``D`` digits (whose own round-off
+    is far below one ulp); an instant's change is the sum of theirs (relative), and
+    ``T1``'s too. No random choice enters (``seed`` is not read). On larger graphs each
+    of :data:`HORIZON_TWINS` twins moves every ``x_i(0)`` by one ulp, up or down at
+    random (a lower estimate of the worst case).
+
+    Returns the first instant (counted as ``n_events`` counts) at which the change
+    exceeds :data:`HORIZON_TOL` (relative), or None; and whether ``T1`` stays within that
+    tolerance (None without a ``T1``); and, where the wall-time budget stopped a twin
+    before it parted, the first instant it did not reach (else None). ``run(x, digits,
+    **kw)`` runs the oracle (default :func:`simulate` with ``okw``). Once the horizon is
+    bounded and ``T1`` known not to be decided, the later twins stop at that instant
+    (they cannot lower the bound, or, per agent, raise the sum before it).
     """
     if run is None:
         def run(x, digits, **more):
             return simulate(graph, rule, x, digits=digits, **{**okw, **more})
+    if len(x0) <= WORST_CASE_AGENTS:
+        return _oracle_worst_case(x0, exact, D, run)
     rng = np.random.default_rng(seed)
     first = None
     cut = None
@@ -700,6 +707,38 @@ def _oracle_horizon(graph, rule, x0, exact, D, okw, seed=0, run=None):
         if T1_ok is not None:
             T1_ok &= bool(abs(twin.T1 - exact.T1) <= HORIZON_TOL * exact.T1)
     return first, T1_ok, cut
+
+
+def _oracle_worst_case(x0, exact, D, run):
+    """:func:`_oracle_horizon` on a small graph: one one-ulp twin per agent, the sum of
+    their relative changes per instant and of ``T1``'s (:func:`consensus.decided.worst_case`)."""
+    ev = np.asarray(exact.event_times, dtype=float)
+    n = len(ev)
+    scale = np.where(ev > 0, ev, 1.0)
+    S = np.zeros(n)
+    dT1 = 0.0 if np.isfinite(exact.T1) else None
+    first = cut = None
+    for i in range(len(x0)):
+        x = np.array(x0, dtype=float)
+        x[i] = np.nextafter(x[i], np.inf)
+        capped = first is not None and (dT1 is None or dT1 > HORIZON_TOL * exact.T1)
+        twin = run(x, D, **({"max_events": first} if capped else {}))
+        tw = np.asarray(twin.event_times, dtype=float)
+        k = min(len(tw), n)
+        d = np.full(n, np.inf)                # an instant the twin lacks: apart
+        d[:k] = np.abs(tw[:k] - ev[:k]) / scale[:k]
+        stopped = twin.status == "budget" and exact.status != "budget"
+        if capped or stopped:
+            d[k:] = np.nan                    # not reached: not compared
+        if stopped and (cut is None or k + 1 < cut):
+            cut = k + 1
+        S += d
+        if dT1 is not None and not capped:
+            dT1 += abs(twin.T1 - exact.T1) if np.isfinite(twin.T1) and not stopped else np.inf
+        over = np.flatnonzero(S > HORIZON_TOL)
+        first = int(over[0]) + 1 if len(over) else None
+    T1_ok = None if dT1 is None or cut is not None else bool(dT1 <= HORIZON_TOL * exact.T1)
+    return first, T1_ok, (cut if first is None else None)
 
 
 def _oracle_digits(d, n):

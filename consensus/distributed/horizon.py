@@ -60,11 +60,11 @@ import functools
 
 import numpy as np
 
+from ..decided import HORIZON_TOL, SCREEN, WORST_CASE_AGENTS, worst_case
+
 __all__ = ["HORIZON_TOL", "TWIN_ULPS", "CLOSE_ULPS", "measure_horizon", "matched_distances",
            "balanced_signs", "first_twin_x0"]
 
-#: Relative change of an instant one ulp of x(0) may cause for it to count as decided.
-HORIZON_TOL = 1e-9
 #: Ulps per agent by which the two twins move x(0).
 TWIN_ULPS = (4096, 65536)
 #: Ulps of the closer twins that re-measure a horizon the first twins flag by a discrete change.
@@ -228,6 +228,30 @@ def measure_horizon(run, simulate, seed=0, first=None) -> dict:
     return _measure(run, simulate, signs, TWIN_ULPS, first=first)
 
 
+def _per_agent(run, simulate, log, n, upto, k_cap=None):
+    """The worst case over the ulp box (:func:`consensus.decided.worst_case`): one twin per
+    agent, moved alone by ``n`` ulps, as far as instant ``k_cap + 1`` (index ``k_cap``; to
+    the end when None). Returns ``(per-instant sum per ulp, T1's worst case per ulp or
+    None, any twin stopped by the budget)``."""
+    m = run.n_agents
+    kw = {}
+    if k_cap is not None:
+        n_bc = int(np.searchsorted(run.broadcast_times, log.times[k_cap], side="right"))
+        kw["max_events"] = n_bc + m + 1
+    rows, dT1, cut = [], 0.0, False
+    for i in range(m):
+        e = np.zeros(m)
+        e[i] = 1.0
+        tw = _twin(run, simulate, n, e, **kw)
+        cut |= tw.status == "budget"
+        rows.append(_per_instant(log, matched_distances(run, tw, log), min(upto, tw.t_final)))
+        if dT1 is not None and np.isfinite(run.T1) and run.T1 > 0 and np.isfinite(tw.T1):
+            dT1 += abs(tw.T1 - run.T1) / run.T1
+        else:
+            dT1 = None
+    return worst_case(rows) / n, (None if dT1 is None else dT1 / n), cut
+
+
 def _measure(run, simulate, signs, ulps, first=None) -> dict:
     """:func:`measure_horizon` with twins moved by ``ulps`` along ``signs`` (``first``:
     the first of them, already run)."""
@@ -245,6 +269,20 @@ def _measure(run, simulate, signs, ulps, first=None) -> dict:
         T1_decided = bool(abs(t1.T1 - run.T1) / run.T1 / n1 <= HORIZON_TOL)
     elif np.isfinite(run.T1):
         T1_decided = False
+    worst = None     # the first instant (index) the worst case over the ulp box flags
+    if (run.n_agents <= WORST_CASE_AGENTS and not cut
+            and np.nanmax(est, initial=0.0) > HORIZON_TOL / SCREEN):
+        # a small graph: one twin per agent, as far as the random twin's flagged instant
+        # (to first order the worst case is at least any one direction's response there)
+        S, dT1, cut_w = _per_agent(run, simulate, log, n1, upto,
+                                   int(over[0]) if len(over) else None)
+        w = np.flatnonzero(S > HORIZON_TOL)
+        if len(w) and (not len(over) or w[0] < over[0]):
+            worst = int(w[0])
+        if dT1 is not None and not len(over) and not cut_w:   # they all reached T1
+            T1_decided = bool(dT1 <= HORIZON_TOL)
+    if worst is not None:
+        over = np.array([worst])
     base = {"tolerance": HORIZON_TOL, "T1_decided": T1_decided, "ulps": tuple(ulps)}
     times = log.times
     if not len(over):
@@ -270,10 +308,14 @@ def _measure(run, simulate, signs, ulps, first=None) -> dict:
     kind = "x0" if linear else "float64"
     source = (f"x(0) twins ({n1} and {n2} ulps, scaling {ratio:.3g})" if ratio is not None else
               f"x(0) twins ({n1} and {n2} ulps; the log changes discretely)")
+    if worst is not None:
+        source += f"; the worst case over the ulp box: {run.n_agents} twins of one agent each"
     if not linear:
         source = f"float64 round-off (x(0) twins part without scaling: {ratio:.3g} for 16)"
     with np.errstate(invalid="ignore", divide="ignore"):
-        discrete = not (r2[k0] / r1[k0] >= 4.0)     # inf / inf, or a jump both twins make
+        # inf / inf, or a jump both twins make (the random twins' own flag only: where the
+        # per-agent twins flagged first, their responses there are finite by construction)
+        discrete = worst is None and not (r2[k0] / r1[k0] >= 4.0)
     if discrete and tuple(ulps) != CLOSE_ULPS:
         closer = _measure(run, simulate, signs, CLOSE_ULPS)
         if closer["instant"] is None or closer["instant"] > k0 + 1:

@@ -180,17 +180,29 @@ def test_cli_json_and_text_show_the_horizon(capsys):
 
 @pytest.mark.slow
 def test_cor6_horizon_is_confirmed_by_single_agent_ulp_twins_at_60_digits():
-    """Before the horizon every one-agent, one-ulp twin (60 digits) agrees to 1e-9."""
+    """Before the horizon every one-agent, one-ulp twin (60 digits) agrees to 1e-9, and the
+    horizon is where their changes, summed over the agents (the worst signs, to first
+    order: consensus.decided), first pass 1e-9: for the ulps up and, separately, down."""
     g, run = _cor6()
     k = run.horizon["instant"]
+    assert "worst case over the ulp box" in run.horizon["source"]
     ref = simulate(g, "cor6", COR6_X0, gamma=0.6, t_end=400.0, digits=60)
-    for i in range(g.n_agents):
-        for d in (-np.inf, np.inf):
+    ev = np.asarray(ref.event_times)
+    for d in (-np.inf, np.inf):
+        S = np.zeros(len(ev))
+        for i in range(g.n_agents):
             x = np.array(COR6_X0)
             x[i] = np.nextafter(x[i], d)
             twin = simulate(g, "cor6", x, gamma=0.6, t_end=400.0, digits=60)
             apart = first_apart(twin.event_times, ref.event_times, 1e-9)
             assert apart is None or apart >= k, (i, d, apart, k)
+            tw = np.asarray(twin.event_times)
+            n = min(len(tw), len(ev))
+            rel = np.full(len(ev), np.inf)
+            rel[:n] = np.abs(tw[:n] - ev[:n]) / np.where(ev[:n] > 0, ev[:n], 1.0)
+            S += rel
+        first = int(np.flatnonzero(S > 1e-9)[0]) + 1
+        assert abs(first - k) <= 1, (d, first, k)
 
 
 @pytest.mark.slow
@@ -202,5 +214,5 @@ def test_cor6_horizon_is_stable_across_the_twins_random_signs():
     okw = dict(t_end=400.0, check_roundoff=False)
     rule = run.rule
     ks = [_oracle_horizon(g, rule, np.array(COR6_X0), run, D, okw, seed=s)[0] for s in range(3)]
-    assert max(ks) - min(ks) <= 10, ks
-    assert all(100 <= k <= 200 for k in ks), ks
+    # seven agents: one twin per agent, no random choice (the random signs gave 158, 161, 158)
+    assert len(set(ks)) == 1 and 100 <= ks[0] <= 200, ks

@@ -41,6 +41,10 @@ def _sensitive(**kw):
 
 
 def test_sensitive_case_reports_the_models_horizon_as_an_independent_simulator_sees_it():
+    """Four agents: the horizon is the worst case over the ulp box (consensus.decided),
+    the sum of the per-agent twins' responses. The independent simulator's own per-agent
+    twins (each agent moved alone by 2^16 ulps) must first sum to more than 1e-9 per ulp
+    at the engine's horizon."""
     res = _sensitive()
     h = res.horizon
     n = len(res.event_times)
@@ -48,18 +52,29 @@ def test_sensitive_case_reports_the_models_horizon_as_an_independent_simulator_s
     assert 10 < h["instant"] < n and h["time"] == res.event_times[h["instant"] - 1]
     assert h["time"] < res.T1 and h["T1_decided"] is False
     assert 12 <= h["linearity"] <= 20             # 16 for a linear response
-    # the independent simulator, from x(0) and from x(0) moved by 2^16 ulps (the same signs)
+    # the independent simulator, from x(0) and from x(0) with one agent moved by 2^16 ulps
     g, x0 = example1(), np.asarray(EXAMPLE1_X0)
-    signs = balanced_signs(np.random.default_rng(0), g.n_agents)
     N = 2 ** 16
     main = _Log(simulate_continuous(g, "seyboth", res.params, x0, res.T1, "simultaneous"), 4)
+    assert len(main.event_times) == n
+    S = np.zeros(n)
+    for i in range(g.n_agents):
+        x = x0.copy()
+        x[i] += N * np.spacing(abs(x0[i]))
+        twin = _Log(simulate_continuous(g, "seyboth", res.params, x, res.T1, "simultaneous"), 4)
+        r = np.zeros(n)
+        np.maximum.at(r, main.broadcast_instants, matched_distances(main, twin))
+        S += np.where(np.isinf(r), 0.0, r)
+    first = int(np.flatnonzero(S / N > HORIZON_TOL)[0]) + 1
+    assert abs(first - h["instant"]) <= 2, (first, h["instant"])
+    # one random direction (the signs of seed 0, the measurement before the per-agent
+    # twins) flags it later: the worst case is earlier than one point of the box
+    signs = balanced_signs(np.random.default_rng(0), g.n_agents)
     twin = _Log(simulate_continuous(g, "seyboth", res.params, x0 + signs * N * np.spacing(np.abs(x0)),
                                     res.T1, "simultaneous"), 4)
-    assert len(main.event_times) == n
     r = np.zeros(n)
     np.maximum.at(r, main.broadcast_instants, matched_distances(main, twin))
-    first = int(np.flatnonzero(r / N > HORIZON_TOL)[0]) + 1
-    assert abs(first - h["instant"]) <= 2, (first, h["instant"])
+    assert int(np.flatnonzero(r / N > HORIZON_TOL)[0]) + 1 > h["instant"]
     # what is shown
     assert f"decided to instant {h['instant']} of {n}" in repr(res)
     assert res.horizon_summary() == (f"decided to instant {h['instant']} of {n}; beyond, the "
@@ -142,12 +157,13 @@ def test_the_horizon_does_not_depend_on_the_methods_sign_draw_on_example1():
     """Issue 24: "the horizon is stable (within a few instants) across the method's own
     random choices". Before the closer re-measurement, sign draws 1-3 of these ten flagged
     instant 45 of Example 1 under seyboth (a broadcast the 4096-ulp twin moves by a
-    jump, which 64 ulps do not), the other seven none (tol 1e-4) or 86-97 (tol 1e-10)."""
+    jump, which 64 ulps do not), the other seven none (tol 1e-4) or 86-97 (tol 1e-10).
+    Since the per-agent twins (the worst case over the ulp box on small graphs), the
+    draw does not enter: every draw finds instant 86 (tol 1e-10)."""
     loose = [_measure(example1, EXAMPLE1_X0, "seyboth", 1e-4, s) for s in range(10)]
     assert [h["instant"] for h in loose] == [None] * 10
     tight = [_measure(example1, EXAMPLE1_X0, "seyboth", 1e-10, s)["instant"] for s in range(10)]
-    median = float(np.median(tight))
-    assert all(abs(k - median) <= 0.15 * median for k in tight), tight
+    assert len(set(tight)) == 1 and tight[0] is not None, tight
 
 
 def test_balanced_signs_keep_the_twin_off_the_direction_no_rule_sees():
@@ -160,15 +176,16 @@ def test_balanced_signs_keep_the_twin_off_the_direction_no_rule_sees():
             assert set(s.tolist()) <= {-1.0, 1.0} and abs(s.sum()) == m % 2
 
 
-def test_the_horizon_is_found_by_nearly_every_sign_draw_on_example2():
-    """Example 2 under seyboth-dyn at tol 1e-10 is near the tolerance: one-ulp changes of
-    single agents move instant 265 by 5e-12 to 1e-9 each, so the direction decides. With
-    independent signs, 4 of these thirty draws found no horizon (draws 4 and 7 were all
-    +1), with balanced signs 1; where found, it is at instants 265-304 of 391."""
-    found = [_measure(example2, EXAMPLE2_X0, "seyboth-dyn", 1e-10, s)["instant"]
-             for s in range(30)]
-    assert sum(k is None for k in found) <= 1, found
-    assert all(265 <= k <= 304 for k in found if k is not None), found
+@pytest.mark.parametrize("rule", ["seyboth-dyn", "seyboth"])
+def test_the_horizon_is_the_same_for_every_sign_draw_on_example2(rule):
+    """Example 2 at tol 1e-10 is near the tolerance: one-ulp changes of single agents move
+    instant 265 (seyboth-dyn) by 5e-12 to 1e-9 each, so one random direction decided where
+    the horizon fell: thirty draws found it at instants 265-304 (seyboth-dyn) and 309-330
+    (seyboth), and one (two) found none. The per-agent twins measure the worst case over
+    the ulp box (seven agents, at most 16): every draw now gives the same instant."""
+    found = [_measure(example2, EXAMPLE2_X0, rule, 1e-10, s) for s in range(30)]
+    assert len({h["instant"] for h in found}) == 1 and found[0]["instant"] is not None, found
+    assert {h["kind"] for h in found} == {"x0"}
 
 
 def _fake_model(lost_beyond):
@@ -195,7 +212,7 @@ def _fake_model(lost_beyond):
     return run, twin, seen
 
 
-def test_a_discrete_change_is_re_measured_closer_in_and_says_so():
+def test_a_discrete_change_is_re_measured_closer_in_and_says_so(monkeypatch):
     """A broadcast that the 4096-ulp twin loses and the 64- and 1024-ulp twins keep is
     not one an ulp reaches: the closer twins decide (run decided to its end), and the
     source says why. (The Example 1 case that once took this path, seyboth at tol
@@ -203,8 +220,10 @@ def test_a_discrete_change_is_re_measured_closer_in_and_says_so():
     first step past the root at the kink of |e|, fixed; the run is now decided to T1
     for every draw, and tests/distributed/test_random_cases_against_oracle.py checks the
     engine against the brute force.)"""
+    from consensus.distributed import horizon
     from consensus.distributed.horizon import CLOSE_ULPS, measure_horizon
 
+    monkeypatch.setattr(horizon, "WORST_CASE_AGENTS", 0)   # the random-sign twins only
     run, twin, seen = _fake_model(lost_beyond=2048)
     h = measure_horizon(run, twin, seed=0)
     assert h["instant"] is None and h["ulps"] == CLOSE_ULPS
@@ -212,12 +231,72 @@ def test_a_discrete_change_is_re_measured_closer_in_and_says_so():
     assert seen == [4096, 65536, 64]     # the 1024-ulp twin runs where the 64-ulp one flags
 
 
-def test_a_discrete_change_every_twin_makes_stays_the_horizon():
+def test_a_discrete_change_every_twin_makes_stays_the_horizon(monkeypatch):
     """A broadcast any perturbation removes (a fake model, discontinuous at x(0) itself)
     is undecided for the closer twins too: the first measurement's horizon stands."""
+    from consensus.distributed import horizon
     from consensus.distributed.horizon import TWIN_ULPS, measure_horizon
 
+    monkeypatch.setattr(horizon, "WORST_CASE_AGENTS", 0)   # the random-sign twins only
     run, twin, seen = _fake_model(lost_beyond=0)
     h = measure_horizon(run, twin, seed=0)
     assert h["instant"] == 5 and h["ulps"] == TWIN_ULPS
     assert len(seen) == 4                  # two twins, then the two closer ones
+
+
+def _linear_model(c, w):
+    """A 2-agent run of ten instants whose twins move instants 5-10 linearly with x(0):
+    by ``c * (w . u)`` (relative), ``u_i`` the ulps agent ``i`` moved."""
+    from types import SimpleNamespace
+
+    times = np.repeat(np.arange(1.0, 11.0), 2)
+    agents = np.tile([0, 1], 10)
+    x0 = np.array([1.0, -1.0])
+    run = SimpleNamespace(broadcast_agents=agents, broadcast_times=times, n_agents=2, x0=x0,
+                          T1=10.5, t_final=10.5, status="converged")
+    seen = []
+
+    def twin(x, max_events=None):
+        u = (x - x0) / np.spacing(np.abs(x0))
+        seen.append(u.round().tolist())
+        shift = np.where(times >= 5.0, c * float(np.dot(w, u)), 0.0)
+        return SimpleNamespace(broadcast_agents=agents, broadcast_times=times * (1.0 + shift),
+                               T1=10.5, t_final=10.5, status="converged")
+
+    return run, twin, seen
+
+
+def test_the_per_agent_twins_find_what_one_direction_misses():
+    """Along the balanced signs (-1, +1) the model's response nearly cancels (0.2 c per
+    ulp, 4e-10: below the tolerance, within SCREEN of it); each agent alone moves it by c
+    and 0.8 c, so the worst signs move it by 1.8 c = 3.6e-9: instant 5 is not decided."""
+    from consensus.distributed.horizon import TWIN_ULPS, _signs, measure_horizon
+
+    seed = next(s for s in range(20) if _signs(s, 2).tolist() == [-1.0, 1.0])
+    run, twin, seen = _linear_model(2e-9, np.array([1.0, 0.8]))
+    h = measure_horizon(run, twin, seed=seed)
+    assert h["instant"] == 5 and h["kind"] == "x0" and 15 < h["linearity"] < 17
+    assert "worst case over the ulp box: 2 twins of one agent each" in h["source"]
+    n1, n2 = TWIN_ULPS
+    assert seen == [[-n1, n1], [n1, 0], [0, n1], [-n2, n2]]
+    assert h["T1_decided"] is True            # T1 itself does not move
+
+
+def test_a_response_far_below_the_tolerance_runs_no_per_agent_twin():
+    from consensus.distributed.horizon import _signs, measure_horizon
+
+    seed = next(s for s in range(20) if _signs(s, 2).tolist() == [-1.0, 1.0])
+    run, twin, seen = _linear_model(2e-9, np.array([1.0, 0.999]))   # 2e-12 along the signs
+    h = measure_horizon(run, twin, seed=seed)
+    assert h["instant"] is None and len(seen) == 1
+    # (the documented limit: the worst case, 4e-9, is not looked for below SCREEN)
+
+
+def test_a_graph_above_the_worst_case_size_keeps_the_random_signs(monkeypatch):
+    from consensus.distributed import horizon
+
+    monkeypatch.setattr(horizon, "WORST_CASE_AGENTS", 1)
+    seed = next(s for s in range(20) if horizon._signs(s, 2).tolist() == [-1.0, 1.0])
+    run, twin, seen = _linear_model(2e-9, np.array([1.0, 0.8]))
+    h = horizon.measure_horizon(run, twin, seed=seed)
+    assert h["instant"] is None and len(seen) == 1

@@ -19,8 +19,9 @@ from consensus.distributed import engine, rules
 
 @pytest.mark.parametrize("graph, x0, rule, tol, n_runs", [
     (example1(), EXAMPLE1_X0, "seyboth", 1e-4, 2),        # decided to T1: one twin
-    (example1(), EXAMPLE1_X0, "seyboth", 1e-10, 3),       # a horizon: the second twin too
-    (example2(), EXAMPLE2_X0, "seyboth-dyn", 1e-10, 3)])
+    # a horizon: one twin per agent (the worst case over the ulp box) and the second twin
+    (example1(), EXAMPLE1_X0, "seyboth", 1e-10, 3 + 4),
+    (example2(), EXAMPLE2_X0, "seyboth-dyn", 1e-10, 3 + 7)])
 def test_the_twins_share_the_runs_set_up_and_kernel(monkeypatch, graph, x0, rule, tol, n_runs):
     calls = {"adjacency": 0, "resolve": 0, "xi": 0, "csr": 0}
     kernels_used = []
@@ -73,7 +74,9 @@ def test_a_twin_is_the_run_simulate_distributed_makes_from_its_x0(graph, x0, rul
 
     with mock.patch.object(engine, "_run", spy):
         res = simulate_distributed(g, rule, x0, t_end=t_end, tol=1e-10)
-    assert res.horizon["kind"] == "x0" and len(twins) == 3
+    m = g.n_agents
+    # the run, the first twin, one twin per agent (to the flagged instant), the second twin
+    assert res.horizon["kind"] == "x0" and len(twins) == 3 + m
     assert isinstance(twins[0][2], engine.DistributedResult)
     for x, kw, out in twins[1:]:
         assert isinstance(out, engine.TwinRun)
@@ -84,10 +87,17 @@ def test_a_twin_is_the_run_simulate_distributed_makes_from_its_x0(graph, x0, rul
         assert np.array_equal(out.broadcast_agents, fresh.broadcast_agents)
         assert out.status == fresh.status and out.t_final == fresh.t_final
         assert out.T1 == fresh.T1 or (out.T1 != out.T1 and fresh.T1 != fresh.T1)
-    # the second twin stops after the flagged instant's broadcasts and one more round
-    assert twins[2][1]["max_events"] < len(twins[1][2].broadcast_times)
+    # the per-agent and second twins stop after the flagged instant's broadcasts and one
+    # more round
+    n_first = len(twins[1][2].broadcast_times)
+    assert all(t[1]["max_events"] < n_first for t in twins[2:])
     moved = np.abs(twins[1][0] - x0) / np.spacing(np.abs(x0))
     assert np.allclose(moved, TWIN_ULPS[0])
+    for i, (x, kw, out) in enumerate(twins[2:2 + m]):        # agent i alone, by N1 ulps
+        want = np.zeros(m)
+        want[i] = TWIN_ULPS[0]
+        assert np.allclose(np.abs(x - x0) / np.spacing(np.abs(x0)), want)
+    assert np.allclose(np.abs(twins[-1][0] - x0) / np.spacing(np.abs(x0)), TWIN_ULPS[1])
 
 
 def test_the_per_instant_maxima_are_those_of_a_plain_maximum_at():
