@@ -199,9 +199,10 @@ def simulate(
         the check, and ``result.horizon`` the decision horizon: the first
         instant one-ulp changes of ``x(0)`` move by more than
         :data:`HORIZON_TOL` (relative), measured by one-ulp twins in the
-        oracle for a run it took over, and the run's end for a run the twin
-        kept in float64 (docs/REPRODUCTION.md, issue 24). Turn it off for
-        sweeps (``result.horizon`` is then None).
+        oracle for a run it took over (one per agent on at most 16 agents: the
+        worst case over the ulp box, :mod:`consensus.decided`), and the run's end
+        for a run the twin kept in float64 (docs/REPRODUCTION.md, issue 24). Turn
+        it off for sweeps (``result.horizon`` is then None).
     check_wall_time : float, optional
         Wall-clock budget of the round-off check (default: what ``max_wall_time``
         leaves of itself after the run; unbounded without it). Where it stops the

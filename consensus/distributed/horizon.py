@@ -38,20 +38,34 @@ negative (:func:`balanced_signs`; the same signs in both): ``N1 = 2^12`` and
   draw and none of 300 random runs has taken this path. It stays for a broadcast that a
   larger change adds or removes at a tangency of the condition.
 
-What it cannot see: directions the random signs miss. One twin measures the
-response along one direction, and where the model is near the tolerance the
-direction decides: on Example 2 under seyboth-dyn at tol 1e-10, one-ulp changes of
-single agents move instant 265 by 5e-12 to 1e-9 each (2e-9 summed), and thirty sign
-draws find the horizon at instants 265-304 in 29 and none in one (under seyboth,
-309-330 in 28). Nor the model's response to changes of less than 64 ulps (the
+* **The worst case on small graphs** (at most
+  :data:`~consensus.decided.WORST_CASE_AGENTS` agents, :mod:`consensus.decided`).
+  One direction's response is one point of the ulp box; the worst signs move an
+  instant by the sum of the agents' own responses. Where the first twin flags an
+  instant, or comes within :data:`~consensus.decided.SCREEN` of the tolerance, one
+  twin per agent (``N1`` ulps, that agent alone) runs as far as the flagged instant
+  (to the end when none is flagged), and the horizon is the first instant where
+  their sum passes the tolerance, if earlier. The second twin then checks the
+  linearity there as above. No random choice enters such a horizon: on Example 2
+  at tol 1e-10 thirty sign draws had found it at instants 265-304 (seyboth-dyn;
+  one draw none) and 309-330 (seyboth; two none), the direction deciding where the
+  model sits near the tolerance; now every draw gives 265 and 309.
+
+What it cannot see: on larger graphs, directions the random signs miss (one twin
+measures one direction); on small graphs, a worst case the first twin does not bring
+within :data:`~consensus.decided.SCREEN` of the tolerance (Examples 1 and 2 at the
+default tolerance: their largest response is 1.4e-12, the screen 1e-11, their worst
+case 1.6e-12). Nor the model's response to changes of less than 64 ulps (the
 closer twins) where it is not linear (a broadcast that a 64-ulp change adds or
 removes is counted as undecided, although one ulp may not change it: the horizon
-errs early). The second twin runs only when the first flags an instant, and only as far as that instant, so a decided run costs
-one more run of the kernel (the twins share the run's set-up: the rule's parameters,
-``xi``, the graph's arrays; docs/PERFORMANCE.md section 12). The first twin depends on
-``x(0)`` only (:func:`first_twin_x0`), so the engine may run it on a second core beside
-the run and hand it over (``measure_horizon(..., first=twin)``, the same result to the
-bit; ``simulate_distributed(roundoff_threads=...)``).
+errs early; a per-agent twin's such change is not counted). The second twin and the
+per-agent twins run only when the first flags an instant (or comes near), and only as
+far as that instant, so a decided run costs one more run of the kernel (the twins share
+the run's set-up: the rule's parameters, ``xi``, the graph's arrays;
+docs/PERFORMANCE.md section 12). The first twin depends on ``x(0)`` only
+(:func:`first_twin_x0`), so the engine may run it on a second core beside the run and
+hand it over (``measure_horizon(..., first=twin)``, the same result to the bit;
+``simulate_distributed(roundoff_threads=...)``).
 """
 
 from __future__ import annotations
