@@ -245,15 +245,18 @@ def measure_horizon(run, simulate, seed=0, first=None) -> dict:
 def _per_agent(run, simulate, log, n, upto, k_cap=None):
     """The worst case over the ulp box (:func:`consensus.decided.worst_case`): one twin per
     agent, moved alone by ``n`` ulps, as far as instant ``k_cap + 1`` (index ``k_cap``; to
-    the end when None). Returns ``(per-instant sum per ulp, T1's worst case per ulp or
-    None, any twin stopped by the budget)``."""
+    the end when None), and each later twin only as far as the first instant the sum of
+    those before it passes the tolerance (the whole sum passes it there or earlier).
+    Returns ``(per-instant sum per ulp, NaN beyond where every twin reached; T1's worst
+    case per ulp, or None where a twin did not reach T1; any twin stopped by the budget)``."""
     m = run.n_agents
-    kw = {}
-    if k_cap is not None:
-        n_bc = int(np.searchsorted(run.broadcast_times, log.times[k_cap], side="right"))
-        kw["max_events"] = n_bc + m + 1
     rows, dT1, cut = [], 0.0, False
     for i in range(m):
+        kw = {}
+        if k_cap is not None:   # the later twins need not pass an instant the sum has passed
+            n_bc = int(np.searchsorted(run.broadcast_times, log.times[k_cap], side="right"))
+            kw["max_events"] = n_bc + m + 1
+            dT1 = None
         e = np.zeros(m)
         e[i] = 1.0
         tw = _twin(run, simulate, n, e, **kw)
@@ -263,6 +266,9 @@ def _per_agent(run, simulate, log, n, upto, k_cap=None):
             dT1 += abs(tw.T1 - run.T1) / run.T1
         else:
             dT1 = None
+        part = np.flatnonzero(worst_case(rows) / n > HORIZON_TOL)
+        if len(part) and (k_cap is None or part[0] < k_cap):
+            k_cap = int(part[0])
     return worst_case(rows) / n, (None if dT1 is None else dT1 / n), cut
 
 
