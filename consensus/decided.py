@@ -31,12 +31,16 @@ HORIZON_TOL = 1e-9
 #: Largest graph whose horizon is the worst case over the ulp box (one twin per agent).
 WORST_CASE_AGENTS = 16
 
-#: A random-sign twin within this factor of the tolerance has the per-agent twins run
-#: (the worst case can be larger than one direction's response: on Example 2 under
-#: seyboth-dyn at tol 1e-10 one sign draw in thirty moved no instant by 1e-9 per ulp,
-#: while the per-agent twins sum to 2.6e-6 there). Examples 1 and 2 at the default
-#: tolerance stay below it by a factor of seven or more (largest response 1.4e-12).
-SCREEN = 100.0
+#: A random-sign twin within this factor of the tolerance has the per-agent twins run.
+#: The worst case can be larger than one direction's response: on Example 2 under
+#: seyboth-dyn at tol 1e-10 one sign draw in thirty moved no instant by 1e-9 per ulp;
+#: on 80 runs of random graphs of 4-16 agents (both Seyboth rules, tol 1e-4) the worst
+#: case passed the tolerance in three where the draw stayed below it, at 2.8e-10,
+#: 3.2e-10 and 6.7e-10 per ulp (at most a fifth of it); in all 80 the worst case was at
+#: most 18 times the draw's response. A screen of 10 ran the per-agent twins to T1 in 7
+#: of the 80 (4 found nothing), one of 100 in 22 (19). Examples 1 and 2 at the default
+#: tolerance stay 70 times below it (largest response 1.4e-12).
+SCREEN = 10.0
 
 
 def worst_case(distances) -> np.ndarray:

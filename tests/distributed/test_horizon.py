@@ -300,3 +300,41 @@ def test_a_graph_above_the_worst_case_size_keeps_the_random_signs(monkeypatch):
     run, twin, seen = _linear_model(2e-9, np.array([1.0, 0.8]))
     h = horizon.measure_horizon(run, twin, seed=seed)
     assert h["instant"] is None and len(seen) == 1
+
+
+def _random_case(seed):
+    """The graphs of the SCREEN study (consensus/decided.py): 4-16 agents, tol 1e-4."""
+    from consensus.network.presets import random_strongly_connected, random_symmetric
+
+    m = 4 + seed % 13
+    g = (random_strongly_connected(m, seed=seed) if seed % 2
+         else random_symmetric(m, p=0.4, seed=seed))
+    return g, np.random.default_rng(seed).uniform(-5, 5, m)
+
+
+@pytest.mark.parametrize("seed, rule", [(16, "seyboth-dyn"), (28, "seyboth"),
+                                        (23, "seyboth-dyn"), (37, "seyboth-dyn")])
+def test_the_worst_case_is_every_draws_horizon_and_never_later_than_one_directions(
+        monkeypatch, seed, rule):
+    """Random graphs at the default tolerance with a horizon (7, 6, 14 and 15 agents): every
+    sign draw that finds it finds the same instant, the engine's own draw (seed 0) finds
+    it, and no draw of the random-sign twins alone (the measurement on graphs above
+    WORST_CASE_AGENTS) finds an earlier one. A draw can still miss it: the per-agent
+    twins run only where the draw comes within SCREEN of the tolerance (on the 6-agent
+    case, 5 of 10 draws stay below; on 11 such cases, 7 of 110 draws)."""
+    from consensus.distributed import horizon
+
+    g, x0 = _random_case(seed)
+    res = simulate_distributed(g, rule, x0, check_roundoff=False)
+    engine_h = simulate_distributed(g, rule, x0).horizon["instant"]
+
+    def again(x, **kw):
+        return simulate_distributed(g, rule, x, check_roundoff=False, **kw)
+
+    worst = [horizon.measure_horizon(res, again, seed=s)["instant"] for s in range(4)]
+    assert worst[0] == engine_h and engine_h is not None
+    assert {k for k in worst if k is not None} == {engine_h}, worst
+    assert sum(k is None for k in worst) <= (2 if seed == 28 else 1), worst
+    monkeypatch.setattr(horizon, "WORST_CASE_AGENTS", 0)
+    alone = [horizon.measure_horizon(res, again, seed=s)["instant"] for s in range(4)]
+    assert all(k is None or k >= engine_h for k in alone), (worst, alone)
