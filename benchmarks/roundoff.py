@@ -280,8 +280,9 @@ def phases(repeats=31):
     """Where the check's time goes (docs/PERFORMANCE.md section 12), on the cases of
     :func:`cost`: medians over ``repeats`` calls with the check, CPU time.
 
-    Centralised: the call, the noise twin (:func:`consensus.centralised.simulate.
-    _noise_twin`) and the twin's kernel (``run_runs`` of the loop it takes).
+    Centralised: the call, the noise twin (``consensus.centralised.compiled._twin``: since
+    stop 32 the twin runs in the run's own loop call) and the twin's kernel (``run_runs``
+    of the loop it takes).
     Per agent: the call without the check, and the kernels (``run_chunk``) of the run and
     of each twin, the twins' whole runs and the rest of the check (the comparison)."""
     import os
@@ -306,7 +307,7 @@ def phases(repeats=31):
     cases = [(example1(), EXAMPLE1_X0, r) for r in ("thm1", "thm5", "cor3", "thm6", "thm9")]
     cases += [(example2(), EXAMPLE2_X0, r) for r in ("thm4", "thm7", "cor6", "thm8", "thm9")]
     K = compiled.kernels("python")
-    real_rr, real_ra = K.run_runs, csim._noise_twin
+    real_rr, real_ra = K.run_runs, compiled._twin
 
     def rr(*a):
         if acc.get("in_twin"):
@@ -320,7 +321,7 @@ def phases(repeats=31):
         finally:
             acc["in_twin"] = False
 
-    K.run_runs, csim._noise_twin = rr, ra
+    K.run_runs, compiled._twin = rr, ra
     try:
         for g, x0, rid in cases:
             simulate(g, rid, x0, gamma=0.9)
@@ -338,7 +339,7 @@ def phases(repeats=31):
             print(f"{g.name} {rid:5s} on {on:6.2f} off {off:6.2f} ms; twin {tw:6.2f} ms "
                   f"({tw / off:.2f} of off), its kernel {tk:6.2f} ms ({tk / tw:.0%} of the twin)")
     finally:
-        K.run_runs, csim._noise_twin = real_rr, real_ra
+        K.run_runs, compiled._twin = real_rr, real_ra
     KD = engine.kernels("auto")
     real_chunk, real_run = KD.run_chunk, engine._run
     KD.run_chunk, engine._run = timed("kernel", real_chunk), timed("run", real_run)
