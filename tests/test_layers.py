@@ -19,8 +19,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: Lowest first. ``consensus/__init__.py`` (the lazy public names) and
 #: ``app/__init__.py`` (``create_app``) stand above their packages and are left out.
-CONSENSUS_LAYERS = [("errors",), ("limits", "display", "twin_threads"), ("network",), ("centralised",), ("distributed",),
-                    ("analysis",), ("drawing",), ("readwrite",), ("cli",)]
+CONSENSUS_LAYERS = [("errors",), ("limits", "display", "twin_threads", "decided"), ("network",),
+                    ("centralised",), ("distributed",), ("analysis",), ("drawing",),
+                    ("readwrite",), ("cli",)]
 APP_LAYERS = [("ids", "messages", "bundled", "memory", "preload"), ("jobs",), ("limits",), ("state",), ("editor",),
               ("compute",), ("components",), ("callbacks",), ("layout",), ("server",), ("entry", "wsgi")]
 

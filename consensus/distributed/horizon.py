@@ -326,8 +326,12 @@ def _measure(run, simulate, signs, ulps, first=None) -> dict:
     ratio = _median(r2[good] / r1[good]) if len(good) else None
     linear = ratio is None or ratio >= 4.0
     kind = "x0" if linear else "float64"
-    source = (f"x(0) twins ({n1} and {n2} ulps, scaling {ratio:.3g})" if ratio is not None else
-              f"x(0) twins ({n1} and {n2} ulps; the log changes discretely)")
+    if ratio is not None:
+        source = f"x(0) twins ({n1} and {n2} ulps, scaling {ratio:.3g})"
+    elif worst is not None:   # the random direction stays below its round-off there
+        source = f"x(0) twins ({n1} and {n2} ulps; linearity not measured)"
+    else:
+        source = f"x(0) twins ({n1} and {n2} ulps; the log changes discretely)"
     if worst is not None:
         source += f"; the worst case over the ulp box: {run.n_agents} twins of one agent each"
     if not linear:

@@ -188,17 +188,26 @@ def test_the_horizon_is_the_same_for_every_sign_draw_on_example2(rule):
     assert {h["kind"] for h in found} == {"x0"}
 
 
-def _fake_model(lost_beyond):
-    """A 2-agent run of ten instants, and twins that lose agent 1's broadcast at t = 5
-    when x(0) moves by more than ``lost_beyond`` ulps (a broadcast near a tangency of
-    the condition, which a large enough change removes), and are otherwise the run."""
+def _two_agent_run(T1):
+    """A fake 2-agent run of ten instants (both agents broadcast at t = 1, ..., 10):
+    ``(times, agents, x0, run)``."""
     from types import SimpleNamespace
 
     times = np.repeat(np.arange(1.0, 11.0), 2)
     agents = np.tile([0, 1], 10)
     x0 = np.array([1.0, -1.0])
     run = SimpleNamespace(broadcast_agents=agents, broadcast_times=times, n_agents=2, x0=x0,
-                          T1=10.0, t_final=10.0, status="converged")
+                          T1=T1, t_final=T1, status="converged")
+    return times, agents, x0, run
+
+
+def _fake_model(lost_beyond):
+    """A 2-agent run of ten instants, and twins that lose agent 1's broadcast at t = 5
+    when x(0) moves by more than ``lost_beyond`` ulps (a broadcast near a tangency of
+    the condition, which a large enough change removes), and are otherwise the run."""
+    from types import SimpleNamespace
+
+    times, agents, x0, run = _two_agent_run(10.0)
     seen = []
 
     def twin(x, max_events=None):
@@ -249,11 +258,7 @@ def _linear_model(c, w):
     by ``c * (w . u)`` (relative), ``u_i`` the ulps agent ``i`` moved."""
     from types import SimpleNamespace
 
-    times = np.repeat(np.arange(1.0, 11.0), 2)
-    agents = np.tile([0, 1], 10)
-    x0 = np.array([1.0, -1.0])
-    run = SimpleNamespace(broadcast_agents=agents, broadcast_times=times, n_agents=2, x0=x0,
-                          T1=10.5, t_final=10.5, status="converged")
+    times, agents, x0, run = _two_agent_run(10.5)
     seen = []
 
     def twin(x, max_events=None):
