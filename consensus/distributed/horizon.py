@@ -301,6 +301,19 @@ def _measure(run, simulate, signs, ulps, first=None) -> dict:
             worst = int(w[0])
         if dT1 is not None and not len(over) and not cut_w:   # they all reached T1
             T1_decided = bool(dT1 <= HORIZON_TOL)
+        if cut_w and worst is None:
+            # the budget stopped a per-agent twin: the worst case is known only as far as
+            # every one of them ran (and not at all beyond), so say from where
+            n = min(len(S), len(est))
+            limit = int(over[0]) if len(over) else n
+            idx = np.flatnonzero(np.isnan(S[:n]) & ~np.isnan(est[:n]))
+            idx = idx[idx < limit]
+            if len(idx):
+                j = int(idx[0])
+                return {"tolerance": HORIZON_TOL, "T1_decided": None, "ulps": tuple(ulps),
+                        "instant": j + 1, "time": float(log.times[j]), "kind": "unchecked",
+                        "source": "per-agent x(0) twins (stopped by the wall-time budget)",
+                        "linearity": None}
     if worst is not None:
         over = np.array([worst])
     base = {"tolerance": HORIZON_TOL, "T1_decided": T1_decided, "ulps": tuple(ulps)}

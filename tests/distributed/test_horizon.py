@@ -343,3 +343,29 @@ def test_the_worst_case_is_every_draws_horizon_and_never_later_than_one_directio
     monkeypatch.setattr(horizon, "WORST_CASE_AGENTS", 0)
     alone = [horizon.measure_horizon(res, again, seed=s)["instant"] for s in range(4)]
     assert all(k is None or k >= engine_h for k in alone), (worst, alone)
+
+
+def test_per_agent_twins_stopped_by_the_budget_say_from_where_the_run_is_unchecked():
+    """A per-agent twin the budget stops (here the second, after instant 3) leaves the
+    worst case unknown beyond it: not "decided to T1" on the random twin's word alone."""
+    from types import SimpleNamespace
+
+    from consensus.distributed.horizon import _signs, measure_horizon
+
+    seed = next(s for s in range(20) if _signs(s, 2).tolist() == [-1.0, 1.0])
+    run, linear, seen = _linear_model(1e-9, np.array([1.0, 0.8]))   # draw 2e-10: screened
+    calls = []
+
+    def twin(x, max_events=None):
+        out = linear(x, max_events)
+        calls.append(len(calls))
+        if len(calls) == 3:       # the second per-agent twin: stopped after t = 3.5
+            keep = out.broadcast_times <= 3.5
+            return SimpleNamespace(broadcast_agents=out.broadcast_agents[keep],
+                                   broadcast_times=out.broadcast_times[keep], T1=np.nan,
+                                   t_final=3.5, status="budget")
+        return out
+
+    h = measure_horizon(run, twin, seed=seed)
+    assert h["kind"] == "unchecked" and h["instant"] == 4 and h["time"] == 4.0, h
+    assert "per-agent" in h["source"]
