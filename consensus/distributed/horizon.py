@@ -46,7 +46,9 @@ negative (:func:`balanced_signs`; the same signs in both): ``N1 = 2^12`` and
   twin per agent (``N1`` ulps, that agent alone) runs as far as the flagged instant
   (to the end when none is flagged), and the horizon is the first instant where
   their sum passes the tolerance, if earlier. The second twin then checks the
-  linearity there as above. No random choice enters such a horizon: on Example 2
+  linearity there as above. Where the wall-time budget stops a per-agent twin before
+  the sum has passed, the run is reported unchecked from the first instant not every
+  one of them reached. No random choice enters such a horizon: on Example 2
   at tol 1e-10 thirty sign draws had found it at instants 265-304 (seyboth-dyn;
   one draw none) and 309-330 (seyboth; two none), the direction deciding where the
   model sits near the tolerance; now every draw gives 265 and 309.
