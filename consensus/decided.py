@@ -50,7 +50,9 @@ def worst_case(distances) -> np.ndarray:
     discrete change (a broadcast or an instant more or fewer). The sum is NaN where any
     is NaN; an ``inf`` counts as not measured (0): a change of thousands of ulps of one
     agent that adds or removes a broadcast says nothing of one ulp (the random-sign
-    twins' own checks of a discrete change decide those)."""
+    twins' own checks of a discrete change decide those). The centralised oracle's twins
+    move one ulp, so there an instant a twin lacks does count as apart
+    (:func:`consensus.centralised.simulate._oracle_worst_case`)."""
     rows = [np.asarray(d, dtype=float) for d in distances]
     n = min((len(r) for r in rows), default=0)
     out = np.zeros(n)

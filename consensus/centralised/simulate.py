@@ -712,7 +712,10 @@ def _oracle_horizon(graph, rule, x0, exact, D, okw, seed=0, run=None):
 
 def _oracle_worst_case(x0, exact, D, run):
     """:func:`_oracle_horizon` on a small graph: one one-ulp twin per agent, the sum of
-    their relative changes per instant and of ``T1``'s (:func:`consensus.decided.worst_case`)."""
+    their relative changes per instant and of ``T1``'s. The sum of
+    :func:`consensus.decided.worst_case`, except that an instant a twin lacks counts as
+    apart: these twins move one ulp, so such a change is one an ulp makes (the per-agent
+    engine's twins move thousands)."""
     ev = np.asarray(exact.event_times, dtype=float)
     n = len(ev)
     scale = np.where(ev > 0, ev, 1.0)
