@@ -283,8 +283,9 @@ def phases(repeats=31):
     Centralised: the call, the noise twin (``consensus.centralised.compiled._twin``: since
     stop 32 the twin runs in the run's own loop call) and the twin's kernel (``run_runs``
     of the loop it takes).
-    Per agent: the call without the check, and the kernels (``run_chunk``) of the run and
-    of each twin, the twins' whole runs and the rest of the check (the comparison)."""
+    Per agent: the call without the check, and the kernels (``run_chunk``) of the run, of
+    the first twin and of the later ones (the per-agent twins and the second twin, where
+    a horizon is found), the twins' whole runs and the rest of the check (the comparison)."""
     import os
 
     from consensus import EXAMPLE1_X0, EXAMPLE2_X0, example1, example2, simulate_distributed
@@ -358,13 +359,17 @@ def phases(repeats=31):
                         c = time.process_time()
                         simulate_distributed(g, rid, x0, tol=tol, check_roundoff=False)
                         off = time.process_time() - c
-                        ks = (k + [0.0, 0.0])[:3] if len(k) == len(r) else [np.nan] * 3
-                        rows.append([on, off] + ks + [sum(r[1:])])
-                    on, off, k0, k1, k2, twins = np.median(rows, axis=0) * 1e3
+                        # the run's kernel, the first twin's, all the later twins' (the
+                        # per-agent twins and the second one, where a horizon is found)
+                        ks = ([k[0], k[1] if len(k) > 1 else 0.0, sum(k[2:])]
+                              if len(k) == len(r) else [np.nan] * 3)
+                        rows.append([on, off] + ks + [sum(r[1:]), len(r) - 1])
+                    on, off, k0, k1, k2, twins, n_tw = np.median(rows, axis=0) * (
+                        [1e3] * 6 + [1])
                     print(f"{g.name} {rid:11s} tol {tol:g}: on {on:6.2f} off {off:6.2f} ms; "
-                          f"kernels: run {k0:.2f}, twins {k1:.2f} + {k2:.2f} ms "
-                          f"({(k1 + k2) / off:.2f} of off); the twins' runs {twins:.2f} ms, the "
-                          f"rest of the check {on - off - twins:.2f} ms")
+                          f"kernels: run {k0:.2f}, first twin {k1:.2f}, the {n_tw - 1:.0f} "
+                          f"later twins {k2:.2f} ms ({(k1 + k2) / off:.2f} of off); the twins' "
+                          f"runs {twins:.2f} ms, the rest of the check {on - off - twins:.2f} ms")
     finally:
         KD.run_chunk, engine._run = real_chunk, real_run
     print(f"load average {os.getloadavg()[0]:.2f} at the end")
