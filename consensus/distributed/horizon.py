@@ -252,7 +252,7 @@ def _per_agent(run, simulate, log, n, upto, k_cap=None):
     Returns ``(per-instant sum per ulp, NaN beyond where every twin reached; T1's worst
     case per ulp, or None where a twin did not reach T1; any twin stopped by the budget)``."""
     m = run.n_agents
-    rows, dT1, cut = [], 0.0, False
+    S, dT1, cut = None, 0.0, False
     for i in range(m):
         kw = {}
         if k_cap is not None:   # the later twins need not pass an instant the sum has passed
@@ -263,15 +263,16 @@ def _per_agent(run, simulate, log, n, upto, k_cap=None):
         e[i] = 1.0
         tw = _twin(run, simulate, n, e, **kw)
         cut |= tw.status == "budget"
-        rows.append(_per_instant(log, matched_distances(run, tw, log), min(upto, tw.t_final)))
+        r = worst_case([_per_instant(log, matched_distances(run, tw, log), min(upto, tw.t_final))])
+        S = r if S is None else S + r        # the running sum of worst_case
         if dT1 is not None and np.isfinite(run.T1) and run.T1 > 0 and np.isfinite(tw.T1):
             dT1 += abs(tw.T1 - run.T1) / run.T1
         else:
             dT1 = None
-        part = np.flatnonzero(worst_case(rows) / n > HORIZON_TOL)
+        part = np.flatnonzero(S / n > HORIZON_TOL)
         if len(part) and (k_cap is None or part[0] < k_cap):
             k_cap = int(part[0])
-    return worst_case(rows) / n, (None if dT1 is None else dT1 / n), cut
+    return S / n, (None if dT1 is None else dT1 / n), cut
 
 
 def _measure(run, simulate, signs, ulps, first=None) -> dict:
@@ -291,6 +292,7 @@ def _measure(run, simulate, signs, ulps, first=None) -> dict:
         T1_decided = bool(abs(t1.T1 - run.T1) / run.T1 / n1 <= HORIZON_TOL)
     elif np.isfinite(run.T1):
         T1_decided = False
+    base = {"tolerance": HORIZON_TOL, "T1_decided": T1_decided, "ulps": tuple(ulps)}
     worst = None     # the first instant (index) the worst case over the ulp box flags
     if (run.n_agents <= WORST_CASE_AGENTS and not cut
             and np.nanmax(est, initial=0.0) > HORIZON_TOL / SCREEN):
@@ -312,13 +314,13 @@ def _measure(run, simulate, signs, ulps, first=None) -> dict:
             idx = idx[idx < limit]
             if len(idx):
                 j = int(idx[0])
-                return {"tolerance": HORIZON_TOL, "T1_decided": None, "ulps": tuple(ulps),
+                return {**base, "T1_decided": None,
                         "instant": j + 1, "time": float(log.times[j]), "kind": "unchecked",
                         "source": "per-agent x(0) twins (stopped by the wall-time budget)",
                         "linearity": None}
     if worst is not None:
         over = np.array([worst])
-    base = {"tolerance": HORIZON_TOL, "T1_decided": T1_decided, "ulps": tuple(ulps)}
+    base["T1_decided"] = T1_decided       # the per-agent twins may have decided it
     times = log.times
     if not len(over):
         if cut:
