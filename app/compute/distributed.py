@@ -318,8 +318,9 @@ def distributed_outputs(res, points: int = FIGURE_POINTS, markers: int = MARKER_
     # time bucket), never below a Compare panel's
     share = max(COMPARE_TRACE_POINTS, min(TRACE_POINTS, points // max(1, len(res.x_final))))
     return {
-        "traj": cap_figure(traj, points, markers, floor=share),
-        "lyap": cap_figure(disagreement_figure(res, vertices), points, markers),
+        "traj": cap_figure(traj, points, markers, floor=share, max_bytes=OUTPUT_BYTES["traj"]),
+        "lyap": cap_figure(disagreement_figure(res, vertices), points, markers,
+                           max_bytes=OUTPUT_BYTES["lyap"]),
         "int": _cap_raster(raster, points, ticks, res.n_broadcasts),
         "stats": shown(statistics_records(res)),     # the room's table (stats_view)
         "playback": playback_from_vertices(res, vertices),

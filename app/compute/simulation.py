@@ -332,7 +332,7 @@ def trajectories_view(res, agents=None, points: int = FIGURE_POINTS, markers: in
                      if cols else "; pick agents in the chooser")),
             xref="paper", yref="paper", x=0, y=1.0, xanchor="left", yanchor="bottom",
             showarrow=False, font=dict(size=11, color="#52606d"), name="agents")
-    return cap_figure(fig, points, markers, events=_events(res))
+    return cap_figure(fig, points, markers, events=_events(res), max_bytes=OUTPUT_BYTES["traj"])
 
 
 def _events(res):
@@ -351,9 +351,10 @@ def simulation_outputs(res, points: int = FIGURE_POINTS, markers: int = MARKER_P
     ev = _events(res)
     return {
         "traj": trajectories_view(res, agents, points, markers),
-        "lyap": cap_figure(F.lyapunov_figure(res, rate, t_range=t_range), points, markers, events=ev),
+        "lyap": cap_figure(F.lyapunov_figure(res, rate, t_range=t_range), points, markers, events=ev,
+                           max_bytes=OUTPUT_BYTES["lyap"]),
         "int": cap_figure(F.intervals_figure(res, zeno_interval_bound(res), t_range=t_range), points, markers,
-                          events=ev),
+                          events=ev, max_bytes=OUTPUT_BYTES["int"]),
         "stats": stats,
     }
 

@@ -20,8 +20,10 @@ bounded here, whatever the run:
   exact states on a uniform time grid (``x(k t_final / 120)``, interpolated
   exactly between events), not the whole record: a 33 MB copy of the record
   once came back to the server as a false "upload larger than 5 MB".
-* :data:`OUTPUT_BYTES` caps each Simulate output in bytes (checked by
-  :func:`json_bytes` in :func:`app.compute.simulation.simulate_view`).
+* :data:`OUTPUT_BYTES` caps each Simulate output in bytes: :func:`cap_figure`
+  thins a figure again where its points alone would pass it, and
+  :func:`app.compute.simulation.simulate_view` measures every output
+  (:func:`json_bytes`) before it is sent.
 * :func:`check_playback` refuses a forged playback store before use.
 
 :data:`RESPONSE_BYTES` is the server's backstop on any callback answer
@@ -71,9 +73,11 @@ PLAYBACK_FRAMES = 121
 #: Agents a playback store may hold (the dashboard's agent cap).
 MAX_PLAYBACK_AGENTS = 200
 #: Bytes (JSON, before compression) each output of one Simulate answer may take. The
-#: budgets above keep them there by construction (tests/app/test_response_budget.py
-#: checks each on the worst runs the dashboard accepts); an output beyond its cap is
-#: replaced by a message, never sent.
+#: point budgets above keep most figures well below; :func:`cap_figure` thins a figure
+#: further where its points need more digits than that (``max_bytes``), and
+#: tests/app/test_response_budget.py checks each output on the worst runs the dashboard
+#: accepts, also stopped early. An output still beyond its cap is replaced by a message,
+#: never sent.
 OUTPUT_BYTES = MappingProxyType({
     "traj": 900 * 1024, "lyap": 400 * 1024, "int": 400 * 1024, "stats": 16 * 1024,
     "playback": 400 * 1024,
@@ -200,8 +204,12 @@ def _bin_histogram(trace: dict) -> dict:
     return {k: v for k, v in out.items() if v is not None}
 
 
+#: Attempts :func:`cap_figure` makes at a byte cap, each with fewer points than the last.
+_BYTE_TRIES = 4
+
+
 def cap_figure(fig, points: int = FIGURE_POINTS, markers: int = MARKER_POINTS, *,
-               events: int | None = None, floor: int = TRACE_POINTS):
+               events: int | None = None, floor: int = TRACE_POINTS, max_bytes: int | None = None):
     """``fig`` (a plotly Figure) thinned to the point budgets: ``fig`` itself when it
     fits, else a new figure (``fig``'s traces are left as they were).
 
@@ -220,12 +228,38 @@ def cap_figure(fig, points: int = FIGURE_POINTS, markers: int = MARKER_POINTS, *
     floor : int
         The fewest points a decimated curve keeps (:data:`TRACE_POINTS`; the Compare
         figure's many small panels take :data:`COMPARE_TRACE_POINTS`).
+    max_bytes : int, optional
+        The figure's byte cap (:data:`OUTPUT_BYTES`). A point costs about 21 bytes of JSON
+        as base64 float64 arrays, up to 37 as lists of 17-digit decimals, so ``points``
+        alone does not keep a figure under its cap: 14,000-16,400 intervals of a 200-agent
+        run made 410-465 kB against a cap of 400 kB. Where the thinned figure is larger, it is thinned again
+        from ``fig`` with the budgets scaled by the measured excess.
 
     Returns
     -------
     plotly.graph_objects.Figure
         ``fig``, with a note at its foot when anything was thinned.
     """
+    out, n_lines, n_marked = _thin(fig, points, markers, events, floor)
+    if max_bytes is None:
+        return out
+    for _ in range(_BYTE_TRIES):
+        size = json_bytes(out)
+        if size <= max_bytes:
+            break
+        # scaled from what was drawn, not from the budget: a figure under its point
+        # budget is thinned only when the new budget is below its own count
+        scale = 0.9 * max_bytes / size
+        points = max(1, int(min(points, n_lines) * scale))
+        markers = max(1, int(min(markers, n_marked) * scale))
+        floor = max(1, int(floor * scale))
+        out = _thin(fig, points, markers, events, floor)[0]
+    return out
+
+
+def _thin(fig, points: int, markers: int, events: int | None, floor: int):
+    """:func:`cap_figure` at one set of point budgets: the figure, and the curve points and
+    markers ``fig`` holds."""
     data = [t.to_plotly_json() for t in fig.data]
     notes = []
     binned = 0
@@ -292,7 +326,7 @@ def cap_figure(fig, points: int = FIGURE_POINTS, markers: int = MARKER_POINTS, *
         fig.add_annotation(text=text, xref="paper", yref="paper", x=0, y=-0.16, xanchor="left",
                            yanchor="top", showarrow=False, font=dict(size=10, color="#7b8794"),
                            name="thinned")
-    return fig
+    return fig, n_lines, total_marked
 
 
 def playback_frames(res, frames: int = PLAYBACK_FRAMES) -> dict:

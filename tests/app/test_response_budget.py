@@ -108,6 +108,49 @@ def test_every_simulate_output_is_within_its_byte_cap(case):
             assert "beyond this output's cap" not in str(out[key])
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_cap_figure_keeps_a_byte_cap_the_points_alone_pass(seed):
+    """Points sent as lists of 17-digit decimals (as the figures send event times, about 37
+    bytes a point): 12,000 of them fit the point budget and pass 300 kB; with the cap, the
+    figure is thinned below it, keeps the curve's first and last vertex and its extremes,
+    and says so."""
+    import plotly.graph_objects as go
+
+    rng = np.random.default_rng(seed)
+    x = np.cumsum(rng.exponential(size=12_000)) * np.pi
+    y = rng.normal(size=x.size) * np.e
+    fig = go.Figure(go.Scatter(x=x.tolist(), y=y.tolist(), mode="lines"))
+    assert json_bytes(cap_figure(fig)) > 300_000                 # within the points budget
+    capped = cap_figure(fig, max_bytes=300_000)
+    assert json_bytes(capped) <= 300_000
+    xs, ys = np.asarray(capped.data[0].x), np.asarray(capped.data[0].y)
+    assert xs[0] == x[0] and xs[-1] == x[-1] and ys.max() == y.max() and ys.min() == y.min()
+    assert np.isin(xs, x).all()                                  # exact vertices only
+    assert "min/max-decimated" in capped.layout.annotations[-1].text
+    assert len(fig.data[0].x) == x.size                           # the input is left as it was
+
+
+@pytest.mark.parametrize("events", [13_500, 14_000, 15_000, 16_000, 16_400])
+def test_a_run_stopped_early_is_drawn_within_its_byte_cap(events):
+    """A run the wall-time budget stops at 13,500-16,400 instants (as on CI's busy machine)
+    sits just under the point budget, so nothing was decimated, and its V(t) and
+    interval figures were 410-465 kB against a cap of 400 kB: they were replaced by "not
+    drawn". The byte cap now thins them further; the record is cut here, independently
+    of the machine's speed, at the counts that were over."""
+    from consensus import make_rule, simulate
+
+    res = simulate(presets.directed_ring(200), make_rule("thm9", gamma=0.9), _x0(200),
+                   t_end=1e12, tol=1e-300, max_events=events)
+    assert len(res.event_times) == events
+    out = bounded(simulation_outputs(res))
+    for key in ("traj", "lyap", "int"):
+        assert json_bytes(out[key]) <= OUTPUT_BYTES[key]
+        assert "beyond this output's cap" not in str(out[key]), key
+        assert out[key]["data"], key                       # drawn, not a placeholder
+    notes = " ".join(a.get("text", "") for a in out["int"]["layout"].get("annotations", []))
+    assert "statistics and CSV are exact" in notes          # it says it was thinned
+
+
 def test_long_ring_says_how_it_was_thinned(long_ring):
     out = simulation_outputs(long_ring)
     n = len(long_ring.event_times)
