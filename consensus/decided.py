@@ -32,15 +32,18 @@ HORIZON_TOL = 1e-9
 WORST_CASE_AGENTS = 16
 
 #: A random-sign twin within this factor of the tolerance has the per-agent twins run.
-#: The worst case can be larger than one direction's response: on Example 2 under
-#: seyboth-dyn at tol 1e-10 one sign draw in thirty moved no instant by 1e-9 per ulp;
-#: on 80 runs of random graphs of 4-16 agents (both Seyboth rules, tol 1e-4) the worst
-#: case passed the tolerance in three where the draw stayed below it, at 2.8e-10,
-#: 3.2e-10 and 6.7e-10 per ulp (at most a fifth of it); in all 80 the worst case was at
-#: most 18 times the draw's response. A screen of 10 ran the per-agent twins to T1 in 7
-#: of the 80 (4 found nothing), one of 100 in 22 (19). Examples 1 and 2 at the default
-#: tolerance stay 70 times below it (largest response 1.4e-12).
-SCREEN = 10.0
+#: The worst case can be much larger than one direction's response, and a draw that stays
+#: further below misses the horizon: the horizon then depends on the draw. Measured by
+#: ``python -m benchmarks.horizon_screen`` (both Seyboth rules on random graphs of 4-16
+#: agents, tol 1e-4, ten sign draws each): on seeds 0-39, 11 of the 80 runs have a worst
+#: case past the tolerance, and a screen of 10 missed it in 7 of their 110 draws (5 on
+#: one 6-agent graph), 30 in none; on seeds 40-99, not used to choose, 15 of 120 runs,
+#: missed by 4 of 150 draws at 10, 1 at 30, none at 50 or 100. The largest worst case
+#: over a draw's response there was 63 (41 on seeds 0-39); 100 leaves a factor of 1.6.
+#: The price: the engine's draw (seed 0) runs the per-agent twins on 30 of the 80 and 38
+#: of the 120 runs (15 and 21 at 10). Examples 1 and 2 at the default tolerance stay 700
+#: times below it (largest response 1.4e-12): below the screen, as before.
+SCREEN = 100.0
 
 
 def worst_case(distances) -> np.ndarray:

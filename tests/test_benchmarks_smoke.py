@@ -49,3 +49,18 @@ def test_dashboard_latency_probe_calls_every_server_side_gamma_callback():
     lat = dashboard.gamma_change_latency(example1(), EXAMPLE1_X0, "thm5", gammas=(0.9,), reps=1)
     assert {"fig-traj.figure", "diagnostics.children", "total"} <= set(lat)
     assert lat["total"] == sum(v for k, v in lat.items() if k != "total")
+
+
+def test_horizon_screen_study_counts_what_it_prints(capsys):
+    """benchmarks.horizon_screen (the SCREEN of consensus/decided.py): on one small graph,
+    each run's worst case is at least as large as the first-order bound of its draws
+    (a draw's response is one point of the ulp box), and the totals count the runs."""
+    from benchmarks import horizon_screen
+
+    rows = horizon_screen.screen_study(0, 1)
+    assert len(rows) == 2 and all(len(r["draws"]) == horizon_screen.DRAWS for r in rows)
+    for r in rows:     # seed 0, 4 agents: far from the tolerance, first order holds
+        assert max(r["draws"]) <= r["worst"] * (1 + 1e-3), r
+    out = capsys.readouterr().out
+    assert "2 runs, 0 with a worst case past 1e-09" in out
+    assert out.count("draws missing a horizon 0 of 0") == len(horizon_screen.SCREENS)

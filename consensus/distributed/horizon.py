@@ -56,7 +56,7 @@ negative (:func:`balanced_signs`; the same signs in both): ``N1 = 2^12`` and
 What it cannot see: on larger graphs, directions the random signs miss (one twin
 measures one direction); on small graphs, a worst case the first twin does not bring
 within :data:`~consensus.decided.SCREEN` of the tolerance (Examples 1 and 2 at the
-default tolerance: their largest response is 1.4e-12, the screen 1e-10, their worst
+default tolerance: their largest response is 1.4e-12, the screen 1e-11, their worst
 case 1.6e-12). Nor the model's response to changes of less than 64 ulps (the
 closer twins) where it is not linear (a broadcast that a 64-ulp change adds or
 removes is counted as undecided, although one ulp may not change it: the horizon

@@ -309,12 +309,9 @@ def test_a_graph_above_the_worst_case_size_keeps_the_random_signs(monkeypatch):
 
 def _random_case(seed):
     """The graphs of the SCREEN study (consensus/decided.py): 4-16 agents, tol 1e-4."""
-    from consensus.network.presets import random_strongly_connected, random_symmetric
+    from benchmarks.horizon_screen import random_case
 
-    m = 4 + seed % 13
-    g = (random_strongly_connected(m, seed=seed) if seed % 2
-         else random_symmetric(m, p=0.4, seed=seed))
-    return g, np.random.default_rng(seed).uniform(-5, 5, m)
+    return random_case(seed)
 
 
 @pytest.mark.parametrize("seed, rule", [(16, "seyboth-dyn"), (28, "seyboth"),
@@ -324,9 +321,10 @@ def test_the_worst_case_is_every_draws_horizon_and_never_later_than_one_directio
     """Random graphs at the default tolerance with a horizon (7, 6, 14 and 15 agents): every
     sign draw that finds it finds the same instant, the engine's own draw (seed 0) finds
     it, and no draw of the random-sign twins alone (the measurement on graphs above
-    WORST_CASE_AGENTS) finds an earlier one. A draw can still miss it: the per-agent
-    twins run only where the draw comes within SCREEN of the tolerance (on the 6-agent
-    case, 5 of 10 draws stay below; on 11 such cases, 7 of 110 draws)."""
+    WORST_CASE_AGENTS) finds an earlier one. No draw misses it: at a screen of 10 two of
+    these four draws on the 6-agent case (seed 28) and one on seed 37 had stayed below it
+    and found nothing (on 26 such cases, 11 of 260 draws; none at SCREEN = 100:
+    benchmarks/horizon_screen.py)."""
     from consensus.distributed import horizon
 
     g, x0 = _random_case(seed)
@@ -339,7 +337,7 @@ def test_the_worst_case_is_every_draws_horizon_and_never_later_than_one_directio
     worst = [horizon.measure_horizon(res, again, seed=s)["instant"] for s in range(4)]
     assert worst[0] == engine_h and engine_h is not None
     assert {k for k in worst if k is not None} == {engine_h}, worst
-    assert sum(k is None for k in worst) <= (2 if seed == 28 else 1), worst
+    assert None not in worst, worst
     monkeypatch.setattr(horizon, "WORST_CASE_AGENTS", 0)
     alone = [horizon.measure_horizon(res, again, seed=s)["instant"] for s in range(4)]
     assert all(k is None or k >= engine_h for k in alone), (worst, alone)
