@@ -42,7 +42,7 @@ from consensus.drawing.plotly_objects import figure, trace_from_json
 from .validation import InputError
 
 __all__ = ["cap_figure", "decimate_indices", "playback_frames", "check_playback",
-           "state_at_fraction", "json_bytes", "FIGURE_POINTS", "TRACE_POINTS", "MARKER_POINTS",
+           "state_at_fraction", "json_bytes", "json_bound", "FIGURE_POINTS", "TRACE_POINTS", "MARKER_POINTS",
            "HISTOGRAM_VALUES", "COMPARE_AGENTS", "COMPARE_POINTS", "COMPARE_TRACE_POINTS", "PLAYBACK_FRAMES", "EXPORT_POINTS",
            "EXPORT_MARKERS", "OUTPUT_BYTES", "RESPONSE_BYTES", "MAX_PLAYBACK_AGENTS",
            "EVENTS_CSV_VALUES", "RASTER_TICKS"]
@@ -103,6 +103,32 @@ def json_bytes(obj) -> int:
     from plotly.io.json import to_json_plotly
 
     return len(to_json_plotly(obj).encode())
+
+
+#: Bytes of JSON a number takes at most ("-2.2250738585072014e-308" and its comma).
+_NUMBER_BYTES = 26
+
+
+def json_bound(obj) -> int:
+    """An upper bound on :func:`json_bytes` of ``obj`` (a figure, a dict of plotly JSON),
+    found without serialising it: a number counts 26 bytes, a string 6 per byte (JSON's
+    ``\\uXXXX``), a numeric array 26 per value (plotly's base64 form is shorter). A figure of
+    Example 1 measured in 0.5-1.1 ms; its bound takes microseconds."""
+    if hasattr(obj, "to_plotly_json"):
+        return json_bound(obj.to_plotly_json())
+    if isinstance(obj, dict):
+        return 2 + sum(6 * len(str(k).encode()) + 4 + json_bound(v) for k, v in obj.items())
+    if isinstance(obj, np.ndarray):
+        if obj.dtype.kind in "biuf":
+            return 64 + _NUMBER_BYTES * obj.size
+        return 2 + sum(json_bound(v) + 1 for v in obj.ravel().tolist())
+    if isinstance(obj, (list, tuple)):
+        return 2 + sum(json_bound(v) + 1 for v in obj)
+    if isinstance(obj, str):
+        return 6 * len(obj.encode()) + 2
+    if obj is None or isinstance(obj, (bool, int, float, np.number, np.bool_)):
+        return _NUMBER_BYTES
+    return json_bytes(obj)       # anything else: measured
 
 
 # the budgets work on each trace's plotly JSON (a dict), then build the figure anew
@@ -240,8 +266,8 @@ def cap_figure(fig, points: int = FIGURE_POINTS, markers: int = MARKER_POINTS, *
     plotly.graph_objects.Figure
         ``fig``, with a note at its foot when anything was thinned.
     """
-    out, n_lines, n_marked = _thin(fig, points, markers, events, floor)
-    if max_bytes is None:
+    out, n_lines, n_marked, bound = _thin(fig, points, markers, events, floor)
+    if max_bytes is None or bound <= max_bytes:       # no need to serialise it here
         return out
     for _ in range(_BYTE_TRIES):
         size = json_bytes(out)
@@ -258,8 +284,8 @@ def cap_figure(fig, points: int = FIGURE_POINTS, markers: int = MARKER_POINTS, *
 
 
 def _thin(fig, points: int, markers: int, events: int | None, floor: int):
-    """:func:`cap_figure` at one set of point budgets: the figure, and the curve points and
-    markers ``fig`` holds."""
+    """:func:`cap_figure` at one set of point budgets: the figure, the curve points and
+    markers ``fig`` holds, and an upper bound on the figure's bytes (:func:`json_bound`)."""
     data = [t.to_plotly_json() for t in fig.data]
     notes = []
     binned = 0
@@ -326,7 +352,8 @@ def _thin(fig, points: int, markers: int, events: int | None, floor: int):
         fig.add_annotation(text=text, xref="paper", yref="paper", x=0, y=-0.16, xanchor="left",
                            yanchor="top", showarrow=False, font=dict(size=10, color="#7b8794"),
                            name="thinned")
-    return fig, n_lines, total_marked
+    return fig, n_lines, total_marked, json_bound({"data": data + extra,
+                                                   "layout": fig.layout.to_plotly_json()})
 
 
 def playback_frames(res, frames: int = PLAYBACK_FRAMES) -> dict:

@@ -130,6 +130,27 @@ def test_cap_figure_keeps_a_byte_cap_the_points_alone_pass(seed):
     assert len(fig.data[0].x) == x.size                           # the input is left as it was
 
 
+def test_json_bound_is_an_upper_bound_of_what_is_sent():
+    """cap_figure skips measuring a figure whose bound is within its cap (measuring cost
+    0.5-1.1 ms a figure of Example 1, a quarter of its Simulate outputs' time): the bound
+    must never be below the bytes Dash sends, for every panel of a centralised and a
+    per-agent run, thinned or not, and for strings JSON escapes."""
+    from app.compute.distributed import distributed_outputs
+    from app.limits.response_budget import json_bound
+    from consensus import example2, make_rule, simulate, simulate_distributed
+
+    runs = [simulation_outputs(simulate(example1(), make_rule("thm5", gamma=0.9),
+                                        [3.147, 4.058, -3.73, 4.134], t_end=20, tol=1e-4)),
+            simulation_outputs(simulate(presets.directed_ring(200), make_rule("thm9", gamma=0.9),
+                                        _x0(200), t_end=1e12, tol=1e-300, max_events=3_000)),
+            distributed_outputs(simulate_distributed(example2(), "seyboth", _x0(7), t_end=20))]
+    figs = [out[k] for out in runs for k in ("traj", "lyap", "int")]
+    for fig in figs:
+        assert json_bytes(fig) <= json_bound(fig) <= 30 * json_bytes(fig) + 65_536
+    odd = {"text": ['quote " back \\ tab \t', "é ü \u2028", "\x00\x1f"], "n": [None, True, 1e-308]}
+    assert json_bytes(odd) <= json_bound(odd)
+
+
 @pytest.mark.parametrize("events", [13_500, 14_000, 15_000, 16_000, 16_400])
 def test_a_run_stopped_early_is_drawn_within_its_byte_cap(events):
     """A run the wall-time budget stops at 13,500-16,400 instants (as on CI's busy machine)
