@@ -258,8 +258,9 @@ def cap_figure(fig, points: int = FIGURE_POINTS, markers: int = MARKER_POINTS, *
         The figure's byte cap (:data:`OUTPUT_BYTES`). A point costs about 21 bytes of JSON
         as base64 float64 arrays, up to 37 as lists of 17-digit decimals, so ``points``
         alone does not keep a figure under its cap: 14,000-16,400 intervals of a 200-agent
-        run made 410-465 kB against a cap of 400 kB. Where the thinned figure is larger, it is thinned again
-        from ``fig`` with the budgets scaled by the measured excess.
+        run made 410-465 kB against a cap of 400 kB. Where the thinned figure may be
+        larger (:func:`json_bound`) and is (:func:`json_bytes`), it is thinned again from
+        ``fig`` with the budgets scaled by the measured excess.
 
     Returns
     -------
